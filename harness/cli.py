@@ -1,0 +1,213 @@
+"""The ``harness`` command line."""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+app = typer.Typer(no_args_is_help=True, add_completion=False, pretty_exceptions_enable=False,
+                  help="Evaluation harness for fixed-wing UAV encirclement policies (point mass and JSBSim).")
+scenario_app = typer.Typer(no_args_is_help=True, help="Validate and describe scenario files.")
+bench_app = typer.Typer(no_args_is_help=True, help="Throughput benchmarks (figures, not tests).")
+app.add_typer(scenario_app, name="scenario")
+app.add_typer(bench_app, name="bench")
+
+BACKENDS = ("pointmass",)
+
+
+def fail(message: str, code: int = 2) -> None:
+    """One line on stderr and a non-zero exit: the CLI's answer to bad input."""
+    typer.echo(f"harness: error: {message}", err=True)
+    raise typer.Exit(code)
+
+
+def _floats(text: str, option: str) -> list[float]:
+    try:
+        values = [float(part) for part in text.split(",") if part.strip()]
+    except ValueError:
+        fail(f"{option}: expected comma-separated numbers, got {text!r}")
+    if not values:
+        fail(f"{option}: no values given")
+    return values
+
+
+def _write_atomically(path: Path, text: str) -> None:
+    """Write via a temporary file in the same folder, so a reader never sees half a file."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as handle:
+            handle.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _load_scenario(source: str):
+    from harness.scenario import ScenarioError, load_scenario
+
+    try:
+        return load_scenario(source)
+    except ScenarioError as error:
+        fail(str(error))
+
+
+def _progress(total: int, description: str):
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=description, unit="ep", file=sys.stderr, disable=None, dynamic_ncols=True)
+
+
+@app.command()
+def evaluate(
+    scenario: str = typer.Argument(..., help="Scenario YAML file, or the name of a shipped one (e.g. level0)."),
+    policy: str = typer.Option("scripted", "--policy", help="'scripted' or a policy folder."),
+    backend: str = typer.Option("pointmass", "--backend", help="Dynamics backend for the fixed-wing UAVs."),
+    episodes: int = typer.Option(100, "--episodes", min=1, help="Number of episodes."),
+    seed: Optional[int] = typer.Option(None, "--seed", min=0, help="Base seed (default: the scenario's); episode j uses seed+j."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Folder for episodes.jsonl and summary.json."),
+    batch: int = typer.Option(256, "--batch", min=1, help="Environments stepped at once (results do not depend on it)."),
+    as_json: bool = typer.Option(False, "--json", help="Print summary.json to stdout."),
+) -> None:
+    """Run episodes of a scenario and report success@1/5/10 with Wilson 95 % intervals."""
+    from harness.metrics import summarise
+    from harness.policy import PolicyError, load_policy, target_policy
+    from harness.rollout import run_episodes
+
+    loaded = _load_scenario(scenario)
+    if backend not in BACKENDS:
+        fail(f"--backend: unknown backend {backend!r}; available: {', '.join(BACKENDS)}")
+    try:
+        bundle = load_policy(policy, loaded)
+        target_policy(loaded, bundle)
+    except PolicyError as error:
+        fail(str(error))
+    base_seed = loaded.seed if seed is None else seed
+    start = time.perf_counter()
+    with _progress(episodes, f"{loaded.name or 'scenario'} [{backend}]") as bar:
+        results = run_episodes(loaded, bundle, episodes, seed=base_seed, backend=backend, batch=batch,
+                               progress=bar.update)
+    summary = summarise(results, time.perf_counter() - start)
+    summary = {"scenario": loaded.name, "preset": loaded.preset, "level": loaded.level, "policy": bundle.name,
+               "backend": backend, "seed": base_seed, "capture_steps": loaded.capture_steps, **summary}
+    if out is not None:
+        _write_atomically(out / "episodes.jsonl", "".join(json.dumps(r) + "\n" for r in results))
+        _write_atomically(out / "summary.json", json.dumps(summary, indent=2) + "\n")
+    if as_json:
+        typer.echo(json.dumps(summary, indent=2))
+    else:
+        rates = "  ".join(f"success@{k} {summary[f'success@{k}']['rate'] * 100:5.1f}% "
+                          f"[{summary[f'success@{k}']['ci_low'] * 100:.1f}, {summary[f'success@{k}']['ci_high'] * 100:.1f}]"
+                          for k in (1, 5, 10))
+        causes = ", ".join(f"{c} {n}" for c, n in summary["failure_causes"].items() if n) or "none"
+        typer.echo(f"{loaded.name}: {episodes} episodes, {rates}")
+        typer.echo(f"failures: {causes}; {summary['episodes_per_s']:.0f} episodes/s"
+                   + (f"; wrote {out}/summary.json" if out is not None else ""))
+
+
+@app.command("turn-sweep")
+def turn_sweep(
+    backend: str = typer.Option("pointmass", "--backend"),
+    speeds: str = typer.Option("20,25,32", "--speeds", help="Comma-separated airspeeds, m/s."),
+    ay: str = typer.Option("2.5,10", "--ay", help="Comma-separated lateral accelerations, m/s^2."),
+    scenario: str = typer.Option("level0", "--scenario", help="Scenario whose parameters (limits, dt) apply."),
+    as_json: bool = typer.Option(False, "--json", help="Print the points as a JSON list."),
+) -> None:
+    """Hold constant turn commands and compare the fitted radius with V^2/a_y."""
+    from harness.scenario import resolve_params
+    from harness.turn_sweep import pointmass_turn_sweep
+
+    if backend not in BACKENDS:
+        fail(f"--backend: unknown backend {backend!r}; available: {', '.join(BACKENDS)}")
+    speed_values, ay_values = _floats(speeds, "--speeds"), _floats(ay, "--ay")
+    if any(a <= 0 for a in ay_values) or any(v <= 0 for v in speed_values):
+        fail("--speeds and --ay must be positive")
+    params = resolve_params(_load_scenario(scenario))
+    rows = pointmass_turn_sweep(params, speed_values, ay_values)
+    if as_json:
+        typer.echo(json.dumps(rows, indent=2))
+        return
+    typer.echo(f"{'speed':>6} {'ay':>6} {'radius':>9} {'V^2/ay':>9} {'error':>7}  note")
+    for row in rows:
+        note = "saturated" if row["saturated"] else ""
+        typer.echo(f"{row['speed']:6.1f} {row['ay']:6.2f} {row['radius']:9.2f} {row['radius_theory']:9.2f} "
+                   f"{row['radius_error'] * 100:6.2f}%  {note}")
+
+
+@scenario_app.command("check")
+def scenario_check(files: list[str] = typer.Argument(..., help="Scenario files to validate.")) -> None:
+    """Validate scenario files; one line per file, exit 2 if any is bad."""
+    from harness.scenario import ScenarioError, load_scenario, resolve_params
+
+    bad = 0
+    for name in files:
+        try:
+            loaded = load_scenario(name)
+        except ScenarioError as error:
+            typer.echo(f"harness: error: {error}", err=True)
+            bad += 1
+            continue
+        params = resolve_params(loaded)
+        typer.echo(f"{name}: ok (preset {loaded.preset}, level {loaded.level}, K {loaded.capture_steps}, "
+                   f"a_y_max {params.ay_max:g} m/s^2, R_min {params.turn_radius_min:.0f} m, "
+                   f"r_cap {params.capture_radius:g} m)")
+    if bad:
+        raise typer.Exit(2)
+
+
+@scenario_app.command("schema")
+def scenario_schema() -> None:
+    """Print the scenario JSON Schema."""
+    from harness.scenario import scenario_json_schema
+
+    typer.echo(json.dumps(scenario_json_schema(), indent=2))
+
+
+@scenario_app.command("list")
+def scenario_list() -> None:
+    """List the shipped scenarios."""
+    from harness.scenario import load_scenario, shipped_scenarios
+
+    for path in shipped_scenarios():
+        loaded = load_scenario(path)
+        typer.echo(f"{path.stem:28s} {loaded.description or ''}")
+
+
+@bench_app.command("world")
+def bench_world_cmd(
+    scenario: str = typer.Option("level3", "--scenario", help="Scenario to step (default: level 3, 4 obstacles)."),
+    batches: str = typer.Option("1,64,256,1024", "--batches"),
+    seconds: float = typer.Option(1.0, "--seconds", min=0.05, help="Minimum time per batch size."),
+    as_json: bool = typer.Option(False, "--json"),
+) -> None:
+    """Point-mass world env-steps/s on one core at several batch sizes."""
+    from harness.bench import bench_world, pin_to_one_core
+
+    loaded = _load_scenario(scenario)
+    batch_sizes = [int(b) for b in _floats(batches, "--batches")]
+    core = pin_to_one_core()
+    rows = bench_world(loaded, batch_sizes, min_seconds=seconds)
+    report = {"benchmark": "world", "scenario": loaded.name, "core": core, "results": rows}
+    if as_json:
+        typer.echo(json.dumps(report, indent=2))
+        return
+    typer.echo(f"world ({loaded.name}, random actions, one core)")
+    for row in rows:
+        typer.echo(f"  batch {row['batch']:5d}: {row['env_steps_per_s']:10.0f} env-steps/s "
+                   f"(mean episode {row['mean_episode_steps']:.0f} steps)")
+
+
+def main() -> None:
+    app()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,57 @@
+"""Metrics over episode results and trajectories: success@k with Wilson intervals, turn-circle fits."""
+
+from __future__ import annotations
+
+from collections import Counter
+from typing import Iterable, Sequence
+
+import numpy as np
+from scipy.stats import binomtest
+
+from harness.world import FAILURE_CAUSES
+
+SUCCESS_KS = (1, 5, 10)
+
+
+def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Wilson score interval for a binomial proportion (scipy's ``binomtest``)."""
+    if n == 0:
+        return 0.0, 1.0
+    ci = binomtest(int(successes), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
+    return float(ci.low), float(ci.high)
+
+
+def success_rate(successes: int, n: int) -> dict[str, float | int]:
+    low, high = wilson_interval(successes, n)
+    return {"rate": successes / n if n else 0.0, "ci_low": low, "ci_high": high, "n": int(n)}
+
+
+def summarise(episodes: Sequence[dict], wall_time_s: float) -> dict:
+    """The ``summary.json`` of an evaluation (keys documented in README, "Output files")."""
+    n = len(episodes)
+    summary: dict = {"episodes": n}
+    for k in SUCCESS_KS:
+        summary[f"success@{k}"] = success_rate(sum(bool(e[f"success@{k}"]) for e in episodes), n)
+    causes = Counter(e["failure_cause"] for e in episodes if e["failure_cause"] is not None)
+    summary["failure_causes"] = {cause: int(causes.get(cause, 0)) for cause in FAILURE_CAUSES}
+    summary["outcome"] = {"success": sum(e["outcome"] == "success" for e in episodes),
+                          "failure": sum(e["outcome"] == "failure" for e in episodes)}
+    summary["mean_steps"] = float(np.mean([e["steps"] for e in episodes])) if n else 0.0
+    summary["wall_time_s"] = float(wall_time_s)
+    summary["episodes_per_s"] = float(n / wall_time_s) if wall_time_s > 0 else float("inf")
+    return summary
+
+
+def fit_circle(points: Iterable[Sequence[float]]) -> tuple[float, float, float]:
+    """Least-squares circle through 2-D points (Kasa's algebraic fit). Returns (cx, cy, radius).
+
+    Solves x^2 + y^2 = 2 a x + 2 b y + c in the least-squares sense; radius = sqrt(c + a^2 + b^2).
+    """
+    xy = np.asarray(points, dtype=float)
+    if xy.ndim != 2 or xy.shape[1] != 2 or len(xy) < 3:
+        raise ValueError("fit_circle needs at least three 2-D points")
+    centre = xy.mean(axis=0)  # centring keeps the normal equations well conditioned
+    x, y = (xy - centre).T
+    design = np.column_stack((2.0 * x, 2.0 * y, np.ones_like(x)))
+    (a, b, c), *_ = np.linalg.lstsq(design, x**2 + y**2, rcond=None)
+    return float(a + centre[0]), float(b + centre[1]), float(np.sqrt(c + a**2 + b**2))

@@ -1,0 +1,301 @@
+"""Policies: scripted baselines and learned actors loaded from a policy folder.
+
+A policy acts on a batch: pursuers map ``obs_uav`` (N, 3, 26) to actions (N, 3, 2), the target maps
+``obs_target`` (N, 23) to (N, 2), all in [-1, 1]. Every policy also receives the world, read-only;
+only the scripted evader looks at it (the target's observation gives the UAVs' distances, not their
+bearings, so a scripted flight needs the positions).
+
+A learned policy folder holds ``card.yaml`` and ``actors.safetensors``. The card's ``actors`` maps each
+agent to a network in the file (the three pursuers may share one); ``observation`` and ``action``
+give the layouts the actors were trained on, checked against the scenario before anything runs.
+No pickle is ever loaded: safetensors holds plain tensors.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Optional, Protocol
+
+import numpy as np
+import yaml
+
+from harness.scenario import AGENT_NAMES, TARGET_NAME, UAV_NAMES, Scenario, WorldParams, resolve_params
+from harness.world import N_UAVS, laser_directions, target_observation_layout, uav_observation_layout
+
+
+class PolicyError(ValueError):
+    """A policy folder that cannot be used with a scenario; the message is one line."""
+
+
+class PursuerPolicy(Protocol):
+    def act(self, obs_uav: np.ndarray, world: Any) -> np.ndarray: ...
+
+
+class TargetPolicy(Protocol):
+    def act(self, obs_target: np.ndarray, world: Any) -> np.ndarray: ...
+
+
+def _slices(layout: list[tuple[str, int]]) -> dict[str, slice]:
+    out, start = {}, 0
+    for name, size in layout:
+        out[name] = slice(start, start + size)
+        start += size
+    return out
+
+
+# --------------------------------------------------------------------------------------------------
+# Scripted baselines
+# --------------------------------------------------------------------------------------------------
+
+@dataclass
+class ScriptedPursuers:
+    """Fly to a counter-clockwise orbit around the target and brake; avoid what the lasers see.
+
+    Guidance is a Lyapunov vector field onto the orbit (radius ``orbit_radius``, inside the capture
+    radius), plus repulsion from short laser readings and from close teammates; the heading error is
+    turned into a lateral acceleration over ``turn_time``, and speed is held at V_min near the target
+    (a turn with a_x = 0 speeds the point mass up, so braking is commanded explicitly). Observations
+    only: the same law flies any backend.
+    """
+
+    params: WorldParams
+    orbit_radius: float = 65.0
+    avoid_range: float = 90.0
+    avoid_gain: float = 2.5
+    teammate_range: float = 45.0
+    teammate_gain: float = 2.0
+    turn_time: float = 1.0
+    cruise_speed: float = 26.0
+    approach_distance: float = 250.0
+
+    def __post_init__(self) -> None:
+        self._slice = _slices(uav_observation_layout(self.params))
+        self._beams = laser_directions(self.params.laser_count)
+
+    def act(self, obs_uav: np.ndarray, world: Any = None) -> np.ndarray:
+        p = self.params
+        obs = np.asarray(obs_uav, dtype=float)
+        scale = np.array([p.arena_width, p.arena_height])
+        pos = obs[..., self._slice["own_position"]] * scale
+        vel = obs[..., self._slice["own_velocity"]] * p.v_max
+        goal = obs[..., self._slice["goal_distance_bearing"]]
+        distance = goal[..., 0] * p.diagonal
+        bearing = goal[..., 1] * np.pi
+        lasers = obs[..., self._slice["lasers"]] * p.laser_range
+        mates = obs[..., self._slice["teammate_positions"]].reshape(*obs.shape[:-1], 2, 2) * scale
+
+        # Vector field onto the orbit: inward far away, tangential (CCW) on the circle.
+        away = -np.stack((np.cos(bearing), np.sin(bearing)), axis=-1)  # unit target -> UAV
+        tangent = np.stack((-away[..., 1], away[..., 0]), axis=-1)
+        d2, r2 = distance**2, self.orbit_radius**2
+        radial = -(d2 - r2) / (d2 + r2)
+        along = 2.0 * distance * self.orbit_radius / (d2 + r2)
+        desired = radial[..., None] * away + along[..., None] * tangent
+
+        # Repulsion from obstacles and walls seen by the forward-looking beams.
+        speed = np.maximum(np.linalg.norm(vel, axis=-1), 1e-6)
+        heading = vel / speed[..., None]
+        forward = (heading @ self._beams.T) > -0.3  # (N, 3, B)
+        closeness = np.clip((self.avoid_range - lasers) / self.avoid_range, 0.0, 1.0) ** 2 * forward
+        desired -= self.avoid_gain * (closeness[..., None] * self._beams).sum(axis=-2)
+
+        # Repulsion from teammates that are too close.
+        delta = pos[..., None, :] - mates  # (N, 3, 2, 2)
+        gap = np.maximum(np.linalg.norm(delta, axis=-1), 1e-6)
+        push = np.clip((self.teammate_range - gap) / self.teammate_range, 0.0, 1.0) ** 2
+        desired += self.teammate_gain * ((push / gap)[..., None] * delta).sum(axis=-2)
+
+        # Heading error -> lateral acceleration; speed -> longitudinal.
+        cross = heading[..., 0] * desired[..., 1] - heading[..., 1] * desired[..., 0]
+        dot = (heading * desired).sum(axis=-1)
+        error = np.arctan2(cross, dot)
+        a_y = np.clip(speed * error / self.turn_time, -p.ay_max, p.ay_max)
+        v_target = np.where(distance > self.approach_distance, self.cruise_speed, p.v_min)
+        # Hold speed through the turn: |v + a dt| = v needs a_x = (sqrt(v^2 - (a_y dt)^2) - v) / dt.
+        hold = (np.sqrt(np.maximum(speed**2 - (a_y * p.dt) ** 2, 0.0)) - speed) / p.dt
+        a_x = np.clip(hold + (v_target - speed) / p.dt, -p.ax_max, p.ax_max)
+        return np.stack((a_x / p.ax_max, a_y / p.ay_max), axis=-1)
+
+
+@dataclass
+class ScriptedEvader:
+    """Flee from the UAVs (inverse-square weighted) and away from what the target's lasers see."""
+
+    params: WorldParams
+    avoid_range: float = 80.0
+    avoid_gain: float = 3.0
+
+    def __post_init__(self) -> None:
+        self._slice = _slices(target_observation_layout(self.params))
+        self._beams = laser_directions(self.params.laser_count)
+
+    def act(self, obs_target: np.ndarray, world: Any) -> np.ndarray:
+        p = self.params
+        if p.target_speed_max <= 0.0 or p.target_accel_max <= 0.0:
+            return np.zeros((len(obs_target), 2))
+        delta = world.target_pos[:, None, :] - world.uav_pos  # (N, 3, 2)
+        dist2 = np.maximum((delta**2).sum(-1), 1.0)
+        flee = (delta / dist2[..., None]).sum(axis=1)
+        flee /= np.maximum(np.linalg.norm(flee, axis=-1, keepdims=True), 1e-12)
+        lasers = np.asarray(obs_target, dtype=float)[:, self._slice["lasers"]] * p.laser_range
+        closeness = np.clip((self.avoid_range - lasers) / self.avoid_range, 0.0, 1.0) ** 2
+        desired = flee - self.avoid_gain * closeness @ self._beams
+        norm = np.maximum(np.linalg.norm(desired, axis=-1, keepdims=True), 1e-12)
+        desired_vel = desired / norm * p.target_speed_max
+        accel = (desired_vel - world.target_vel) / p.dt
+        return np.clip(accel / p.target_accel_max, -1.0, 1.0)
+
+
+class Stationary:
+    """Zero acceleration (the target keeps its initial velocity, at rest by default)."""
+
+    def act(self, obs: np.ndarray, world: Any = None) -> np.ndarray:
+        return np.zeros(obs.shape[:-1] + (2,))
+
+
+# --------------------------------------------------------------------------------------------------
+# Learned actors
+# --------------------------------------------------------------------------------------------------
+
+@dataclass
+class MLPActor:
+    """A feed-forward actor: ReLU hidden layers, tanh output, evaluated with numpy (float32)."""
+
+    weights: list[np.ndarray]
+    biases: list[np.ndarray]
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        h = np.asarray(obs, dtype=np.float32)
+        for k, (w, b) in enumerate(zip(self.weights, self.biases)):
+            h = h @ w.T + b
+            h = np.maximum(h, 0.0) if k < len(self.weights) - 1 else np.tanh(h)
+        return h
+
+    @property
+    def input_size(self) -> int:
+        return self.weights[0].shape[1]
+
+
+@dataclass
+class LearnedPursuers:
+    actors: list[MLPActor]  # one per UAV, possibly the same object
+
+    def act(self, obs_uav: np.ndarray, world: Any = None) -> np.ndarray:
+        return np.stack([self.actors[i](obs_uav[:, i]) for i in range(N_UAVS)], axis=1)
+
+
+@dataclass
+class LearnedTarget:
+    actor: MLPActor
+
+    def act(self, obs_target: np.ndarray, world: Any = None) -> np.ndarray:
+        return self.actor(obs_target)
+
+
+@dataclass
+class PolicyBundle:
+    """What flies an episode: the pursuers, and the target's own actor when the bundle has one."""
+
+    name: str
+    pursuers: PursuerPolicy
+    target: Optional[TargetPolicy]
+    card: dict = field(default_factory=dict)
+
+
+def _load_actor(tensors: dict[str, np.ndarray], prefix: str, source: Path) -> MLPActor:
+    weights, biases = [], []
+    k = 0
+    while f"{prefix}.{k}.weight" in tensors:
+        weights.append(tensors[f"{prefix}.{k}.weight"].astype(np.float32))
+        biases.append(tensors[f"{prefix}.{k}.bias"].astype(np.float32))
+        k += 1
+    if not weights:
+        raise PolicyError(f"{source}: no tensors named '{prefix}.0.weight' for actor {prefix!r}")
+    for k in range(1, len(weights)):
+        if weights[k].shape[1] != weights[k - 1].shape[0]:
+            raise PolicyError(f"{source}: actor {prefix!r} layer {k} takes {weights[k].shape[1]} inputs "
+                              f"but layer {k - 1} gives {weights[k - 1].shape[0]}")
+    return MLPActor(weights, biases)
+
+
+def expected_layouts(params: WorldParams) -> dict[str, list[list]]:
+    return {"uav": [[name, size] for name, size in uav_observation_layout(params)],
+            "target": [[name, size] for name, size in target_observation_layout(params)]}
+
+
+def load_policy_dir(path: Path, params: WorldParams) -> PolicyBundle:
+    """Load a learned policy folder and check it against the scenario's observation layout."""
+    from safetensors.numpy import load_file
+
+    card_path, weights_path = path / "card.yaml", path / "actors.safetensors"
+    if not card_path.is_file():
+        raise PolicyError(f"{path}: not a policy folder (no card.yaml)")
+    try:
+        card = yaml.safe_load(card_path.read_text(encoding="utf-8")) or {}
+    except yaml.YAMLError as error:
+        raise PolicyError(f"{card_path}: invalid YAML ({error.__class__.__name__})") from None
+    if not isinstance(card, dict):
+        raise PolicyError(f"{card_path}: expected a mapping")
+    expected = expected_layouts(params)
+    layout = card.get("observation")
+    if layout != expected:
+        raise PolicyError(f"{card_path}: observation: layout {layout} does not match the scenario's {expected}")
+    if card.get("action", {}).get("size") != 2:
+        raise PolicyError(f"{card_path}: action.size: expected 2")
+    actor_map = card.get("actors")
+    if not isinstance(actor_map, dict) or not all(name in actor_map for name in UAV_NAMES):
+        raise PolicyError(f"{card_path}: actors: must map {', '.join(UAV_NAMES)} (and optionally target) to networks")
+    if not weights_path.is_file():
+        raise PolicyError(f"{path}: actors.safetensors is missing")
+    try:
+        tensors = load_file(str(weights_path))
+    except Exception as error:  # safetensors raises its own error types for malformed files
+        raise PolicyError(f"{weights_path}: unreadable ({error})") from None
+    cache: dict[str, MLPActor] = {}
+
+    def actor(name: str, size: int) -> MLPActor:
+        net = str(actor_map[name])
+        if net not in cache:
+            cache[net] = _load_actor(tensors, net, weights_path)
+        if cache[net].input_size != size:
+            raise PolicyError(f"{weights_path}: actor {net!r} for {name} takes {cache[net].input_size} inputs, "
+                              f"the scenario's observation has {size}")
+        return cache[net]
+
+    uav_size = sum(size for _, size in uav_observation_layout(params))
+    target_size = sum(size for _, size in target_observation_layout(params))
+    pursuers = LearnedPursuers([actor(name, uav_size) for name in UAV_NAMES])
+    target = LearnedTarget(actor(TARGET_NAME, target_size)) if TARGET_NAME in actor_map else None
+    return PolicyBundle(name=str(card.get("name", path.name)), pursuers=pursuers, target=target, card=card)
+
+
+def load_policy(spec: str | Path, scenario: Scenario) -> PolicyBundle:
+    """``"scripted"`` for the baselines, or a policy folder."""
+    params = resolve_params(scenario)
+    if str(spec) == "scripted":
+        return PolicyBundle("scripted", ScriptedPursuers(params), ScriptedEvader(params))
+    path = Path(spec)
+    if not path.exists():
+        from harness.paths import data_dir
+
+        shipped = data_dir("policies") / str(spec)
+        if shipped.is_dir():
+            path = shipped
+        else:
+            raise PolicyError(f"{spec}: no such policy folder (and not 'scripted')")
+    return load_policy_dir(path, params)
+
+
+def target_policy(scenario: Scenario, bundle: PolicyBundle) -> TargetPolicy:
+    """The target's flyer: the scenario's ``target.behaviour`` decides, the bundle supplies 'learned'."""
+    params = resolve_params(scenario)
+    behaviour = scenario.target.behaviour
+    if behaviour == "stationary":
+        return Stationary()
+    if behaviour == "evader":
+        return ScriptedEvader(params)
+    if bundle.target is None:
+        raise PolicyError(f"policy {bundle.name!r} has no target actor; set target.behaviour to 'evader' or "
+                          "'stationary' in the scenario")
+    return bundle.target

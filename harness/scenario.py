@@ -1,0 +1,299 @@
+"""Scenario files: schema, the paper's parameter presets and curriculum levels.
+
+A scenario YAML names a preset and a curriculum level, may override any parameter of the paper's
+Table 1 (vehicles, sensors, arena) or Table 3 (curriculum), and may pin the initial geometry.
+``resolve_params`` turns it into one flat, frozen :class:`WorldParams` that the world reads.
+
+Two presets exist because the paper contradicts its own data (DESIGN section 2):
+``paper-table`` is Table 1 as printed; ``paper-data`` is the run behind the published results.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Literal, Optional, Union
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, model_validator
+
+from harness.paths import data_dir
+
+PresetName = Literal["paper-data", "paper-table"]
+UAV_NAMES = ("uav_0", "uav_1", "uav_2")
+TARGET_NAME = "target"
+AGENT_NAMES = UAV_NAMES + (TARGET_NAME,)
+
+
+class ScenarioError(ValueError):
+    """A scenario file that cannot be used; the message is one line naming file and field."""
+
+
+class RewardParams(BaseModel):
+    """Reward coefficients of the paper's section 3.3 (pursuers first, then the target)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    mu_c: float = Field(60.0, description="pursuer collision penalty")
+    mu_d: float = Field(0.1, description="pursuer distance-to-target penalty (per unit of normalised distance)")
+    mu_dd: float = Field(0.1, description="pursuer closing-rate reward (per unit of V_max * dt closed)")
+    mu_enc: float = Field(0.1, description="pursuer encirclement reward, times S0/(S1+S2+S3)")
+    mu_t: float = Field(0.3, description="pursuer time penalty per step, times t/T_max")
+    mu_suc: float = Field(0.5, description="pursuer reward per step inside the capture radius")
+    mu_comp: float = Field(80.0, description="pursuer completion reward (sparse, at success)")
+    gamma: float = Field(0.99, gt=0.0, lt=1.0, description="discount used by the terminal reward R_final")
+    target_mu_cap: float = Field(1.0, description="target penalty per capture step")
+    target_mu_cen: float = Field(1.0, description="target reward for distance from the pursuers' centroid")
+    target_mu_c: float = Field(5.0, description="target collision penalty (obstacle or wall)")
+
+
+class WorldParams(BaseModel):
+    """Every number the world uses, resolved from preset, level and overrides. Units: m, s, rad."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    # Table 1: arena and time
+    arena_width: float = Field(1000.0, gt=0)
+    arena_height: float = Field(1000.0, gt=0)
+    dt: float = Field(0.5, gt=0)
+    # Table 1: fixed-wing UAVs
+    v_min: float = Field(20.0, gt=0)
+    v_max: float = Field(32.0, gt=0)
+    ax_max: float = Field(2.4, gt=0)
+    ay_max: float = Field(10.0, gt=0)
+    # Table 1: multirotor target (speed limit comes from Table 3 per level)
+    target_accel_max: float = Field(3.0, ge=0)
+    target_speed_max: float = Field(0.0, ge=0)
+    # Table 1: sensing and safety
+    laser_count: int = Field(16, ge=1, le=360)
+    laser_range: float = Field(200.0, gt=0)
+    safe_radius: float = Field(10.0, ge=0)
+    obstacle_radius_min: float = Field(40.0, gt=0)
+    obstacle_radius_max: float = Field(80.0, gt=0)
+    # Table 3: curriculum level
+    max_steps: int = Field(100, ge=1)
+    obstacle_count: int = Field(0, ge=0, le=16)
+    target_init_range: float = Field(640.0, gt=0)
+    uav_init_range: float = Field(640.0, gt=0)
+    capture_radius: float = Field(120.0, gt=0)
+    # Resolved ambiguities of the paper (DESIGN section 2 and README "Resolved ambiguities")
+    obstacle_clearance: float = Field(
+        30.0, ge=0, description="drawn geometry: least gap between a vehicle and an obstacle surface at start"
+    )
+    rewards: RewardParams = RewardParams()
+
+    @model_validator(mode="after")
+    def _consistent(self) -> "WorldParams":
+        if self.v_min > self.v_max:
+            raise ValueError(f"v_min ({self.v_min}) is above v_max ({self.v_max})")
+        if self.obstacle_radius_min > self.obstacle_radius_max:
+            raise ValueError("obstacle_radius_min is above obstacle_radius_max")
+        return self
+
+    @property
+    def diagonal(self) -> float:
+        return math.hypot(self.arena_width, self.arena_height)
+
+    @property
+    def turn_radius_min(self) -> float:
+        """Smallest coordinated-turn radius the point mass can fly: V_min^2 / a_y_max."""
+        return self.v_min**2 / self.ay_max
+
+
+# Table 1 as printed, and the run behind the published data (paper-data/README.md, sheet parameter_3).
+PRESETS: dict[str, dict[str, Any]] = {
+    "paper-table": {"ay_max": 2.5, "laser_range": 160.0, "obstacle_radius_min": 50.0, "obstacle_radius_max": 100.0},
+    "paper-data": {"ay_max": 10.0, "laser_range": 200.0, "obstacle_radius_min": 40.0, "obstacle_radius_max": 80.0},
+}
+
+# Table 3: max steps / target max speed / obstacles / target initial range / UAV initial range / capture radius
+LEVELS: dict[int, dict[str, Any]] = {
+    0: {"max_steps": 100, "target_speed_max": 0.0, "obstacle_count": 0, "target_init_range": 640.0,
+        "uav_init_range": 640.0, "capture_radius": 120.0},
+    1: {"max_steps": 120, "target_speed_max": 0.0, "obstacle_count": 4, "target_init_range": 640.0,
+        "uav_init_range": 800.0, "capture_radius": 112.0},
+    2: {"max_steps": 140, "target_speed_max": 10.0, "obstacle_count": 4, "target_init_range": 640.0,
+        "uav_init_range": 800.0, "capture_radius": 104.0},
+    3: {"max_steps": 160, "target_speed_max": 15.0, "obstacle_count": 4, "target_init_range": 920.0,
+        "uav_init_range": 920.0, "capture_radius": 100.0},
+}
+
+
+def _optional_model(model: type[BaseModel], name: str) -> type[BaseModel]:
+    """The same fields as ``model``, all optional and defaulting to None: an override set."""
+    fields: dict[str, Any] = {}
+    for field_name, info in model.model_fields.items():
+        annotation = info.annotation
+        if annotation is RewardParams:
+            annotation = _RewardOverrides  # nested overrides are partial too
+        fields[field_name] = (Optional[annotation], Field(None, description=info.description))
+    return create_model(name, __config__=ConfigDict(extra="forbid"), **fields)
+
+
+_RewardOverrides = _optional_model(RewardParams, "RewardOverrides")
+ParamOverrides = _optional_model(WorldParams, "ParamOverrides")
+
+
+class VehicleState(BaseModel):
+    """Initial state of one vehicle: arena-frame metres, heading counter-clockwise from +x."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    x: float
+    y: float
+    heading_deg: float = 0.0
+    speed: float = Field(0.0, ge=0)
+
+
+class InitialState(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    uav_0: VehicleState
+    uav_1: VehicleState
+    uav_2: VehicleState
+    target: VehicleState
+
+
+class Obstacle(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    x: float
+    y: float
+    radius: float = Field(gt=0)
+
+
+class TargetSpec(BaseModel):
+    """Who flies the target: the policy's learned actor, a scripted evader, or nobody."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    behaviour: Literal["learned", "evader", "stationary"] = Field(
+        "learned",
+        description="learned: the policy bundle's target actor (the scripted bundle's is the evader); "
+        "evader: the scripted evader; stationary: zero acceleration",
+    )
+
+
+class Scenario(BaseModel):
+    """One scenario file."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    name: Optional[str] = None
+    description: Optional[str] = None
+    preset: PresetName = "paper-data"
+    level: int = Field(0, ge=0, le=3)
+    seed: int = Field(0, ge=0, description="base seed; episode j of a run is drawn from seed + j")
+    capture_steps: int = Field(10, ge=1, description="K: consecutive capture steps that make a success")
+    require_enclosure: bool = Field(False, description="a capture step also needs the target inside the UAV triangle")
+    params: ParamOverrides = Field(default_factory=ParamOverrides)  # type: ignore[valid-type]
+    target: TargetSpec = Field(default_factory=TargetSpec)
+    initial_state: Optional[InitialState] = None
+    obstacles: Optional[list[Obstacle]] = Field(None, max_length=16)
+
+    @model_validator(mode="after")
+    def _geometry_in_arena(self) -> "Scenario":
+        try:
+            params = resolve_params(self)
+        except ValidationError as error:
+            raise ValueError(f"params.{_one_line(error)}") from None
+        width, height = params.arena_width, params.arena_height
+        if self.initial_state is not None:
+            for name in AGENT_NAMES:
+                state: VehicleState = getattr(self.initial_state, name)
+                if not (0.0 <= state.x <= width and 0.0 <= state.y <= height):
+                    raise ValueError(f"initial_state.{name}: ({state.x}, {state.y}) lies outside the arena "
+                                     f"[0, {width}] x [0, {height}]")
+                if name == TARGET_NAME:
+                    if state.speed > params.target_speed_max + 1e-9:
+                        raise ValueError(f"initial_state.target.speed: {state.speed} exceeds the level's "
+                                         f"target_speed_max {params.target_speed_max}")
+                elif not (params.v_min - 1e-9 <= state.speed <= params.v_max + 1e-9):
+                    raise ValueError(f"initial_state.{name}.speed: {state.speed} is outside "
+                                     f"[v_min, v_max] = [{params.v_min}, {params.v_max}]")
+        for k, obstacle in enumerate(self.obstacles or []):
+            if not (0.0 <= obstacle.x <= width and 0.0 <= obstacle.y <= height):
+                raise ValueError(f"obstacles.{k}: centre ({obstacle.x}, {obstacle.y}) lies outside the arena")
+        return self
+
+
+def resolve_params(scenario: Scenario) -> WorldParams:
+    """Preset, then the level's Table 3 row, then the scenario's overrides."""
+    values: dict[str, Any] = {}
+    values.update(PRESETS[scenario.preset])
+    values.update(LEVELS[scenario.level])
+    overrides = scenario.params.model_dump(exclude_none=True)
+    reward_overrides = overrides.pop("rewards", None) or {}
+    values.update(overrides)
+    values["rewards"] = RewardParams(**reward_overrides)
+    return WorldParams(**values)
+
+
+def _one_line(error: ValidationError) -> str:
+    first = error.errors()[0]
+    loc = ".".join(str(part) for part in first["loc"]) or "(top level)"
+    message = first["msg"].removeprefix("Value error, ")
+    if first["type"] == "extra_forbidden":
+        message = "unknown key"
+    more = len(error.errors()) - 1
+    return f"{loc}: {message}" + (f" (and {more} more)" if more else "")
+
+
+def shipped_scenarios() -> list[Path]:
+    return sorted(data_dir("scenarios").glob("*.yaml"))
+
+
+def find_scenario_file(name_or_path: str | Path) -> Path:
+    """A path as given, or the name of a shipped scenario (``level0`` or ``level0.yaml``)."""
+    path = Path(name_or_path)
+    if path.exists():
+        return path
+    shipped = data_dir("scenarios")
+    for candidate in (shipped / path.name, shipped / f"{path.name}.yaml"):
+        if candidate.exists():
+            return candidate
+    raise ScenarioError(f"{name_or_path}: no such file, and no shipped scenario of that name")
+
+
+def load_scenario(source: Union[str, Path, Scenario, dict]) -> Scenario:
+    """Load and validate a scenario from a YAML path, a shipped name, a dict, or pass one through.
+
+    Raises
+    ------
+    ScenarioError
+        With a one-line message naming the file and the offending field.
+    """
+    if isinstance(source, Scenario):
+        return source
+    if isinstance(source, dict):
+        try:
+            return Scenario.model_validate(source)
+        except ValidationError as error:
+            raise ScenarioError(f"<dict>: {_one_line(error)}") from None
+    path = find_scenario_file(source)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        raise ScenarioError(f"{path}: cannot be read ({error.__class__.__name__})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(error, "problem", None) or "syntax error"
+        raise ScenarioError(f"{path}: invalid YAML{where}: {problem}") from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{path}: (top level): expected a mapping of keys, got {type(data).__name__}")
+    try:
+        scenario = Scenario.model_validate(data)
+    except ValidationError as error:
+        raise ScenarioError(f"{path}: {_one_line(error)}") from None
+    if scenario.name is None:
+        scenario = scenario.model_copy(update={"name": path.stem})
+    return scenario
+
+
+def scenario_json_schema() -> dict:
+    return Scenario.model_json_schema()

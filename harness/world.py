@@ -1,0 +1,577 @@
+"""The paper's world, written once and vectorised over a batch of environments.
+
+This module owns every rule: initial geometry, multirotor target kinematics, lasers, observations,
+collisions with their causes, the capture counter and success, and the rewards of section 3.3.
+The fixed-wing motion is delegated to a dynamics backend (``harness.dynamics``) with the interface
+
+    reset(env_index, pos, vel)                      -> None
+    step(pos, vel, accel, active)                    -> (pos, vel)
+
+where ``accel`` holds (a_x, a_y) in m/s^2 in the trajectory frame, shape (N, 3, 2). The point mass and
+the JSBSim fleet differ only there; everything the metrics read comes from here.
+
+Arrays: N environments, 3 UAVs, M obstacles (the same M in every environment of a world).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional, Sequence
+
+import numpy as np
+
+from harness.scenario import AGENT_NAMES, UAV_NAMES, Scenario, WorldParams, resolve_params
+
+N_UAVS = 3
+_TEAMMATES = np.array([[j for j in range(N_UAVS) if j != i] for i in range(N_UAVS)])  # (3, 2)
+
+# Why an episode ended: "success" is the capture run reaching the world's ``end_run``; the rest are
+# failures. Whether an episode is a success at the scenario's K is ``VecWorld.success``.
+CAUSES = ("none", "success", "obstacle", "wall", "teammate", "target", "timeout", "upset")
+CAUSE = {name: code for code, name in enumerate(CAUSES)}
+FAILURE_CAUSES = CAUSES[2:]
+
+
+# --------------------------------------------------------------------------------------------------
+# Observation layout: declared once, used by the env's spaces, the policies and the policy cards.
+# --------------------------------------------------------------------------------------------------
+
+def uav_observation_layout(params: WorldParams) -> list[tuple[str, int]]:
+    """Fixed-wing observation (26 with 16 lasers), in order."""
+    return [("own_position", 2), ("own_velocity", 2), ("teammate_positions", 4), ("goal_distance_bearing", 2),
+            ("lasers", params.laser_count)]
+
+
+def target_observation_layout(params: WorldParams) -> list[tuple[str, int]]:
+    """Target observation (23 with 16 lasers), in order."""
+    return [("own_position", 2), ("own_velocity", 2), ("lasers", params.laser_count), ("uav_distances", 3)]
+
+
+def _bounds(layout: list[tuple[str, int]]) -> tuple[np.ndarray, np.ndarray]:
+    # Normalised quantities; positions may stray slightly past the arena before a wall collision ends
+    # the episode, so position bounds are loose.
+    ranges = {"own_position": (-0.5, 1.5), "teammate_positions": (-0.5, 1.5), "own_velocity": (-1.0, 1.0),
+              "goal_distance_bearing": (-1.0, 1.5), "lasers": (0.0, 1.0), "uav_distances": (0.0, 1.5)}
+    low = np.concatenate([np.full(size, ranges[name][0]) for name, size in layout]).astype(np.float32)
+    high = np.concatenate([np.full(size, ranges[name][1]) for name, size in layout]).astype(np.float32)
+    return low, high
+
+
+def observation_bounds(params: WorldParams) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    uav = _bounds(uav_observation_layout(params))
+    target = _bounds(target_observation_layout(params))
+    return {name: (target if name == "target" else uav) for name in AGENT_NAMES}
+
+
+# --------------------------------------------------------------------------------------------------
+# Geometry
+# --------------------------------------------------------------------------------------------------
+
+def laser_directions(count: int) -> np.ndarray:
+    """World-frame unit beams at angles 2 pi k / count, k = 0 along +x. Shape (count, 2)."""
+    angles = 2.0 * np.pi * np.arange(count) / count
+    return np.stack((np.cos(angles), np.sin(angles)), axis=-1)
+
+
+def laser_ranges(pos: np.ndarray, obstacles: np.ndarray, params: WorldParams,
+                 directions: Optional[np.ndarray] = None) -> np.ndarray:
+    """Beam readings in metres.
+
+    Each beam reads min(L, distance to the first obstacle surface or arena wall along it); a beam
+    that starts inside an obstacle or outside the arena reads 0.
+
+    Parameters
+    ----------
+    pos : ndarray, shape (N, A, 2)
+        Sensor positions of A agents in N environments.
+    obstacles : ndarray, shape (N, M, 3)
+        Circle centres and radii (x, y, r); M may be 0.
+    params : WorldParams
+    directions : ndarray, shape (B, 2), optional
+        Beam directions; defaults to ``laser_directions(params.laser_count)``.
+
+    Returns
+    -------
+    ndarray, shape (N, A, B)
+    """
+    if directions is None:
+        directions = laser_directions(params.laser_count)
+    n_env, n_agent = pos.shape[:2]
+    width, height = params.arena_width, params.arena_height
+    # Walls: along a beam with ux > 0 the wall x = W is hit after (W - x) / ux, with ux < 0 the wall
+    # x = 0 after x / |ux|; likewise in y. Both are affine in x (or y): offset + x * slope per beam.
+    x = pos[..., 0:1]  # (N, A, 1)
+    y = pos[..., 1:2]
+    inv_x = 1.0 / np.maximum(np.abs(directions[:, 0]), 1e-12)
+    inv_y = 1.0 / np.maximum(np.abs(directions[:, 1]), 1e-12)
+    pos_x, pos_y = directions[:, 0] > 0.0, directions[:, 1] > 0.0
+    tx = np.where(pos_x, width * inv_x, 0.0) + x * np.where(pos_x, -inv_x, inv_x)
+    ty = np.where(pos_y, height * inv_y, 0.0) + y * np.where(pos_y, -inv_y, inv_y)
+    reading = np.minimum(np.minimum(tx, ty), params.laser_range)  # (N, A, B)
+    outside = (x < 0.0) | (x > width) | (y < 0.0) | (y > height)  # (N, A, 1)
+    if obstacles.shape[1] > 0:
+        rel = obstacles[:, None, :, :2] - pos[:, :, None, :]  # (N, A, M, 2)
+        centre_sq = rel[..., 0] ** 2 + rel[..., 1] ** 2
+        radius = obstacles[:, None, :, 2]
+        c2 = centre_sq - radius**2  # < 0: the sensor is inside the obstacle
+        outside = outside | (c2 < 0.0).any(axis=2)[..., None]
+        # Only obstacles whose surface lies within range can be hit: solve the beams for those pairs.
+        near = (c2 >= 0.0) & (centre_sq < (params.laser_range + radius) ** 2)
+        env_i, agent_i, obst_i = np.nonzero(near)
+        if len(env_i):
+            r = rel[env_i, agent_i, obst_i]  # (K, 2)
+            b = r @ directions.T  # (K, B): distance along the beam to the closest approach
+            disc = b * b - c2[env_i, agent_i, obst_i][:, None]
+            with np.errstate(invalid="ignore"):
+                hit = b - np.sqrt(disc)  # NaN where the beam misses
+            hit = np.where(b > 0.0, hit, np.nan)  # the circle lies behind the sensor
+            # np.nonzero runs in C order, so the rows of one sensor are contiguous: reduce each run.
+            sensor = env_i * n_agent + agent_i
+            starts = np.flatnonzero(np.r_[True, sensor[1:] != sensor[:-1]])
+            closest = np.fmin.reduceat(hit, starts, axis=0)  # fmin ignores the NaN misses
+            flat = reading.reshape(n_env * n_agent, -1)
+            flat[sensor[starts]] = np.fmin(flat[sensor[starts]], closest)
+            reading = flat.reshape(reading.shape)
+    return np.where(outside, 0.0, np.maximum(reading, 0.0))
+
+
+def triangle_area(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Unsigned areas of triangles with vertices (..., 2)."""
+    return 0.5 * np.abs((b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1])
+                        - (c[..., 0] - a[..., 0]) * (b[..., 1] - a[..., 1]))
+
+
+def encirclement_ratio(uav_pos: np.ndarray, target_pos: np.ndarray) -> np.ndarray:
+    """S0 / (S1 + S2 + S3): the UAV triangle's area over the three target-UAV-UAV areas.
+
+    1 when the target lies inside (or on) the UAVs' triangle, below 1 outside; 0 when degenerate.
+    Shapes (N, 3, 2) and (N, 2) -> (N,).
+    """
+    p0, p1, p2 = uav_pos[:, 0], uav_pos[:, 1], uav_pos[:, 2]
+    s0 = triangle_area(p0, p1, p2)
+    parts = triangle_area(target_pos, p1, p2) + triangle_area(p0, target_pos, p2) + triangle_area(p0, p1, target_pos)
+    return np.where(parts > 1e-9, s0 / np.maximum(parts, 1e-9), 0.0)
+
+
+def target_inside(uav_pos: np.ndarray, target_pos: np.ndarray) -> np.ndarray:
+    return encirclement_ratio(uav_pos, target_pos) >= 1.0 - 1e-9
+
+
+# --------------------------------------------------------------------------------------------------
+# Multirotor target: kinematic in both backends (the paper models it so)
+# --------------------------------------------------------------------------------------------------
+
+def clip_norm(vectors: np.ndarray, limit: float) -> np.ndarray:
+    norm = np.sqrt(vectors[..., 0] ** 2 + vectors[..., 1] ** 2)
+    scale = np.where(norm > limit, limit / np.maximum(norm, 1e-12), 1.0)
+    return vectors * scale[..., None]
+
+
+def target_step(pos: np.ndarray, vel: np.ndarray, action: np.ndarray, obstacles: np.ndarray,
+                params: WorldParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """World-frame acceleration |a| <= a_tar_max, speed <= V_tar_max.
+
+    A move that would bring the target within r_safe of an obstacle surface or a wall is refused:
+    the target stays put and stops (it is a multirotor), and the step counts as a target collision.
+    Returns (pos, vel, blocked).
+    """
+    accel = clip_norm(np.clip(action, -1.0, 1.0) * params.target_accel_max, params.target_accel_max)
+    new_vel = clip_norm(vel + accel * params.dt, params.target_speed_max)
+    new_pos = pos + new_vel * params.dt
+    r_safe = params.safe_radius
+    blocked = ((new_pos[:, 0] < r_safe) | (new_pos[:, 0] > params.arena_width - r_safe)
+               | (new_pos[:, 1] < r_safe) | (new_pos[:, 1] > params.arena_height - r_safe))
+    if obstacles.shape[1] > 0:
+        gap = np.sqrt(((new_pos[:, None, :] - obstacles[..., :2]) ** 2).sum(-1)) - obstacles[..., 2]
+        blocked |= (gap < r_safe).any(axis=1)
+    moving = ~blocked[:, None]
+    return np.where(moving, new_pos, pos), np.where(moving, new_vel, 0.0), blocked
+
+
+# --------------------------------------------------------------------------------------------------
+# Initial geometry
+# --------------------------------------------------------------------------------------------------
+
+@dataclass
+class InitialGeometry:
+    """Initial states of n episodes."""
+
+    uav_pos: np.ndarray  # (n, 3, 2)
+    uav_vel: np.ndarray  # (n, 3, 2)
+    target_pos: np.ndarray  # (n, 2)
+    target_vel: np.ndarray  # (n, 2)
+    obstacles: np.ndarray  # (n, M, 3)
+
+
+def _heading_velocity(heading_deg: float, speed: float) -> np.ndarray:
+    heading = np.deg2rad(heading_deg)
+    return np.array([speed * np.cos(heading), speed * np.sin(heading)])
+
+
+class GeometrySampler:
+    """Draws initial geometry for many episodes at once, each from its own generator.
+
+    The scenario's fixed parts (``initial_state``, ``obstacles``) are used as given; the rest is
+    drawn from the level. Drawn vehicles start at V_min with uniform headings (as in the published
+    trajectories), the target at rest, positions uniform in the level's centred squares (Table 3's
+    "initial range"). Drawn geometry keeps every vehicle ``r_safe + obstacle_clearance`` from the
+    other vehicles and from obstacle surfaces, obstacles ``2 r_safe + obstacle_clearance`` apart and
+    ``r_safe + obstacle_clearance`` inside the walls, so no episode starts in a collision.
+
+    Rejection sampling, vectorised: every attempt takes one fixed-size block of uniforms from each
+    pending episode's generator (so an episode's draw does not depend on the others in the batch),
+    holding ``vehicle_block`` vehicle candidates and ``obstacle_block`` obstacle configurations; the
+    first valid vehicle candidate and the first obstacle configuration valid with it are kept.
+    """
+
+    def __init__(self, scenario: Scenario, params: WorldParams, vehicle_block: int = 8, obstacle_block: int = 16):
+        self.params = params
+        self.vehicle_block = vehicle_block
+        self.obstacle_block = obstacle_block
+        self.fixed_state = None
+        if scenario.initial_state is not None:
+            states = [getattr(scenario.initial_state, name) for name in AGENT_NAMES]
+            self.fixed_state = (np.array([[s.x, s.y] for s in states[:N_UAVS]]),
+                                np.array([_heading_velocity(s.heading_deg, s.speed) for s in states[:N_UAVS]]),
+                                np.array([states[N_UAVS].x, states[N_UAVS].y]),
+                                _heading_velocity(states[N_UAVS].heading_deg, states[N_UAVS].speed))
+        self.fixed_obstacles = None
+        if scenario.obstacles is not None:
+            self.fixed_obstacles = np.array([[o.x, o.y, o.radius] for o in scenario.obstacles], float).reshape(-1, 3)
+        self.obstacle_count = (len(self.fixed_obstacles) if self.fixed_obstacles is not None
+                               else params.obstacle_count)
+        self._vehicle_size = vehicle_block * (2 + 2 * N_UAVS + N_UAVS)
+        self._obstacle_size = obstacle_block * params.obstacle_count * 3
+
+    def _square(self, unit: np.ndarray, side: float) -> np.ndarray:
+        p = self.params
+        centre = np.array([p.arena_width, p.arena_height]) / 2.0
+        half = np.minimum(side / 2.0, centre - p.safe_radius)
+        return centre + (2.0 * unit - 1.0) * half
+
+    def _vehicles(self, unit: np.ndarray):
+        """Candidates from uniforms (P, vehicle_size) -> positions, headings and validity (P, T)."""
+        p, count = self.params, len(unit)
+        block = self.vehicle_block
+        u = unit.reshape(count, block, -1)
+        target = self._square(u[..., 0:2], p.target_init_range)  # (P, T, 2)
+        uavs = self._square(u[..., 2:8].reshape(count, block, N_UAVS, 2), p.uav_init_range)
+        headings = 2.0 * np.pi * u[..., 8:11]
+        vehicles = np.concatenate((uavs, target[:, :, None]), axis=2)  # (P, T, 4, 2)
+        gaps = np.sqrt(((vehicles[:, :, :, None] - vehicles[:, :, None]) ** 2).sum(-1)) + np.eye(4) * 1e9
+        valid = gaps.min(axis=(2, 3)) >= p.safe_radius + p.obstacle_clearance
+        return uavs, headings, target, valid
+
+    def _obstacles(self, unit: np.ndarray, vehicles: np.ndarray):
+        """Configurations from uniforms (P, obstacle_size) around vehicles (P, 4, 2) -> (P, T, M, 3), valid (P, T)."""
+        p, count, m = self.params, len(unit), self.params.obstacle_count
+        u = unit.reshape(count, self.obstacle_block, m, 3)
+        r_safe, clearance = p.safe_radius, p.obstacle_clearance
+        radius = p.obstacle_radius_min + u[..., 0] * (p.obstacle_radius_max - p.obstacle_radius_min)
+        margin = radius + r_safe + clearance  # the whole obstacle, plus a flyable gap, inside the walls
+        span = np.array([p.arena_width, p.arena_height]) - 2.0 * margin[..., None]
+        centre = margin[..., None] + u[..., 1:3] * span  # (P, T, M, 2)
+        valid = (span > 0.0).all(axis=(2, 3))
+        vehicle_gap = (np.sqrt(((centre[:, :, :, None] - vehicles[:, None, None]) ** 2).sum(-1))
+                       - radius[..., None])  # (P, T, M, 4)
+        valid &= (vehicle_gap >= r_safe + clearance).all(axis=(2, 3))
+        pair_gap = (np.sqrt(((centre[:, :, :, None] - centre[:, :, None]) ** 2).sum(-1))
+                    - radius[..., :, None] - radius[..., None, :] + np.eye(m) * 1e9)
+        valid &= (pair_gap >= 2.0 * r_safe + clearance).all(axis=(2, 3))
+        return np.concatenate((centre, radius[..., None]), axis=-1), valid
+
+    def draw(self, rngs: Sequence[np.random.Generator], max_attempts: int = 500) -> InitialGeometry:
+        n, p = len(rngs), self.params
+        out = InitialGeometry(np.zeros((n, N_UAVS, 2)), np.zeros((n, N_UAVS, 2)), np.zeros((n, 2)),
+                              np.zeros((n, 2)), np.zeros((n, self.obstacle_count, 3)))
+        if self.fixed_state is not None:
+            out.uav_pos[:], out.uav_vel[:], out.target_pos[:], out.target_vel[:] = self.fixed_state
+        if self.fixed_obstacles is not None:
+            out.obstacles[:] = self.fixed_obstacles
+        draw_vehicles = self.fixed_state is None
+        draw_obstacles = self.fixed_obstacles is None and p.obstacle_count > 0
+        if not (draw_vehicles or draw_obstacles):
+            return out
+        pending = np.arange(n)
+        for _ in range(max_attempts):
+            unit = np.stack([rngs[i].random(self._vehicle_size + self._obstacle_size) for i in pending])
+            ok = np.ones(len(pending), dtype=bool)
+            if draw_vehicles:
+                uavs, headings, target, valid = self._vehicles(unit[:, : self._vehicle_size])
+                first = valid.argmax(axis=1)
+                ok &= valid.any(axis=1)
+                rows = np.arange(len(pending))
+                uav_pos, target_pos = uavs[rows, first], target[rows, first]
+                heading = headings[rows, first]
+                uav_vel = p.v_min * np.stack((np.cos(heading), np.sin(heading)), axis=-1)
+            else:
+                uav_pos, uav_vel, target_pos = out.uav_pos[pending], out.uav_vel[pending], out.target_pos[pending]
+            if draw_obstacles:
+                vehicles = np.concatenate((uav_pos, target_pos[:, None]), axis=1)
+                configs, valid = self._obstacles(unit[:, self._vehicle_size:], vehicles)
+                ok &= valid.any(axis=1)
+                obstacles = configs[np.arange(len(pending)), valid.argmax(axis=1)]
+            done = pending[ok]
+            if draw_vehicles:
+                out.uav_pos[done], out.uav_vel[done], out.target_pos[done] = uav_pos[ok], uav_vel[ok], target_pos[ok]
+                out.target_vel[done] = 0.0
+            if draw_obstacles:
+                out.obstacles[done] = obstacles[ok]
+            pending = pending[~ok]
+            if not len(pending):
+                return out
+        raise RuntimeError(f"could not draw a collision-free initial geometry in {max_attempts} attempts; "
+                           "loosen obstacle_count, obstacle radii or obstacle_clearance")
+
+
+# --------------------------------------------------------------------------------------------------
+# The batched world
+# --------------------------------------------------------------------------------------------------
+
+@dataclass
+class StepResult:
+    """What one batched step produced. Shapes: N envs, 3 UAVs."""
+
+    obs_uav: np.ndarray  # (N, 3, 26) float32
+    obs_target: np.ndarray  # (N, 23) float32
+    reward_uav: np.ndarray  # (N, 3)
+    reward_target: np.ndarray  # (N,)
+    done: np.ndarray  # (N,) bool: the episode ended at this step
+    cause: np.ndarray  # (N,) int: CAUSES code of what ended the episode, 0 while running
+    capture: np.ndarray  # (N,) bool: this step was a capture step
+    capture_run: np.ndarray  # (N,) int: consecutive capture steps so far
+    active: np.ndarray  # (N,) bool: the env was running at the start of this step
+
+
+class VecWorld:
+    """N environments of one scenario stepped at once.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    n_envs : int
+    backend : str or backend object
+        ``"pointmass"`` (default) or an object with the dynamics interface described above.
+    end_run : int, optional
+        Consecutive capture steps after which an episode ends. Defaults to the scenario's K; an
+        evaluation sets it to max(K, 10) so one episode yields success@1/5/10 at once. The episode's
+        outcome (``success``) is always judged at the scenario's K.
+    seed : int, optional
+        Base seed; defaults to the scenario's. Episode ``j`` is drawn from seed ``seed + j`` alone, so
+        results do not depend on the batch size and any episode replays as episode 0 of its seed.
+    """
+
+    def __init__(self, scenario: Scenario, n_envs: int, backend="pointmass", end_run: Optional[int] = None,
+                 seed: Optional[int] = None):
+        self.scenario = scenario
+        self.params = resolve_params(scenario)
+        self.n_envs = int(n_envs)
+        self.capture_steps = scenario.capture_steps
+        self.end_run = max(int(end_run), 1) if end_run is not None else self.capture_steps
+        self.seed = scenario.seed if seed is None else int(seed)
+        if backend == "pointmass":
+            from harness.dynamics.pointmass import PointMassFleet
+            backend = PointMassFleet(self.params, self.n_envs)
+        elif isinstance(backend, str):
+            raise ValueError(f"unknown backend {backend!r}; this world knows 'pointmass'")
+        self.backend = backend
+        self.directions = laser_directions(self.params.laser_count)
+        self.sampler = GeometrySampler(scenario, self.params)
+        n = self.n_envs
+        m = self.sampler.obstacle_count
+        self.uav_pos = np.zeros((n, N_UAVS, 2))
+        self.uav_vel = np.zeros((n, N_UAVS, 2))
+        self.target_pos = np.zeros((n, 2))
+        self.target_vel = np.zeros((n, 2))
+        self.obstacles = np.zeros((n, m, 3))
+        self.steps = np.zeros(n, dtype=np.int64)
+        self.capture_run = np.zeros(n, dtype=np.int64)
+        self.best_run = np.zeros(n, dtype=np.int64)
+        self.success = np.zeros(n, dtype=bool)
+        self.done = np.ones(n, dtype=bool)
+        self.cause = np.zeros(n, dtype=np.int64)
+        self.episode_id = np.full(n, -1, dtype=np.int64)
+        self.prev_distance = np.zeros((n, N_UAVS))
+        self.next_episode = 0
+
+    # ---- reset ----------------------------------------------------------------------------------
+
+    def episode_seed(self, episode: int) -> int:
+        return self.seed + episode
+
+    def reset(self, episode_ids: Optional[Sequence[int]] = None) -> tuple[np.ndarray, np.ndarray]:
+        """Start every environment; env i gets episode ``episode_ids[i]`` (default 0..N-1)."""
+        self.next_episode = 0
+        return self.reset_envs(np.ones(self.n_envs, dtype=bool), episode_ids)
+
+    def reset_envs(self, mask: np.ndarray, episode_ids: Optional[Sequence[int]] = None
+                   ) -> tuple[np.ndarray, np.ndarray]:
+        """Start new episodes where ``mask`` is true, in index order; returns those envs' observations."""
+        index = np.flatnonzero(mask)
+        if episode_ids is None:
+            episode_ids = np.arange(self.next_episode, self.next_episode + len(index))
+        episode_ids = np.asarray(episode_ids, dtype=np.int64)
+        if len(episode_ids) != len(index):
+            raise ValueError(f"{len(index)} environments to reset but {len(episode_ids)} episode ids")
+        if len(index):
+            geometry = self.sampler.draw([np.random.default_rng(self.episode_seed(int(e))) for e in episode_ids])
+            self.uav_pos[index] = geometry.uav_pos
+            self.uav_vel[index] = geometry.uav_vel
+            self.target_pos[index] = geometry.target_pos
+            self.target_vel[index] = geometry.target_vel
+            self.obstacles[index] = geometry.obstacles
+            self.next_episode = max(self.next_episode, int(episode_ids.max()) + 1)
+            self.episode_id[index] = episode_ids
+            self.steps[index] = 0
+            self.capture_run[index] = 0
+            self.best_run[index] = 0
+            self.success[index] = False
+            self.done[index] = False
+            self.cause[index] = 0
+            self.prev_distance[index] = self._target_distances()[index]
+            self.backend.reset(index, self.uav_pos[index], self.uav_vel[index])
+        return self.observe(index)
+
+    # ---- observations ---------------------------------------------------------------------------
+
+    def _target_distances(self) -> np.ndarray:
+        delta = self.target_pos[:, None, :] - self.uav_pos
+        return np.sqrt(delta[..., 0] ** 2 + delta[..., 1] ** 2)
+
+    def observe(self, index: Optional[np.ndarray] = None) -> tuple[np.ndarray, np.ndarray]:
+        """(obs_uav (n, 3, 26), obs_target (n, 23)), float32, normalised as DESIGN section 2 says.
+
+        For all environments, or those in ``index``.
+        """
+        p = self.params
+        sel = slice(None) if index is None else index
+        uav_pos, uav_vel = self.uav_pos[sel], self.uav_vel[sel]
+        target_pos, target_vel = self.target_pos[sel], self.target_vel[sel]
+        scale_pos = np.array([p.arena_width, p.arena_height])
+        all_pos = np.concatenate((uav_pos, target_pos[:, None]), axis=1)  # (n, 4, 2)
+        lasers = laser_ranges(all_pos, self.obstacles[sel], p, self.directions) * (1.0 / p.laser_range)
+        own_pos = uav_pos / scale_pos
+        teammates = own_pos[:, _TEAMMATES].reshape(-1, N_UAVS, 4)  # the other two, in index order
+        delta = target_pos[:, None, :] - uav_pos
+        distance = np.sqrt(delta[..., 0] ** 2 + delta[..., 1] ** 2)
+        bearing = np.arctan2(delta[..., 1], delta[..., 0])
+        obs_uav = np.concatenate((own_pos, uav_vel * (1.0 / p.v_max), teammates,
+                                  (distance * (1.0 / p.diagonal))[..., None], (bearing * (1.0 / np.pi))[..., None],
+                                  lasers[:, :N_UAVS]), axis=-1)
+        obs_target = np.concatenate((target_pos / scale_pos, target_vel * (1.0 / p.v_max), lasers[:, N_UAVS],
+                                     distance * (1.0 / p.diagonal)), axis=-1)
+        return obs_uav.astype(np.float32), obs_target.astype(np.float32)
+
+    # ---- rules ----------------------------------------------------------------------------------
+
+    def collisions(self) -> np.ndarray:
+        """Per-UAV collision cause codes (N, 3): 0 none, else the first of obstacle, wall, teammate, target."""
+        p = self.params
+        r_safe = p.safe_radius
+        pos = self.uav_pos
+        codes = np.zeros(pos.shape[:2], dtype=np.int64)
+        hit_target = self._target_distances() < r_safe
+        delta = pos[:, :, None, :] - pos[:, None, :, :]
+        pair = np.sqrt((delta ** 2).sum(-1)) + np.eye(N_UAVS) * 1e9
+        hit_teammate = (pair < r_safe).any(axis=2)
+        hit_wall = ((pos[..., 0] < r_safe) | (pos[..., 0] > p.arena_width - r_safe)
+                    | (pos[..., 1] < r_safe) | (pos[..., 1] > p.arena_height - r_safe))
+        if self.obstacles.shape[1] > 0:
+            gap = (np.sqrt(((pos[:, :, None, :] - self.obstacles[:, None, :, :2]) ** 2).sum(-1))
+                   - self.obstacles[:, None, :, 2])
+            hit_obstacle = (gap < r_safe).any(axis=2)
+        else:
+            hit_obstacle = np.zeros_like(hit_wall)
+        # Highest priority last so it wins.
+        codes[hit_target] = CAUSE["target"]
+        codes[hit_teammate] = CAUSE["teammate"]
+        codes[hit_wall] = CAUSE["wall"]
+        codes[hit_obstacle] = CAUSE["obstacle"]
+        return codes
+
+    def capture_condition(self, distance: np.ndarray) -> np.ndarray:
+        """A capture step: all three UAVs within r_cap (and, if asked, the target inside their triangle)."""
+        capture = (distance <= self.params.capture_radius).all(axis=1)
+        if self.scenario.require_enclosure:
+            capture &= target_inside(self.uav_pos, self.target_pos)
+        return capture
+
+    def dense_pursuer_reward(self, distance: np.ndarray, prev_distance: np.ndarray, steps: np.ndarray) -> np.ndarray:
+        """Per-step pursuer reward (N, 3): distance, closing, encirclement, time and in-range terms."""
+        p, r = self.params, self.params.rewards
+        closing = (prev_distance - distance) / (p.v_max * p.dt)
+        ratio = encirclement_ratio(self.uav_pos, self.target_pos)[:, None]
+        in_range = distance <= p.capture_radius
+        return (-r.mu_d * distance / p.diagonal + r.mu_dd * closing + r.mu_enc * ratio
+                - r.mu_t * (steps / p.max_steps)[:, None] + r.mu_suc * in_range)
+
+    def terminal_reward(self, dense: np.ndarray, steps: np.ndarray) -> np.ndarray:
+        """R_final = gamma^T R_sparse + (1 - gamma^T) / (1 - gamma) R_dense, T the steps left to the horizon.
+
+        Ending at success is credited as if the capture were held to the horizon, with the completion
+        bonus paid there (README, "Resolved ambiguities").
+        """
+        gamma = self.params.rewards.gamma
+        remaining = np.maximum(self.params.max_steps - steps, 0)[:, None]
+        discount = gamma ** remaining
+        return discount * self.params.rewards.mu_comp + (1.0 - discount) / (1.0 - gamma) * dense
+
+    def target_reward(self, distance: np.ndarray, capture: np.ndarray, blocked: np.ndarray) -> np.ndarray:
+        r, p = self.params.rewards, self.params
+        spread = np.minimum(distance.mean(axis=1) / (2.0 * p.capture_radius), 1.0)
+        return r.target_mu_cen * spread - r.target_mu_cap * capture - r.target_mu_c * blocked
+
+    # ---- step -----------------------------------------------------------------------------------
+
+    def step(self, uav_action: np.ndarray, target_action: np.ndarray) -> StepResult:
+        """Advance every running environment by one decision step (dt).
+
+        ``uav_action`` (N, 3, 2) and ``target_action`` (N, 2) are in [-1, 1] (clipped here). Finished
+        environments stay frozen until ``reset_envs``.
+        """
+        p = self.params
+        active = ~self.done
+        uav_action = np.clip(np.asarray(uav_action, dtype=float).reshape(self.n_envs, N_UAVS, 2), -1.0, 1.0)
+        target_action = np.asarray(target_action, dtype=float).reshape(self.n_envs, 2)
+        accel = uav_action * np.array([p.ax_max, p.ay_max])
+        new_pos, new_vel = self.backend.step(self.uav_pos, self.uav_vel, accel, active)
+        new_tpos, new_tvel, blocked = target_step(self.target_pos, self.target_vel, target_action, self.obstacles, p)
+        keep = active[:, None, None]
+        self.uav_pos = np.where(keep, new_pos, self.uav_pos)
+        self.uav_vel = np.where(keep, new_vel, self.uav_vel)
+        self.target_pos = np.where(active[:, None], new_tpos, self.target_pos)
+        self.target_vel = np.where(active[:, None], new_tvel, self.target_vel)
+        self.steps = self.steps + active
+
+        distance = self._target_distances()
+        uav_codes = self.collisions()
+        collided = uav_codes > 0
+        crash = collided.any(axis=1)
+        # The env's failure cause: the highest-priority cause among its UAVs (obstacle < wall < ...).
+        cause_of_crash = np.where(collided, uav_codes, len(CAUSES)).min(axis=1)
+        capture = self.capture_condition(distance) & ~crash & active
+        self.capture_run = np.where(capture, self.capture_run + 1, 0)
+        self.best_run = np.maximum(self.best_run, self.capture_run)
+        reached_k = capture & (self.capture_run >= self.capture_steps) & ~self.success
+        self.success |= reached_k
+        ended_run = capture & (self.capture_run >= self.end_run)
+        timeout = (self.steps >= p.max_steps) & ~crash & ~ended_run
+
+        dense = self.dense_pursuer_reward(distance, self.prev_distance, self.steps)
+        reward_uav = dense - p.rewards.mu_c * collided
+        reward_uav = np.where(reached_k[:, None], dense + self.terminal_reward(dense, self.steps), reward_uav)
+        reward_target = self.target_reward(distance, capture, blocked)
+        reward_uav = np.where(active[:, None], reward_uav, 0.0)
+        reward_target = np.where(active, reward_target, 0.0)
+        self.prev_distance = np.where(active[:, None], distance, self.prev_distance)
+
+        done_now = active & (crash | ended_run | timeout)
+        cause = np.zeros(self.n_envs, dtype=np.int64)
+        cause[done_now & timeout] = CAUSE["timeout"]
+        cause[done_now & crash] = cause_of_crash[done_now & crash]
+        cause[done_now & ended_run] = CAUSE["success"]
+        self.cause = np.where(done_now, cause, self.cause)
+        self.done = self.done | done_now
+        obs_uav, obs_target = self.observe()
+        return StepResult(obs_uav, obs_target, reward_uav, reward_target, done_now, cause, capture,
+                          self.capture_run.copy(), active)

@@ -1,0 +1,8 @@
+# Level 0 with the stricter capture rule: the target must also lie inside the UAVs' triangle.
+# Off by default: the published trajectories contradict it (DESIGN section 2).
+description: "Level 0 with the enclosure requirement on every capture step"
+preset: paper-data
+level: 0
+seed: 0
+capture_steps: 10
+require_enclosure: true

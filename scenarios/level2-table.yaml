@@ -1,0 +1,7 @@
+# Curriculum level 2 with Table 1 as printed (a_y_max 2.5 m/s^2: R_min 160 m > r_cap, so the UAVs
+# cannot circle inside the capture radius; this twin shows that).
+description: "Level 2, paper-table preset: 4 obstacles, target up to 10 m/s"
+preset: paper-table
+level: 2
+seed: 0
+capture_steps: 10
