@@ -52,24 +52,27 @@ def _slices(layout: list[tuple[str, int]]) -> dict[str, slice]:
 class ScriptedPursuers:
     """Fly to a counter-clockwise orbit around the target and brake; avoid what the lasers see.
 
-    Guidance is a Lyapunov vector field onto the orbit (radius ``orbit_radius``, inside the capture
-    radius), plus repulsion from short laser readings and from close teammates; the heading error is
+    Guidance is a Lyapunov vector field onto the orbit (radius ``orbit_radius``, by default 1.05 times
+    the tightest turn V_min^2 / a_y_max: the tighter the orbit, the better it follows a moving
+    target; with ``paper-table`` limits it lies outside the capture radius, as it must), plus repulsion from short laser readings and from close teammates; the heading error is
     turned into a lateral acceleration over ``turn_time``, and speed is held at V_min near the target
     (a turn with a_x = 0 speeds the point mass up, so braking is commanded explicitly). Observations
     only: the same law flies any backend.
     """
 
     params: WorldParams
-    orbit_radius: float = 65.0
+    orbit_radius: Optional[float] = None
     avoid_range: float = 90.0
     avoid_gain: float = 2.5
     teammate_range: float = 45.0
     teammate_gain: float = 2.0
     turn_time: float = 1.0
-    cruise_speed: float = 26.0
+    cruise_speed: float = 22.0
     approach_distance: float = 250.0
 
     def __post_init__(self) -> None:
+        if self.orbit_radius is None:
+            self.orbit_radius = 1.05 * self.params.turn_radius_min
         self._slice = _slices(uav_observation_layout(self.params))
         self._beams = laser_directions(self.params.laser_count)
 
@@ -96,7 +99,7 @@ class ScriptedPursuers:
         # Repulsion from obstacles and walls seen by the forward-looking beams.
         speed = np.maximum(np.linalg.norm(vel, axis=-1), 1e-6)
         heading = vel / speed[..., None]
-        forward = (heading @ self._beams.T) > -0.3  # (N, 3, B)
+        forward = (heading[..., 0:1] * self._beams[:, 0] + heading[..., 1:2] * self._beams[:, 1]) > -0.3
         closeness = np.clip((self.avoid_range - lasers) / self.avoid_range, 0.0, 1.0) ** 2 * forward
         desired -= self.avoid_gain * (closeness[..., None] * self._beams).sum(axis=-2)
 
@@ -140,7 +143,7 @@ class ScriptedEvader:
         flee /= np.maximum(np.linalg.norm(flee, axis=-1, keepdims=True), 1e-12)
         lasers = np.asarray(obs_target, dtype=float)[:, self._slice["lasers"]] * p.laser_range
         closeness = np.clip((self.avoid_range - lasers) / self.avoid_range, 0.0, 1.0) ** 2
-        desired = flee - self.avoid_gain * closeness @ self._beams
+        desired = flee - self.avoid_gain * (closeness[..., None] * self._beams).sum(axis=-2)
         norm = np.maximum(np.linalg.norm(desired, axis=-1, keepdims=True), 1e-12)
         desired_vel = desired / norm * p.target_speed_max
         accel = (desired_vel - world.target_vel) / p.dt

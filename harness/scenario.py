@@ -196,7 +196,7 @@ class Scenario(BaseModel):
         try:
             params = resolve_params(self)
         except ValidationError as error:
-            raise ValueError(f"params.{_one_line(error)}") from None
+            raise ValueError(_one_line(error, prefix="params.")) from None
         width, height = params.arena_width, params.arena_height
         if self.initial_state is not None:
             for name in AGENT_NAMES:
@@ -229,14 +229,16 @@ def resolve_params(scenario: Scenario) -> WorldParams:
     return WorldParams(**values)
 
 
-def _one_line(error: ValidationError) -> str:
+def _one_line(error: ValidationError, prefix: str = "") -> str:
+    """The first error as 'field.path: message'; whole-model checks already name their field."""
     first = error.errors()[0]
-    loc = ".".join(str(part) for part in first["loc"]) or "(top level)"
     message = first["msg"].removeprefix("Value error, ")
     if first["type"] == "extra_forbidden":
         message = "unknown key"
+    loc = ".".join(str(part) for part in first["loc"])
     more = len(error.errors()) - 1
-    return f"{loc}: {message}" + (f" (and {more} more)" if more else "")
+    text = f"{prefix}{loc}: {message}" if loc else (f"{prefix.rstrip('.')}: {message}" if prefix else message)
+    return text + (f" (and {more} more)" if more else "")
 
 
 def shipped_scenarios() -> list[Path]:

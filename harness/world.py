@@ -120,7 +120,9 @@ def laser_ranges(pos: np.ndarray, obstacles: np.ndarray, params: WorldParams,
         env_i, agent_i, obst_i = np.nonzero(near)
         if len(env_i):
             r = rel[env_i, agent_i, obst_i]  # (K, 2)
-            b = r @ directions.T  # (K, B): distance along the beam to the closest approach
+            # Distance along the beam to the closest approach. Elementwise, not a matmul, so results
+            # do not depend on how many rows the batch has (BLAS kernels round differently).
+            b = r[:, 0:1] * directions[:, 0] + r[:, 1:2] * directions[:, 1]  # (K, B)
             disc = b * b - c2[env_i, agent_i, obst_i][:, None]
             with np.errstate(invalid="ignore"):
                 hit = b - np.sqrt(disc)  # NaN where the beam misses

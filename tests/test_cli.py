@@ -1,0 +1,83 @@
+import json
+import subprocess
+import sys
+
+import pytest
+from typer.testing import CliRunner
+
+from harness.cli import app
+
+runner = CliRunner()
+
+
+def run(*args):
+    result = runner.invoke(app, list(args))
+    return result
+
+
+def test_evaluate_writes_episodes_and_summary(tmp_path):
+    out = tmp_path / "run"
+    result = run("evaluate", "level0", "--policy", "scripted", "--backend", "pointmass", "--episodes", "12",
+                 "--seed", "7", "--out", str(out), "--json")
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.stdout)
+    assert json.loads((out / "summary.json").read_text()) == summary
+    for k in (1, 5, 10):
+        entry = summary[f"success@{k}"]
+        assert set(entry) == {"rate", "ci_low", "ci_high", "n"} and entry["n"] == 12
+        assert entry["ci_low"] <= entry["rate"] <= entry["ci_high"]
+    assert set(summary["failure_causes"]) == {"obstacle", "wall", "teammate", "target", "timeout", "upset"}
+    assert summary["episodes_per_s"] > 0
+    lines = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
+    assert [line["seed"] for line in lines] == list(range(7, 19))
+    for line in lines:
+        assert {"seed", "outcome", "failure_cause", "steps", "longest_capture_run",
+                "success@1", "success@5", "success@10"} <= set(line)
+        assert line["success@10"] <= line["success@5"] <= line["success@1"]
+        assert (line["outcome"] == "success") == (line["failure_cause"] is None)
+    rate = sum(line["success@10"] for line in lines) / 12
+    assert summary["success@10"]["rate"] == pytest.approx(rate)
+
+
+def test_scripted_baseline_succeeds_at_level0_and_fails_on_paper_table():
+    ok = json.loads(run("evaluate", "level0", "--episodes", "40", "--json").stdout)
+    table = json.loads(run("evaluate", "level0-table", "--episodes", "40", "--json").stdout)
+    assert ok["success@10"]["rate"] >= 0.9  # R_min 40 m fits inside r_cap 120 m
+    assert table["success@10"]["rate"] <= 0.2  # R_min 160 m does not
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["evaluate", "no-such-scenario"], "no such file"),
+    (["evaluate", "level0", "--backend", "warp"], "--backend"),
+    (["evaluate", "level0", "--policy", "/nonexistent/policy"], "no such policy folder"),
+    (["turn-sweep", "--speeds", "20,x"], "--speeds"),
+])
+def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, args, needle):
+    out = tmp_path / "out"
+    result = run(*args, "--out", str(out)) if args[0] == "evaluate" else run(*args)
+    assert result.exit_code == 2
+    assert needle in result.stderr and result.stderr.strip().count("\n") == 0
+    assert not out.exists()
+
+
+def test_turn_sweep_json_keys_and_accuracy():
+    result = run("turn-sweep", "--backend", "pointmass", "--speeds", "20,25,32", "--ay", "2.5,10", "--json")
+    assert result.exit_code == 0
+    rows = json.loads(result.stdout)
+    assert len(rows) == 6
+    for row in rows:
+        assert {"speed", "ay", "radius", "radius_theory"} <= set(row)
+        assert abs(row["radius"] / row["radius_theory"] - 1.0) < 0.01
+
+
+def test_bench_world_json():
+    result = run("bench", "world", "--batches", "1,8", "--seconds", "0.05", "--json")
+    assert result.exit_code == 0
+    report = json.loads(result.stdout)
+    assert [r["batch"] for r in report["results"]] == [1, 8]
+    assert all(r["env_steps_per_s"] > 0 for r in report["results"])
+
+
+def test_console_script_entry_point():
+    proc = subprocess.run([sys.executable, "-m", "harness.cli", "scenario", "list"], capture_output=True, text=True)
+    assert proc.returncode == 0 and "level3-table" in proc.stdout

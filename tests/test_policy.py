@@ -1,0 +1,65 @@
+import numpy as np
+import pytest
+import yaml
+from safetensors.numpy import save_file
+
+from harness.policy import PolicyError, expected_layouts, load_policy, target_policy, ScriptedEvader
+from harness.rollout import run_episodes
+from harness.scenario import load_scenario, resolve_params
+
+
+def write_policy(folder, params, uav_in=26, target_in=23, layout=None):
+    rng = np.random.default_rng(0)
+    tensors = {}
+    for name, size in (("pursuer", uav_in), ("target", target_in)):
+        tensors[f"{name}.0.weight"] = rng.normal(0, 0.1, (16, size)).astype(np.float32)
+        tensors[f"{name}.0.bias"] = np.zeros(16, np.float32)
+        tensors[f"{name}.1.weight"] = rng.normal(0, 0.1, (2, 16)).astype(np.float32)
+        tensors[f"{name}.1.bias"] = np.zeros(2, np.float32)
+    folder.mkdir()
+    save_file(tensors, str(folder / "actors.safetensors"))
+    card = {"name": "random-test", "observation": layout or expected_layouts(params), "action": {"size": 2},
+            "actors": {"uav_0": "pursuer", "uav_1": "pursuer", "uav_2": "pursuer", "target": "target"}}
+    (folder / "card.yaml").write_text(yaml.safe_dump(card))
+    return folder
+
+
+def test_learned_policy_folder_runs_episodes(tmp_path):
+    scenario = load_scenario("level2")
+    folder = write_policy(tmp_path / "pol", resolve_params(scenario))
+    bundle = load_policy(folder, scenario)
+    assert bundle.name == "random-test" and bundle.target is not None
+    results = run_episodes(scenario, bundle, 4, seed=3)
+    assert len(results) == 4
+    obs = np.zeros((5, 3, 26), np.float32)
+    actions = bundle.pursuers.act(obs)
+    assert actions.shape == (5, 3, 2) and np.all(np.abs(actions) <= 1.0)
+
+
+def test_scenario_behaviour_overrides_the_learned_target(tmp_path):
+    scenario = load_scenario({"level": 3, "target": {"behaviour": "evader"}})
+    bundle = load_policy(write_policy(tmp_path / "pol", resolve_params(scenario)), scenario)
+    assert isinstance(target_policy(scenario, bundle), ScriptedEvader)
+
+
+def test_layout_mismatch_is_refused(tmp_path):
+    scenario = load_scenario("level0")
+    params = resolve_params(scenario)
+    layout = expected_layouts(params)
+    layout["uav"][-1] = ["lasers", 8]
+    folder = write_policy(tmp_path / "pol", params, layout=layout)
+    with pytest.raises(PolicyError, match="observation"):
+        load_policy(folder, scenario)
+
+
+def test_weight_shape_mismatch_is_refused(tmp_path):
+    scenario = load_scenario("level0")
+    folder = write_policy(tmp_path / "pol", resolve_params(scenario), uav_in=30)
+    with pytest.raises(PolicyError, match="takes 30 inputs"):
+        load_policy(folder, scenario)
+
+
+def test_folder_without_card_is_refused(tmp_path):
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(PolicyError, match="no card.yaml"):
+        load_policy(tmp_path / "empty", load_scenario("level0"))
