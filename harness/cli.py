@@ -72,9 +72,11 @@ def evaluate(
     policy: str = typer.Option("scripted", "--policy", help="'scripted' or a policy folder."),
     backend: str = typer.Option("pointmass", "--backend", help="Dynamics backend for the fixed-wing UAVs."),
     episodes: int = typer.Option(100, "--episodes", min=1, help="Number of episodes."),
-    seed: Optional[int] = typer.Option(None, "--seed", min=0, help="Base seed (default: the scenario's); episode j uses seed+j."),
+    seed: Optional[int] = typer.Option(None, "--seed", min=0,
+                                       help="Base seed (default: the scenario's); episode j uses seed+j."),
     out: Optional[Path] = typer.Option(None, "--out", help="Folder for episodes.jsonl and summary.json."),
-    batch: int = typer.Option(256, "--batch", min=1, help="Environments stepped at once (results do not depend on it)."),
+    batch: int = typer.Option(256, "--batch", min=1,
+                              help="Environments stepped at once (scripted results do not depend on it)."),
     as_json: bool = typer.Option(False, "--json", help="Print summary.json to stdout."),
 ) -> None:
     """Run episodes of a scenario and report success@1/5/10 with Wilson 95 % intervals."""
@@ -104,9 +106,12 @@ def evaluate(
     if as_json:
         typer.echo(json.dumps(summary, indent=2))
     else:
-        rates = "  ".join(f"success@{k} {summary[f'success@{k}']['rate'] * 100:5.1f}% "
-                          f"[{summary[f'success@{k}']['ci_low'] * 100:.1f}, {summary[f'success@{k}']['ci_high'] * 100:.1f}]"
-                          for k in (1, 5, 10))
+        def rate(k: int) -> str:
+            entry = summary[f"success@{k}"]
+            return (f"success@{k} {entry['rate'] * 100:5.1f}% "
+                    f"[{entry['ci_low'] * 100:.1f}, {entry['ci_high'] * 100:.1f}]")
+
+        rates = "  ".join(rate(k) for k in (1, 5, 10))
         causes = ", ".join(f"{c} {n}" for c, n in summary["failure_causes"].items() if n) or "none"
         typer.echo(f"{loaded.name}: {episodes} episodes, {rates}")
         typer.echo(f"failures: {causes}; {summary['episodes_per_s']:.0f} episodes/s"

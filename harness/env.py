@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import functools
 from pathlib import Path
 from typing import Any, Optional, Union
 
@@ -32,14 +31,13 @@ class EncirclementEnv(ParallelEnv):
         self.agents: list[str] = []
         self._episode = 0
         bounds = observation_bounds(self.params)
-        self._observation_spaces = {name: spaces.Box(low, high, dtype=np.float32) for name, (low, high) in bounds.items()}
+        self._observation_spaces = {name: spaces.Box(low, high, dtype=np.float32)
+                                    for name, (low, high) in bounds.items()}
         self._action_spaces = {name: spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32) for name in AGENT_NAMES}
 
-    @functools.lru_cache(maxsize=None)
     def observation_space(self, agent: str) -> spaces.Box:
         return self._observation_spaces[agent]
 
-    @functools.lru_cache(maxsize=None)
     def action_space(self, agent: str) -> spaces.Box:
         return self._action_spaces[agent]
 

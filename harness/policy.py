@@ -20,7 +20,7 @@ from typing import Any, Optional, Protocol
 import numpy as np
 import yaml
 
-from harness.scenario import AGENT_NAMES, TARGET_NAME, UAV_NAMES, Scenario, WorldParams, resolve_params
+from harness.scenario import TARGET_NAME, UAV_NAMES, Scenario, WorldParams, resolve_params
 from harness.world import N_UAVS, laser_directions, target_observation_layout, uav_observation_layout
 
 
@@ -54,7 +54,8 @@ class ScriptedPursuers:
 
     Guidance is a Lyapunov vector field onto the orbit (radius ``orbit_radius``, by default 1.05 times
     the tightest turn V_min^2 / a_y_max: the tighter the orbit, the better it follows a moving
-    target; with ``paper-table`` limits it lies outside the capture radius, as it must), plus repulsion from short laser readings and from close teammates; the heading error is
+    target; with ``paper-table`` limits it lies outside the capture radius, as it must), plus
+    repulsion from short laser readings and from close teammates; the heading error is
     turned into a lateral acceleration over ``turn_time``, and speed is held at V_min near the target
     (a turn with a_x = 0 speeds the point mass up, so braking is commanded explicitly). Observations
     only: the same law flies any backend.

@@ -20,7 +20,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from harness.scenario import AGENT_NAMES, UAV_NAMES, Scenario, WorldParams, resolve_params
+from harness.scenario import AGENT_NAMES, Scenario, WorldParams, resolve_params
 
 N_UAVS = 3
 _TEAMMATES = np.array([[j for j in range(N_UAVS) if j != i] for i in range(N_UAVS)])  # (3, 2)

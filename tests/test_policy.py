@@ -3,7 +3,7 @@ import pytest
 import yaml
 from safetensors.numpy import save_file
 
-from harness.policy import PolicyError, expected_layouts, load_policy, target_policy, ScriptedEvader
+from harness.policy import PolicyError, ScriptedEvader, expected_layouts, load_policy, target_policy
 from harness.rollout import run_episodes
 from harness.scenario import load_scenario, resolve_params
 

@@ -2,8 +2,8 @@
 
 import numpy as np
 import pytest
-
 from conftest import fixed_scenario
+
 from harness.scenario import Scenario
 from harness.world import CAUSE, VecWorld, encirclement_ratio
 
