@@ -53,3 +53,133 @@ def bench_world(scenario: Scenario, batches: Sequence[int] = (1, 64, 256, 1024),
         rows.append({"batch": batch, "env_steps_per_s": steps / elapsed, "env_steps": steps,
                      "seconds": elapsed, "mean_episode_steps": steps / max(episodes, 1)})
     return rows
+
+
+# --------------------------------------------------------------------------------------------------
+# Learner: the batched MADDPG update against a plain per-agent implementation of the same update
+# --------------------------------------------------------------------------------------------------
+
+class NaiveMADDPG:
+    """The same update written the plain way: one torch.nn module and one Adam per network.
+
+    Kept here, in the benchmark, as the reference for ``harness.train.maddpg.MADDPG``: a test checks
+    in float64 that both reach the same parameters. Initialised by copying the batched learner.
+    """
+
+    def __init__(self, batched):
+        import torch
+
+        self.torch = torch
+        self.config = batched.config
+        self.uav_obs, self.target_obs = batched.uav_obs, batched.target_obs
+        self.actor_of = batched.actor_of
+        dtype = batched.dtype
+
+        def mlp_from(stack, index, in_size, out_act):
+            layers = []
+            for k, (w, b) in enumerate(zip(stack.weights, stack.biases)):
+                in_k = in_size if k == 0 else w.shape[1]
+                linear = torch.nn.Linear(in_k, w.shape[2], dtype=dtype)
+                with torch.no_grad():
+                    linear.weight.copy_(w[index, :in_k].T)
+                    linear.bias.copy_(b[index, 0])
+                layers.append(linear)
+                if k < len(stack.weights) - 1:
+                    layers.append(torch.nn.ReLU())
+            if out_act == "tanh":
+                layers.append(torch.nn.Tanh())
+            return torch.nn.Sequential(*layers)
+
+        n_actors = batched.n_actors
+        sizes = [self.uav_obs] * (n_actors - 1) + [self.target_obs]
+        self.actors = [mlp_from(batched.actors, k, sizes[k], "tanh") for k in range(n_actors)]
+        self.actors_target = [mlp_from(batched.actors_target, k, sizes[k], "tanh") for k in range(n_actors)]
+        joint = batched.critics.sizes[0]
+        self.critics = [mlp_from(batched.critics, i, joint, "linear") for i in range(4)]
+        self.critics_target = [mlp_from(batched.critics_target, i, joint, "linear") for i in range(4)]
+        cfg = self.config
+        self.actor_opts = [torch.optim.Adam(a.parameters(), lr=cfg.actor_lr) for a in self.actors]
+        self.critic_opts = [torch.optim.Adam(c.parameters(), lr=cfg.critic_lr) for c in self.critics]
+
+    def _obs_of(self, obs, i):
+        return obs[:, i, : (self.target_obs if i == 3 else self.uav_obs)]
+
+    def _joint(self, obs):
+        return self.torch.cat([self._obs_of(obs, i) for i in range(4)], dim=1)
+
+    def update(self, batch):
+        torch, cfg = self.torch, self.config
+        obs, next_obs, actions = batch["obs"], batch["next_obs"], batch["actions"]
+        joint, next_joint = self._joint(obs), self._joint(next_obs)
+        with torch.no_grad():
+            next_act = torch.cat([self.actors_target[self.actor_of[i]](self._obs_of(next_obs, i)) for i in range(4)], 1)
+        for opt in self.actor_opts + self.critic_opts:
+            opt.zero_grad(set_to_none=True)
+        own = [self.actors[self.actor_of[i]](self._obs_of(obs, i)) for i in range(4)]
+        flat_actions = actions.reshape(len(actions), -1)
+        for i in range(4):
+            critic = self.critics[i]
+            with torch.no_grad():
+                q_next = self.critics_target[i](torch.cat((next_joint, next_act), 1))[:, 0]
+                y = cfg.reward_scale * batch["rewards"][:, i] + cfg.gamma * (1 - batch["done"]) * q_next
+            q = critic(torch.cat((joint, flat_actions), 1))[:, 0]
+            critic_loss = ((q - y) ** 2).mean()
+            mixed = [actions[:, j] if j != i else own[i] for j in range(4)]
+            for p in critic.parameters():
+                p.requires_grad_(False)
+            actor_loss = -critic(torch.cat([joint] + mixed, 1))[:, 0].mean()
+            for p in critic.parameters():
+                p.requires_grad_(True)
+            (critic_loss + actor_loss).backward()
+        if cfg.grad_clip > 0:
+            torch.nn.utils.clip_grad_norm_([p for a in self.actors for p in a.parameters()], cfg.grad_clip)
+            torch.nn.utils.clip_grad_norm_([p for c in self.critics for p in c.parameters()], cfg.grad_clip)
+        for opt in self.actor_opts + self.critic_opts:
+            opt.step()
+        with torch.no_grad():
+            for nets, targets in ((self.actors, self.actors_target), (self.critics, self.critics_target)):
+                for net, target in zip(nets, targets):
+                    for p, tp in zip(net.parameters(), target.parameters()):
+                        tp.lerp_(p, cfg.tau)
+
+
+def random_batch(learner, batch_size: int, generator):
+    """A replay-like batch of random tensors in the learner's shapes (for benchmarks and tests)."""
+    import torch
+
+    def rand(*shape):
+        return torch.rand(*shape, generator=generator, dtype=learner.dtype) * 2 - 1
+
+    obs, next_obs = rand(batch_size, 4, learner.obs_pad), rand(batch_size, 4, learner.obs_pad)
+    obs[:, 3, learner.target_obs:] = 0.0  # the target's padding is always zero
+    next_obs[:, 3, learner.target_obs:] = 0.0
+    return {"obs": obs, "next_obs": next_obs, "actions": rand(batch_size, 4, 2), "rewards": rand(batch_size, 4),
+            "done": (torch.rand(batch_size, generator=generator) < 0.05).to(learner.dtype)}
+
+
+def bench_learner(min_seconds: float = 3.0, threads: int = 2, shared_pursuer_actor: bool = True) -> dict:
+    """Updates/s of the batched learner and of the naive one, same config and batches, in one run."""
+    import torch
+
+    from harness.train.maddpg import MADDPG, MADDPGConfig
+
+    torch.set_num_threads(threads)
+    config = MADDPGConfig(shared_pursuer_actor=shared_pursuer_actor)
+    gen = torch.Generator().manual_seed(0)
+    batched = MADDPG((26, 23), config, seed=0)
+    naive = NaiveMADDPG(batched)
+    batches = [random_batch(batched, config.batch_size, gen) for _ in range(16)]
+    rates = {}
+    for name, learner in (("naive", naive), ("batched", batched), ("naive_again", naive), ("batched_again", batched)):
+        for b in batches[:3]:
+            learner.update(b)  # warm-up
+        count, start = 0, time.perf_counter()
+        while time.perf_counter() - start < min_seconds / 2:
+            learner.update(batches[count % len(batches)])
+            count += 1
+        rates[name] = count / (time.perf_counter() - start)
+    naive_rate = max(rates["naive"], rates["naive_again"])
+    batched_rate = max(rates["batched"], rates["batched_again"])
+    return {"benchmark": "learner", "batch_size": config.batch_size, "threads": threads,
+            "shared_pursuer_actor": shared_pursuer_actor, "updates_per_s": batched_rate,
+            "naive_updates_per_s": naive_rate, "speedup_vs_naive": batched_rate / naive_rate}

@@ -16,8 +16,10 @@ app = typer.Typer(no_args_is_help=True, add_completion=False, pretty_exceptions_
                   help="Evaluation harness for fixed-wing UAV encirclement policies (point mass and JSBSim).")
 scenario_app = typer.Typer(no_args_is_help=True, help="Validate and describe scenario files.")
 bench_app = typer.Typer(no_args_is_help=True, help="Throughput benchmarks (figures, not tests).")
+policy_app = typer.Typer(no_args_is_help=True, help="Inspect and export policy folders.")
 app.add_typer(scenario_app, name="scenario")
 app.add_typer(bench_app, name="bench")
+app.add_typer(policy_app, name="policy")
 
 BACKENDS = ("pointmass",)
 
@@ -208,6 +210,123 @@ def bench_world_cmd(
     for row in rows:
         typer.echo(f"  batch {row['batch']:5d}: {row['env_steps_per_s']:10.0f} env-steps/s "
                    f"(mean episode {row['mean_episode_steps']:.0f} steps)")
+
+
+@bench_app.command("learner")
+def bench_learner_cmd(
+    seconds: float = typer.Option(4.0, "--seconds", min=0.2, help="Time per learner (split in two rounds)."),
+    threads: int = typer.Option(2, "--threads", min=1),
+    independent: bool = typer.Option(False, "--independent-actors", help="Three pursuer actors, not one shared."),
+    as_json: bool = typer.Option(False, "--json"),
+) -> None:
+    """MADDPG updates/s: the batched learner against a plain per-agent implementation, in one run."""
+    from harness.bench import bench_learner
+
+    report = bench_learner(seconds, threads=threads, shared_pursuer_actor=not independent)
+    if as_json:
+        typer.echo(json.dumps(report, indent=2))
+        return
+    typer.echo(f"learner (batch {report['batch_size']}, {threads} threads): batched {report['updates_per_s']:.1f} "
+               f"updates/s, naive {report['naive_updates_per_s']:.1f} updates/s, "
+               f"speedup_vs_naive {report['speedup_vs_naive']:.2f}")
+
+
+@app.command()
+def train(
+    out: Path = typer.Option(..., "--out", help="Run folder (checkpoints, logs, plots, exported policies)."),
+    resume: bool = typer.Option(False, "--resume", help="Continue the run in --out from its last checkpoint."),
+    seed: int = typer.Option(0, "--seed", min=0),
+    minutes: float = typer.Option(95.0, "--minutes", min=0.1, help="Training time budget (wall clock)."),
+    preset: str = typer.Option("paper-data", "--preset"),
+    n_envs: int = typer.Option(64, "--n-envs", min=1),
+    updates_per_env_step: float = typer.Option(0.125, "--updates-per-env-step", min=0.0),
+    imitation_episodes: int = typer.Option(1000, "--imitation-episodes", min=0,
+                                           help="Scripted demonstrations per level for the warm start; 0: none."),
+    anchor_weight: float = typer.Option(0.5, "--anchor-weight", min=0.0,
+                                        help="Pull towards the warm-start actors (0: plain MADDPG actor loss)."),
+    noise_start: float = typer.Option(0.2, "--noise-start", min=0.0),
+    shared_actor: bool = typer.Option(True, "--shared-actor/--independent-actors"),
+    final_eval_episodes: int = typer.Option(1000, "--final-eval-episodes", min=0),
+    export: Optional[Path] = typer.Option(None, "--export", help="Copy the final policies here (e.g. policies/)."),
+) -> None:
+    """Train MADDPG with the curriculum; checkpoints every few minutes, --resume after an interrupt."""
+    import shlex
+
+    from harness.train.maddpg import MADDPGConfig
+    from harness.train.trainer import TrainConfig, Trainer, finish_run
+
+    if preset not in ("paper-data", "paper-table"):
+        fail(f"--preset: unknown preset {preset!r}")
+    command = "harness " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+    if resume:
+        config_path = out / "config.json"
+        if not config_path.is_file():
+            fail(f"{out}: no run to resume (config.json missing)")
+        saved = json.loads(config_path.read_text())
+        config = TrainConfig.from_dict(saved["config"])
+        config.max_minutes = minutes
+        command = saved["command"]
+    else:
+        if (out / "checkpoint").exists():
+            fail(f"{out}: holds a run already; pass --resume or choose another --out")
+        config = TrainConfig(preset=preset, seed=seed, n_envs=n_envs, max_minutes=minutes,
+                             updates_per_env_step=updates_per_env_step, imitation_episodes=imitation_episodes,
+                             final_eval_episodes=final_eval_episodes,
+                             maddpg=MADDPGConfig(noise_start=noise_start, anchor_weight=anchor_weight,
+                                                 shared_pursuer_actor=shared_actor))
+    try:
+        trainer = Trainer(config, out, command=command, resume=resume, log=lambda m: tqdm_write(m))
+    except (FileExistsError, FileNotFoundError) as error:
+        fail(str(error))
+    from tqdm import tqdm
+
+    with tqdm(total=int(config.max_minutes * 60), desc="training", unit="s", file=sys.stderr,
+              dynamic_ncols=True, initial=int(trainer.wall_before)) as bar:
+        def progress(status: dict) -> None:
+            bar.n = min(int(status["wall_s"]), bar.total)
+            bar.set_postfix(level=status["level"], episodes=status["episodes"],
+                            success=f"{status['success_rate'] * 100:.0f}%", refresh=False)
+            bar.refresh() if bar.n % 5 == 0 else None
+
+        try:
+            trainer.run(progress)
+        except KeyboardInterrupt:
+            trainer.save_checkpoint()
+            typer.echo(f"interrupted; checkpoint saved. Continue with: harness train --out {out} --resume", err=True)
+            raise typer.Exit(130) from None
+    finish_run(trainer, export=export, log=tqdm_write)
+
+
+def tqdm_write(message: str) -> None:
+    from tqdm import tqdm
+
+    tqdm.write(message, file=sys.stderr)
+
+
+@policy_app.command("info")
+def policy_info(folder: Path = typer.Argument(..., help="Policy folder.")) -> None:
+    """Print a policy's card."""
+    card = folder / "card.yaml"
+    if not card.is_file():
+        fail(f"{folder}: not a policy folder (no card.yaml)")
+    typer.echo(card.read_text(encoding="utf-8").rstrip())
+
+
+@policy_app.command("export-onnx")
+def policy_export_onnx(
+    folder: Path = typer.Argument(..., help="Policy folder."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Output folder (default: the policy folder)."),
+) -> None:
+    """Write each actor of a policy as an ONNX model (input: observation, output: action in [-1, 1])."""
+    from harness.policy import PolicyError
+    from harness.policy_io import export_onnx
+
+    try:
+        written = export_onnx(folder, out or folder)
+    except PolicyError as error:
+        fail(str(error))
+    for path in written:
+        typer.echo(f"wrote {path}")
 
 
 def main() -> None:

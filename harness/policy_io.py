@@ -1,0 +1,92 @@
+"""Writing policy folders: ``actors.safetensors`` (plain tensors) and ``card.yaml``."""
+
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+import yaml
+from safetensors.numpy import save_file
+
+from harness.policy import expected_layouts
+from harness.scenario import UAV_NAMES, WorldParams
+
+
+def write_policy(folder: Path, nets: dict[str, list[tuple[np.ndarray, np.ndarray]]], params: WorldParams,
+                 name: str, training: Optional[dict] = None, evaluation: Optional[dict] = None) -> Path:
+    """Write a policy folder atomically (a temporary sibling, then a rename).
+
+    ``nets`` maps a network name to its layers (weight (out, in), bias (out,)). A network named
+    ``pursuer`` serves all three UAVs; otherwise ``uav_0..2`` each have their own; ``target`` is the
+    target's actor.
+    """
+    folder = Path(folder)
+    tensors = {f"{net}.{k}.{part}": np.ascontiguousarray(value, dtype=np.float32)
+               for net, layers in nets.items() for k, (w, b) in enumerate(layers)
+               for part, value in (("weight", w), ("bias", b))}
+    actors = {uav: ("pursuer" if "pursuer" in nets else uav) for uav in UAV_NAMES}
+    if "target" in nets:
+        actors["target"] = "target"
+    card = {
+        "name": name,
+        "format": "harness-policy/1",
+        "preset_params": {"ay_max": params.ay_max, "ax_max": params.ax_max, "laser_range": params.laser_range,
+                          "laser_count": params.laser_count},
+        "observation": expected_layouts(params),
+        "action": {"size": 2, "uav": "(a_x / a_x_max, a_y / a_y_max) in the trajectory frame",
+                   "target": "world-frame acceleration / a_tar_max"},
+        "actors": actors,
+        "networks": {net: {"layers": [int(layers[0][0].shape[1])] + [int(w.shape[0]) for w, _ in layers],
+                           "hidden_activation": "relu", "output_activation": "tanh"} for net, layers in nets.items()},
+        "training": training or {},
+        "evaluation": evaluation or {},
+    }
+    tmp = folder.with_name(folder.name + ".tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    save_file(tensors, str(tmp / "actors.safetensors"))
+    (tmp / "card.yaml").write_text(yaml.safe_dump(card, sort_keys=False, width=100))
+    old = folder.with_name(folder.name + ".old")
+    shutil.rmtree(old, ignore_errors=True)
+    if folder.exists():
+        os.replace(folder, old)
+    os.replace(tmp, folder)
+    shutil.rmtree(old, ignore_errors=True)
+    return folder
+
+
+def export_onnx(folder: Path, out: Path) -> list[Path]:
+    """Write each network of a policy folder as ``<net>.onnx`` (observation -> action in [-1, 1])."""
+    import torch
+    from safetensors.numpy import load_file
+
+    from harness.policy import PolicyError
+
+    folder, out = Path(folder), Path(out)
+    weights = folder / "actors.safetensors"
+    if not weights.is_file():
+        raise PolicyError(f"{folder}: not a policy folder (no actors.safetensors)")
+    tensors = load_file(str(weights))
+    nets = sorted({name.split(".")[0] for name in tensors})
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for net in nets:
+        layers, k = [], 0
+        while f"{net}.{k}.weight" in tensors:
+            w, b = tensors[f"{net}.{k}.weight"], tensors[f"{net}.{k}.bias"]
+            linear = torch.nn.Linear(w.shape[1], w.shape[0])
+            with torch.no_grad():
+                linear.weight.copy_(torch.from_numpy(w))
+                linear.bias.copy_(torch.from_numpy(b))
+            layers += [linear, torch.nn.ReLU()]
+            k += 1
+        model = torch.nn.Sequential(*layers[:-1], torch.nn.Tanh()).eval()
+        path = out / f"{net}.onnx"
+        example = torch.zeros(1, layers[0].in_features)
+        torch.onnx.export(model, (example,), str(path), input_names=["observation"], output_names=["action"],
+                          dynamic_axes={"observation": {0: "batch"}, "action": {0: "batch"}}, dynamo=False)
+        written.append(path)
+    return written

@@ -1,0 +1,1 @@
+"""Training: MADDPG (``maddpg``), the curriculum scheduler (``curriculum``) and the loop (``trainer``)."""

@@ -1,0 +1,352 @@
+"""MADDPG (Lowe et al. 2017) as the paper uses it (Table 2, Algorithm 1), batched for speed.
+
+Decentralised actors act on their own observation; each agent has a centralised critic on all
+observations and all actions; target networks follow by soft updates (tau); the target (multirotor)
+is trained adversarially with its own reward. The networks of all agents are stacked into batched
+weights, so one ``baddbmm`` per layer evaluates every critic (and every actor) at once, and one Adam
+step updates everything.
+
+Agents: the three pursuers share one actor by default (``shared_pursuer_actor``; a named departure
+from the paper, see DESIGN section 7: with three independent actors one stuck actor removes the whole
+capture signal); the target has its own. Observations of the target (23) are zero-padded to the
+pursuers' size (26) so that the actors stack.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+import torch
+
+N_AGENTS = 4  # uav_0, uav_1, uav_2, target
+N_PURSUERS = 3
+
+
+@dataclass
+class MADDPGConfig:
+    """Hyperparameters (Table 2 where the paper gives them)."""
+
+    hidden: tuple[int, int] = (128, 128)
+    batch_size: int = 256
+    buffer_size: int = 1_000_000
+    gamma: float = 0.99
+    tau: float = 0.01
+    actor_lr: float = 1e-4
+    critic_lr: float = 4e-4
+    noise_start: float = 0.75
+    noise_end: float = 0.01
+    shared_pursuer_actor: bool = True
+    reward_scale: float = 0.1  # rewards times this in the critic's targets (the +80 / -60 terms dominate otherwise)
+    grad_clip: float = 1.0
+    # Anchor to the imitation warm start (TD3+BC style, a departure from the paper; 0 turns it off):
+    # actor loss = -Q / mean|Q| + anchor_weight * |mu(s) - mu_warm(s)|^2 on the sampled states.
+    anchor_weight: float = 0.0
+
+    def to_dict(self) -> dict:
+        data = asdict(self)
+        data["hidden"] = list(self.hidden)
+        return data
+
+
+class StackedMLP(torch.nn.Module):
+    """``n`` MLPs of the same shape evaluated together: input (n, B, in) -> (n, B, out).
+
+    Weights are stored as (n, in, out) so that a layer is ``baddbmm(bias, x, weight)``. Initialised
+    like ``torch.nn.Linear`` (uniform in +-1/sqrt(fan_in)), each net from the given generator.
+    """
+
+    def __init__(self, n: int, sizes: list[int], out_activation: str, generator: torch.Generator,
+                 dtype: torch.dtype = torch.float32):
+        super().__init__()
+        self.n, self.sizes, self.out_activation = n, list(sizes), out_activation
+        self.weights = torch.nn.ParameterList()
+        self.biases = torch.nn.ParameterList()
+        for fan_in, fan_out in zip(sizes[:-1], sizes[1:]):
+            bound = 1.0 / math.sqrt(fan_in)
+            w = (torch.rand(n, fan_in, fan_out, generator=generator, dtype=dtype) * 2 - 1) * bound
+            b = (torch.rand(n, 1, fan_out, generator=generator, dtype=dtype) * 2 - 1) * bound
+            self.weights.append(torch.nn.Parameter(w))
+            self.biases.append(torch.nn.Parameter(b))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.from_first_layer(torch.baddbmm(self.biases[0], x, self.weights[0]))
+
+    def from_first_layer(self, pre: torch.Tensor) -> torch.Tensor:
+        """The rest of the nets, given the first layer's pre-activation (n, B, hidden)."""
+        x = pre
+        for w, b in zip(self.weights[1:], self.biases[1:]):
+            x = torch.baddbmm(b, torch.relu(x), w)
+        return torch.tanh(x) if self.out_activation == "tanh" else x
+
+    def forward_one(self, index: int, x: torch.Tensor) -> torch.Tensor:
+        """Net ``index`` alone on x (B, in): for nets that see different row counts."""
+        last = len(self.weights) - 1
+        for k, (w, b) in enumerate(zip(self.weights, self.biases)):
+            x = torch.addmm(b[index, 0], x, w[index])
+            if k < last:
+                x = torch.relu(x)
+        return torch.tanh(x) if self.out_activation == "tanh" else x
+
+    def net_state(self, index: int) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Layer (weight (out, in), bias (out,)) arrays of net ``index``, as torch.nn.Linear stores them."""
+        return [(w[index].detach().T.contiguous().cpu().numpy(), b[index, 0].detach().cpu().numpy())
+                for w, b in zip(self.weights, self.biases)]
+
+
+class MADDPG:
+    """The learner: stacked actors and critics, their targets, one Adam over everything.
+
+    Parameters
+    ----------
+    obs_sizes : (int, int)
+        Pursuer and target observation sizes (26, 23).
+    config : MADDPGConfig
+    seed : int
+        Seeds the initial weights.
+    """
+
+    def __init__(self, obs_sizes: tuple[int, int], config: MADDPGConfig, seed: int = 0,
+                 dtype: torch.dtype = torch.float32):
+        self.config, self.dtype = config, dtype
+        self.uav_obs, self.target_obs = obs_sizes
+        self.obs_pad = max(obs_sizes)
+        self.joint_obs = N_PURSUERS * self.uav_obs + self.target_obs
+        gen = torch.Generator().manual_seed(seed)
+        h = list(config.hidden)
+        self.n_actors = 2 if config.shared_pursuer_actor else N_AGENTS
+        # actor k for agent i: pursuers -> 0 (shared) or i; target -> last
+        self.actor_of = [0, 0, 0, 1] if config.shared_pursuer_actor else [0, 1, 2, 3]
+        self.actors = StackedMLP(self.n_actors, [self.obs_pad, *h, 2], "tanh", gen, dtype)
+        self.critics = StackedMLP(N_AGENTS, [self.joint_obs + 2 * N_AGENTS, *h, 1], "linear", gen, dtype)
+        self.actors_target = StackedMLP(self.n_actors, [self.obs_pad, *h, 2], "tanh", gen, dtype)
+        self.critics_target = StackedMLP(N_AGENTS, [self.joint_obs + 2 * N_AGENTS, *h, 1], "linear", gen, dtype)
+        self.actors_target.load_state_dict(self.actors.state_dict())
+        self.critics_target.load_state_dict(self.critics.state_dict())
+        for p in (*self.actors_target.parameters(), *self.critics_target.parameters()):
+            p.requires_grad_(False)
+        self.optimizer = torch.optim.Adam(
+            [{"params": list(self.actors.parameters()), "lr": config.actor_lr},
+             {"params": list(self.critics.parameters()), "lr": config.critic_lr}],
+            foreach=True)
+        self.updates = 0
+        self.anchor: StackedMLP | None = None  # frozen warm-start actors, set by behaviour_clone
+        # Per-agent selection of its own action slot, for the actor loss.
+        self._own_slot = torch.eye(N_AGENTS, dtype=dtype).view(N_AGENTS, 1, N_AGENTS, 1)
+
+    # ---- acting ---------------------------------------------------------------------------------
+
+    def pad_obs(self, obs_uav: torch.Tensor, obs_target: torch.Tensor) -> torch.Tensor:
+        """(B, 3, 26), (B, 23) -> (B, 4, pad) with the target's observation zero-padded."""
+        pad = torch.zeros(obs_target.shape[0], self.obs_pad - self.target_obs, dtype=obs_target.dtype)
+        return torch.cat((obs_uav, torch.cat((obs_target, pad), dim=1)[:, None]), dim=1)
+
+    def _act(self, actors: StackedMLP, obs: torch.Tensor) -> torch.Tensor:
+        """obs (B, 4, pad) -> actions (B, 4, 2) through each agent's actor."""
+        batch = obs.shape[0]
+        if self.config.shared_pursuer_actor:
+            # The shared net sees 3B rows, the target's B: two chains rather than padded stacking.
+            pursuers = actors.forward_one(0, obs[:, :N_PURSUERS].reshape(batch * N_PURSUERS, self.obs_pad))
+            target = actors.forward_one(1, obs[:, N_PURSUERS])
+            return torch.cat((pursuers.view(batch, N_PURSUERS, 2), target[:, None]), dim=1)
+        return actors(obs.transpose(0, 1)).transpose(0, 1)
+
+    @torch.no_grad()
+    def act(self, obs_uav: np.ndarray, obs_target: np.ndarray) -> np.ndarray:
+        """Deterministic actions (N, 4, 2) for numpy observations."""
+        obs = self.pad_obs(torch.as_tensor(obs_uav, dtype=self.dtype), torch.as_tensor(obs_target, dtype=self.dtype))
+        return self._act(self.actors, obs).numpy()
+
+    # ---- learning -------------------------------------------------------------------------------
+
+    def _obs_part(self, critics: StackedMLP, joint_obs: torch.Tensor) -> torch.Tensor:
+        """First-layer pre-activation from the observations, bias included: one GEMM for all critics."""
+        j, h = self.joint_obs, critics.weights[0].shape[2]
+        w = critics.weights[0][:, :j].permute(1, 0, 2).reshape(j, N_AGENTS * h)
+        out = (joint_obs @ w).view(-1, N_AGENTS, h).transpose(0, 1)
+        return out + critics.biases[0]
+
+    def _q(self, critics: StackedMLP, joint_obs: torch.Tensor, actions: torch.Tensor,
+           obs_part: torch.Tensor | None = None) -> torch.Tensor:
+        """joint_obs (B, J) and actions (4, B, 4, 2) per critic -> Q (4, B).
+
+        The critics' first layer is split: its observation part is shared by every action set fed to
+        the same critics (``obs_part``), so the actor loss does not recompute it.
+        """
+        if obs_part is None:
+            obs_part = self._obs_part(critics, joint_obs)
+        flat = actions.reshape(N_AGENTS, joint_obs.shape[0], -1)
+        pre = torch.baddbmm(obs_part, flat, critics.weights[0][:, self.joint_obs:])
+        return critics.from_first_layer(pre)[..., 0]
+
+    def joint(self, obs: torch.Tensor) -> torch.Tensor:
+        """(B, 4, pad) -> (B, J): the pursuers' 26 each, then the target's 23."""
+        return torch.cat((obs[:, :N_PURSUERS].reshape(obs.shape[0], -1), obs[:, N_PURSUERS, : self.target_obs]), 1)
+
+    def update(self, batch: dict[str, torch.Tensor], train_actor: bool = True) -> dict[str, float]:
+        """One MADDPG update from a sampled batch.
+
+        ``batch``: obs, next_obs (B, 4, pad); actions (B, 4, 2); rewards (B, 4); done (B,) (1 where
+        the episode terminated, not where it was truncated). With ``train_actor`` False only the
+        critics learn (the warm-up after imitation, so that the first actor steps follow a fitted critic).
+        """
+        cfg = self.config
+        obs, next_obs, actions = batch["obs"], batch["next_obs"], batch["actions"]
+        joint, next_joint = self.joint(obs), self.joint(next_obs)
+        with torch.no_grad():
+            next_actions = self._act(self.actors_target, next_obs)
+            q_next = self._q(self.critics_target, next_joint, next_actions.expand(N_AGENTS, *next_actions.shape))
+            y = cfg.reward_scale * batch["rewards"].T + cfg.gamma * (1.0 - batch["done"])[None] * q_next
+        obs_part = self._obs_part(self.critics, joint)
+        q = self._q(self.critics, joint, actions.expand(N_AGENTS, *actions.shape), obs_part)
+        critic_loss = ((q - y) ** 2).mean(dim=1).sum()
+
+        if train_actor:
+            own = self._act(self.actors, obs)  # (B, 4, 2)
+            mixed = actions[None] * (1.0 - self._own_slot) + own[None] * self._own_slot  # (4, B, 4, 2)
+            for p in self.critics.parameters():
+                p.requires_grad_(False)
+            q_own = self._q(self.critics, joint, mixed, obs_part.detach())
+            if cfg.anchor_weight > 0 and self.anchor is not None:
+                with torch.no_grad():
+                    anchor = self._act(self.anchor, obs)
+                scale = q_own.abs().mean(dim=1, keepdim=True).detach().clamp_min(1e-3)
+                actor_loss = (-(q_own / scale).mean(dim=1).sum()
+                              + cfg.anchor_weight * ((own - anchor) ** 2).mean(dim=(0, 2)).sum())
+            else:
+                actor_loss = -q_own.mean(dim=1).sum()
+            for p in self.critics.parameters():
+                p.requires_grad_(True)
+        else:
+            actor_loss = torch.zeros((), dtype=self.dtype)
+
+        self.optimizer.zero_grad(set_to_none=True)
+        (critic_loss + actor_loss).backward()
+        if cfg.grad_clip > 0:
+            torch.nn.utils.clip_grad_norm_(self.actors.parameters(), cfg.grad_clip, foreach=True)
+            torch.nn.utils.clip_grad_norm_(self.critics.parameters(), cfg.grad_clip, foreach=True)
+        self.optimizer.step()
+        self.soft_update()
+        self.updates += 1
+        return {"critic_loss": critic_loss.detach(), "actor_loss": actor_loss.detach()}
+
+    @torch.no_grad()
+    def soft_update(self) -> None:
+        tau = self.config.tau
+        for net, target in ((self.actors, self.actors_target), (self.critics, self.critics_target)):
+            torch._foreach_lerp_(list(target.parameters()), list(net.parameters()), tau)
+
+    def behaviour_clone(self, obs: torch.Tensor, actions: torch.Tensor, epochs: int, batch_size: int,
+                        generator: torch.Generator, lr: float = 1e-3) -> float:
+        """Fit the actors to demonstrations (obs (n, 4, pad), actions (n, 4, 2)) by mean squared error.
+
+        The imitation warm start (a named departure: the paper lists imitation as future work).
+        Returns the final epoch's loss; target actors are synced afterwards.
+        """
+        optimizer = torch.optim.Adam(self.actors.parameters(), lr=lr)
+        loss_value = float("nan")
+        for _ in range(epochs):
+            order = torch.randperm(obs.shape[0], generator=generator)
+            total, count = 0.0, 0
+            for start in range(0, obs.shape[0], batch_size):
+                idx = order[start:start + batch_size]
+                loss = ((self._act(self.actors, obs[idx]) - actions[idx]) ** 2).mean()
+                optimizer.zero_grad(set_to_none=True)
+                loss.backward()
+                optimizer.step()
+                total, count = total + float(loss.detach()) * len(idx), count + len(idx)
+            loss_value = total / count
+        self.actors_target.load_state_dict(self.actors.state_dict())
+        self.anchor = copy.deepcopy(self.actors)
+        for p in self.anchor.parameters():
+            p.requires_grad_(False)
+        return loss_value
+
+    # ---- state ----------------------------------------------------------------------------------
+
+    def tensors(self) -> dict[str, torch.Tensor]:
+        """Every tensor of the learner, optimizer moments included, for a checkpoint."""
+        out = {}
+        for name, module in self._modules():
+            for key, value in module.state_dict().items():
+                out[f"{name}.{key}"] = value.detach().clone()
+        for k, p in enumerate(p for group in self.optimizer.param_groups for p in group["params"]):
+            state = self.optimizer.state.get(p, {})
+            for key in ("exp_avg", "exp_avg_sq", "step"):
+                if key in state:
+                    out[f"adam.{k}.{key}"] = state[key].detach().clone().reshape(-1) if key == "step" \
+                        else state[key].detach().clone()
+        return out
+
+    def _modules(self) -> list[tuple[str, StackedMLP]]:
+        modules = [("actors", self.actors), ("critics", self.critics), ("actors_target", self.actors_target),
+                   ("critics_target", self.critics_target)]
+        return modules + ([("anchor", self.anchor)] if self.anchor is not None else [])
+
+    def load_tensors(self, tensors: dict[str, torch.Tensor]) -> None:
+        if any(key.startswith("anchor.") for key in tensors):
+            self.anchor = copy.deepcopy(self.actors)
+            for p in self.anchor.parameters():
+                p.requires_grad_(False)
+        for name, module in self._modules():
+            module.load_state_dict({key[len(name) + 1:]: value for key, value in tensors.items()
+                                    if key.startswith(name + ".")})
+        for k, p in enumerate(p for group in self.optimizer.param_groups for p in group["params"]):
+            if f"adam.{k}.exp_avg" in tensors:
+                self.optimizer.state[p] = {"step": tensors[f"adam.{k}.step"].reshape(()).clone(),
+                                           "exp_avg": tensors[f"adam.{k}.exp_avg"].clone(),
+                                           "exp_avg_sq": tensors[f"adam.{k}.exp_avg_sq"].clone()}
+
+    def actor_nets(self) -> dict[str, list[tuple[np.ndarray, np.ndarray]]]:
+        """The actors to ship: {"pursuer": layers} (or uav_0..2) and {"target": layers}."""
+        if self.config.shared_pursuer_actor:
+            nets = {"pursuer": self.actors.net_state(0)}
+        else:
+            nets = {f"uav_{i}": self.actors.net_state(i) for i in range(N_PURSUERS)}
+        target = self.actors.net_state(self.n_actors - 1)
+        target[0] = (target[0][0][:, : self.target_obs].copy(), target[0][1])  # drop the zero padding's columns
+        nets["target"] = target
+        return nets
+
+
+@dataclass
+class ReplayBuffer:
+    """Preallocated ring buffer of joint transitions (float32)."""
+
+    capacity: int
+    obs_pad: int
+    generator: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
+
+    def __post_init__(self) -> None:
+        c = self.capacity
+        self.obs = np.zeros((c, N_AGENTS, self.obs_pad), np.float32)
+        self.next_obs = np.zeros((c, N_AGENTS, self.obs_pad), np.float32)
+        self.actions = np.zeros((c, N_AGENTS, 2), np.float32)
+        self.rewards = np.zeros((c, N_AGENTS), np.float32)
+        self.done = np.zeros(c, np.float32)
+        self.size = 0
+        self.cursor = 0
+
+    def add(self, obs, actions, rewards, next_obs, done) -> None:
+        n = len(obs)
+        idx = (self.cursor + np.arange(n)) % self.capacity
+        self.obs[idx], self.actions[idx], self.rewards[idx] = obs, actions, rewards
+        self.next_obs[idx], self.done[idx] = next_obs, done
+        self.cursor = int((self.cursor + n) % self.capacity)
+        self.size = int(min(self.size + n, self.capacity))
+
+    def sample(self, batch_size: int, dtype: torch.dtype = torch.float32) -> dict[str, torch.Tensor]:
+        idx = self.generator.integers(0, self.size, size=batch_size)
+        return {name: torch.as_tensor(getattr(self, name)[idx], dtype=dtype)
+                for name in ("obs", "next_obs", "actions", "rewards", "done")}
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {name: getattr(self, name)[: self.size] for name in ("obs", "next_obs", "actions", "rewards", "done")}
+
+    def load_arrays(self, arrays: dict[str, np.ndarray], cursor: int) -> None:
+        n = len(arrays["done"])
+        for name, value in arrays.items():
+            getattr(self, name)[:n] = value
+        self.size, self.cursor = n, cursor

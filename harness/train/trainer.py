@@ -1,0 +1,498 @@
+"""The training loop: vectorised point-mass world, MADDPG updates, curriculum, checkpoints, logs.
+
+A run lives in one folder:
+
+    config.json            the run's configuration (checked on --resume)
+    checkpoint/            learner.safetensors, buffer_*.npy, world.npz, state.json (written atomically)
+    episodes.csv           one row per finished training episode
+    evaluations.csv        periodic greedy evaluations (all levels)
+    training.png           reward and success per level over training (the paper's Figure 9)
+    policies/<name>/       exported policies: level snapshots and the final one
+
+Kill it at any moment: ``--resume`` continues from the last checkpoint (losing at most one
+checkpoint interval), bitwise as if it had not stopped.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import platform
+import shutil
+import socket
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Callable, Optional
+
+import numpy as np
+import torch
+
+from harness.scenario import Scenario, resolve_params
+from harness.train.curriculum import Curriculum, CurriculumConfig
+from harness.train.maddpg import N_AGENTS, MADDPG, MADDPGConfig, ReplayBuffer
+from harness.world import CAUSE, CAUSES, VecWorld, target_observation_layout, uav_observation_layout
+
+TRAIN_SEED_BASE = 100_000_000  # training episodes use seeds >= this; evaluation seeds below it are fresh
+EVAL_SEED_BASE = 50_000_000  # periodic evaluations during training (never used by training episodes)
+
+
+@dataclass
+class TrainConfig:
+    """Everything a run needs; saved as config.json and in each policy card."""
+
+    preset: str = "paper-data"
+    capture_steps: int = 10
+    seed: int = 0
+    n_envs: int = 64
+    updates_per_env_step: float = 0.125
+    warmup_env_steps: int = 20_000
+    max_env_steps: int = 50_000_000
+    max_minutes: float = 100.0
+    noise_decay_env_steps: int = 4_000_000  # exploration decays geometrically to noise_end over this many
+    imitation_episodes: int = 1000  # scripted demonstrations per level and round for the warm start (0: none)
+    imitation_epochs: int = 8
+    imitation_rounds: int = 3  # DAgger rounds (1: plain behaviour cloning)
+    critic_warmup_updates: int = 4000  # critic-only updates after the warm start
+    eval_every_episodes: int = 2000
+    eval_episodes: int = 200
+    checkpoint_minutes: float = 5.0
+    final_eval_episodes: int = 1000
+    threads: int = 2
+    maddpg: MADDPGConfig = field(default_factory=MADDPGConfig)
+    curriculum: CurriculumConfig = field(default_factory=CurriculumConfig)
+
+    def to_dict(self) -> dict:
+        data = asdict(self)
+        data["maddpg"] = self.maddpg.to_dict()
+        data["curriculum"] = self.curriculum.to_dict()
+        return data
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "TrainConfig":
+        data = dict(data)
+        maddpg = dict(data.pop("maddpg"))
+        maddpg["hidden"] = tuple(maddpg["hidden"])
+        curriculum = dict(data.pop("curriculum"))
+        curriculum["levels"] = tuple(curriculum["levels"])
+        return cls(**data, maddpg=MADDPGConfig(**maddpg), curriculum=CurriculumConfig(**curriculum))
+
+    def noise(self, env_steps: int) -> float:
+        cfg = self.maddpg
+        if self.noise_decay_env_steps <= 0:
+            return cfg.noise_end
+        frac = min(env_steps / self.noise_decay_env_steps, 1.0)
+        return float(cfg.noise_start * (cfg.noise_end / cfg.noise_start) ** frac)
+
+
+EPISODE_FIELDS = ["episode", "level", "env_steps", "updates", "wall_s", "steps", "reward_pursuers",
+                  "reward_target", "success", "cause", "noise"]
+EVAL_FIELDS = ["episode", "level", "env_steps", "wall_s"] + [f"L{lv}_success@{k}" for lv in range(4) for k in (1, 10)]
+
+
+def level_scenario(config: TrainConfig, level: int) -> Scenario:
+    return Scenario(preset=config.preset, level=level, capture_steps=config.capture_steps)
+
+
+def _atomic_json(path: Path, data: dict) -> None:
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2) + "\n")
+    os.replace(tmp, path)
+
+
+def machine_description() -> str:
+    return f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, {platform.system()} ({socket.gethostname()})"
+
+
+class Trainer:
+    """One training run. ``run()`` trains until the time or step budget is spent."""
+
+    def __init__(self, config: TrainConfig, run_dir: Path, command: str = "", resume: bool = False,
+                 log: Callable[[str], None] = lambda s: print(s, file=sys.stderr)):
+        self.config, self.run_dir, self.command, self.log = config, Path(run_dir), command, log
+        torch.set_num_threads(config.threads)
+        self.params = resolve_params(level_scenario(config, 0))
+        uav_size = sum(s for _, s in uav_observation_layout(self.params))
+        target_size = sum(s for _, s in target_observation_layout(self.params))
+        self.learner = MADDPG((uav_size, target_size), config.maddpg, seed=config.seed)
+        self.rng = np.random.default_rng([config.seed, 1])
+        self.buffer = ReplayBuffer(config.maddpg.buffer_size, self.learner.obs_pad,
+                                   generator=np.random.default_rng([config.seed, 2]))
+        self.curriculum = Curriculum(config.curriculum)
+        self.env_steps = self.episodes = 0
+        self.update_credit = 0.0
+        self.wall_before = 0.0  # training seconds of earlier sessions of this run
+        self._session_start = time.perf_counter()
+        self.best: dict[str, float] = {}  # policy name -> best evaluation score
+        self.warm_started = False
+        self.world = self._make_world()
+        self.returns = np.zeros((config.n_envs, N_AGENTS))
+        self.obs = None
+        if resume:
+            self._load_checkpoint()
+        else:
+            if (self.run_dir / "checkpoint").exists():
+                raise FileExistsError(f"{self.run_dir}: holds a run already; pass --resume or another --out")
+            self.run_dir.mkdir(parents=True, exist_ok=True)
+            _atomic_json(self.run_dir / "config.json", {"config": config.to_dict(), "command": command})
+            for name, fields in (("episodes.csv", EPISODE_FIELDS), ("evaluations.csv", EVAL_FIELDS)):
+                with open(self.run_dir / name, "w", newline="") as handle:
+                    csv.writer(handle).writerow(fields)
+            obs_uav, obs_target = self.world.reset()
+            self.obs = self._pad(obs_uav, obs_target)
+
+    # ---- helpers --------------------------------------------------------------------------------
+
+    def _make_world(self) -> VecWorld:
+        level = self.curriculum.level
+        seed = TRAIN_SEED_BASE * (self.config.seed + 1) + 1_000_000 * level
+        return VecWorld(level_scenario(self.config, level), self.config.n_envs, seed=seed)
+
+    def _pad(self, obs_uav: np.ndarray, obs_target: np.ndarray) -> np.ndarray:
+        out = np.zeros((len(obs_uav), N_AGENTS, self.learner.obs_pad), np.float32)
+        out[:, :3] = obs_uav
+        out[:, 3, : obs_target.shape[1]] = obs_target
+        return out
+
+    def _act(self, obs: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            return self.learner._act(self.learner.actors, torch.as_tensor(obs)).numpy()
+
+    @property
+    def wall_s(self) -> float:
+        return self.wall_before + (time.perf_counter() - self._session_start)
+
+    # ---- warm start -----------------------------------------------------------------------------
+
+    def warm_start(self) -> None:
+        """Imitate the scripted baselines (DAgger), prefill the buffer with their flights, warm the critics.
+
+        Round 0 flies the scripted policies and clones them; each later round flies the cloned actors
+        and labels the states they reach with the scripted actions (DAgger, Ross et al. 2011), so the
+        clone learns to recover from its own mistakes. Only round 0's transitions enter the replay
+        buffer (they are the scripted flights, with their rewards).
+        """
+        cfg = self.config
+        if cfg.imitation_episodes <= 0 or self.warm_started:
+            self.warm_started = True
+            return
+        gen = torch.Generator().manual_seed(cfg.seed)
+        obs_all, act_all = [], []
+        for round_index in range(cfg.imitation_rounds):
+            for level in cfg.curriculum.levels:
+                obs, act = self._demonstrations(level, round_index, to_buffer=round_index == 0)
+                obs_all.append(obs)
+                act_all.append(act)
+            obs_t = torch.as_tensor(np.concatenate(obs_all))
+            act_t = torch.as_tensor(np.concatenate(act_all))
+            loss = self.learner.behaviour_clone(obs_t, act_t, cfg.imitation_epochs, 1024, gen)
+            self.log(f"imitation round {round_index}: {len(obs_t)} labelled states, loss {loss:.4f}")
+        for _ in range(cfg.critic_warmup_updates):
+            self.learner.update(self.buffer.sample(cfg.maddpg.batch_size), train_actor=False)
+        self.warm_started = True
+
+    def _demonstrations(self, level: int, round_index: int, to_buffer: bool) -> tuple[np.ndarray, np.ndarray]:
+        """Fly ``imitation_episodes`` at ``level``: the scripted policies in round 0, the clone after;
+        return the states reached and the scripted actions there."""
+        from harness.policy import ScriptedEvader, ScriptedPursuers
+
+        cfg = self.config
+        scenario = level_scenario(cfg, level)
+        params = resolve_params(scenario)
+        seed = TRAIN_SEED_BASE * (cfg.seed + 1) + 900_000_000 + 10_000_000 * round_index + 1_000_000 * level
+        world = VecWorld(scenario, min(256, cfg.imitation_episodes), seed=seed)
+        pursuers, evader = ScriptedPursuers(params), ScriptedEvader(params)
+        obs_uav, obs_target = world.reset()
+        started, finished = world.n_envs, 0
+        states, labels = [], []
+        while finished < cfg.imitation_episodes:
+            expert = np.concatenate((np.clip(pursuers.act(obs_uav, world), -1, 1),
+                                     np.clip(evader.act(obs_target, world), -1, 1)[:, None]), axis=1)
+            obs = self._pad(obs_uav, obs_target)
+            flown = expert if round_index == 0 else np.clip(self._act(obs), -1.0, 1.0)
+            step = world.step(flown[:, :3], flown[:, 3])
+            live = step.active
+            if to_buffer:
+                rewards = np.concatenate((step.reward_uav, step.reward_target[:, None]), axis=1)
+                terminal = step.done & (step.cause != CAUSE["timeout"])
+                self.buffer.add(obs[live], flown[live], rewards[live],
+                                self._pad(step.obs_uav, step.obs_target)[live], terminal[live].astype(np.float32))
+            states.append(obs[live])
+            labels.append(expert[live].astype(np.float32))
+            obs_uav, obs_target = step.obs_uav, step.obs_target
+            finished += int(step.done.sum())
+            restart = np.flatnonzero(step.done)[: max(cfg.imitation_episodes - started, 0)]
+            if len(restart):
+                mask = np.zeros(world.n_envs, bool)
+                mask[restart] = True
+                new_uav, new_target = world.reset_envs(mask)
+                obs_uav, obs_target = obs_uav.copy(), obs_target.copy()
+                obs_uav[mask], obs_target[mask] = new_uav, new_target
+                started += len(restart)
+        return np.concatenate(states), np.concatenate(labels)
+
+    # ---- main loop ------------------------------------------------------------------------------
+
+    def run(self, progress: Optional[Callable[[dict], None]] = None) -> None:
+        cfg = self.config
+        self._session_start = time.perf_counter()
+        if not self.warm_started:
+            self.warm_start()
+            self.save_checkpoint()
+        last_checkpoint = time.perf_counter()
+        episodes_file = open(self.run_dir / "episodes.csv", "a", newline="")
+        writer = csv.writer(episodes_file)
+        try:
+            while self.env_steps < cfg.max_env_steps and self.wall_s < cfg.max_minutes * 60:
+                self._iteration(writer)
+                if progress is not None:
+                    progress(self.status())
+                if time.perf_counter() - last_checkpoint >= cfg.checkpoint_minutes * 60:
+                    episodes_file.flush()
+                    self.save_checkpoint()
+                    last_checkpoint = time.perf_counter()
+        finally:
+            episodes_file.close()
+        self.save_checkpoint()
+
+    def status(self) -> dict:
+        return {"level": self.curriculum.level, "episodes": self.episodes, "env_steps": self.env_steps,
+                "updates": self.learner.updates, "success_rate": self.curriculum.success_rate,
+                "wall_s": self.wall_s}
+
+    def _iteration(self, writer) -> None:
+        cfg = self.config
+        world = self.world
+        noise = cfg.noise(self.env_steps)
+        actions = self._act(self.obs)
+        actions = np.clip(actions + noise * self.rng.standard_normal(actions.shape).astype(np.float32), -1.0, 1.0)
+        step = world.step(actions[:, :3], actions[:, 3])
+        rewards = np.concatenate((step.reward_uav, step.reward_target[:, None]), axis=1).astype(np.float32)
+        next_obs = self._pad(step.obs_uav, step.obs_target)
+        terminal = (step.done & (step.cause != CAUSE["timeout"])).astype(np.float32)
+        self.buffer.add(self.obs, actions, rewards, next_obs, terminal)
+        self.returns += rewards
+        self.env_steps += world.n_envs
+        self.obs = next_obs
+        done = np.flatnonzero(step.done)
+        successes = []
+        for env in done:
+            self.episodes += 1
+            success = bool(world.success[env])
+            successes.append(success)
+            writer.writerow([self.episodes, self.curriculum.level, self.env_steps, self.learner.updates,
+                             f"{self.wall_s:.1f}", int(world.steps[env]), f"{self.returns[env, :3].mean():.3f}",
+                             f"{self.returns[env, 3]:.3f}", int(success), CAUSES[int(world.cause[env])],
+                             f"{noise:.4f}"])
+        promoted = self.curriculum.record(successes, world.n_envs)
+        if len(done):
+            mask = np.zeros(world.n_envs, bool)
+            mask[done] = True
+            new_uav, new_target = world.reset_envs(mask)
+            self.obs[mask] = self._pad(new_uav, new_target)
+            self.returns[mask] = 0.0
+        if self.env_steps >= cfg.warmup_env_steps:
+            self.update_credit += cfg.updates_per_env_step * world.n_envs
+            while self.update_credit >= 1.0:
+                self.learner.update(self.buffer.sample(cfg.maddpg.batch_size))
+                self.update_credit -= 1.0
+        if promoted:
+            finished_level = self.curriculum.history[-1][0]
+            how = "forced by max_episodes" if self.curriculum.history[-1][3] else "mastered"
+            self.log(f"promoted out of level {finished_level} after {self.curriculum.history[-1][1]} episodes ({how})")
+            self.export(self.run_dir / "policies" / f"level{finished_level}")
+            self.world = self._make_world()
+            obs_uav, obs_target = self.world.reset()
+            self.obs = self._pad(obs_uav, obs_target)
+            self.returns[:] = 0.0
+        if cfg.eval_every_episodes > 0 and len(done) and \
+                self.episodes // cfg.eval_every_episodes != (self.episodes - len(done)) // cfg.eval_every_episodes:
+            self.periodic_evaluation()
+
+    # ---- evaluation and export ------------------------------------------------------------------
+
+    def evaluate_levels(self, episodes: int, seed: int) -> dict[int, dict]:
+        """Greedy evaluation of the current actors on every level (learned target)."""
+        from harness.metrics import summarise
+        from harness.policy import load_policy
+        from harness.rollout import run_episodes
+
+        tmp = self.run_dir / "policies" / ".eval"
+        self.export(tmp, evaluation=None)
+        out = {}
+        for level in self.config.curriculum.levels:
+            scenario = level_scenario(self.config, level)
+            results = run_episodes(scenario, load_policy(tmp, scenario), episodes, seed=seed)
+            out[level] = summarise(results, 1.0)
+        shutil.rmtree(tmp, ignore_errors=True)
+        return out
+
+    def periodic_evaluation(self) -> None:
+        cfg = self.config
+        summary = self.evaluate_levels(cfg.eval_episodes, EVAL_SEED_BASE)
+        row = [self.episodes, self.curriculum.level, self.env_steps, f"{self.wall_s:.1f}"]
+        for level in range(4):
+            for k in (1, 10):
+                row.append(f"{summary[level][f'success@{k}']['rate']:.4f}" if level in summary else "")
+        with open(self.run_dir / "evaluations.csv", "a", newline="") as handle:
+            csv.writer(handle).writerow(row)
+        level = self.curriculum.level
+        rates = {lv: summary[lv]["success@10"]["rate"] for lv in summary}
+        self.log(f"eval at episode {self.episodes} (level {level}): "
+                 + " ".join(f"L{lv} {r * 100:.1f}%" for lv, r in rates.items()))
+        # Keep the best greedy actors: per level while in it, and overall (mean over levels) in the last.
+        candidates = {f"level{level}": rates[level]}
+        if self.curriculum.final:
+            candidates["maddpg-cl"] = float(np.mean(list(rates.values())))
+        for name, score in candidates.items():
+            if score > self.best.get(name, -1.0):
+                self.best[name] = score
+                self.export(self.run_dir / "policies" / name,
+                            evaluation={f"level{lv}": summary[lv] for lv in summary})
+
+    def export(self, folder: Path, evaluation: Optional[dict] = None) -> None:
+        """Write the current actors as a policy folder (card.yaml + actors.safetensors)."""
+        from harness.policy_io import write_policy
+
+        history = [{"level": lv, "episodes": ep, "env_steps": st, "forced": bool(forced)}
+                   for lv, ep, st, forced in self.curriculum.history]
+        history.append({"level": self.curriculum.level, "episodes": self.curriculum.episodes_in_level,
+                        "env_steps": self.curriculum.steps_in_level, "current": True})
+        training = {"command": self.command, "seed": self.config.seed, "wall_time_s": round(self.wall_s, 1),
+                    "machine": machine_description(), "threads": self.config.threads,
+                    "episodes": self.episodes, "env_steps": self.env_steps, "updates": self.learner.updates,
+                    "episodes_per_level": history, "config": self.config.to_dict()}
+        write_policy(folder, self.learner.actor_nets(), self.params, name=folder.name, training=training,
+                     evaluation=evaluation)
+
+    # ---- checkpoints ----------------------------------------------------------------------------
+
+    def save_checkpoint(self) -> None:
+        from safetensors.torch import save_file
+
+        final = self.run_dir / "checkpoint"
+        tmp = self.run_dir / "checkpoint.tmp"
+        shutil.rmtree(tmp, ignore_errors=True)
+        tmp.mkdir(parents=True)
+        save_file(self.learner.tensors(), str(tmp / "learner.safetensors"))
+        for name, value in self.buffer.arrays().items():
+            np.save(tmp / f"buffer_{name}.npy", value)
+        w = self.world
+        np.savez(tmp / "world.npz", uav_pos=w.uav_pos, uav_vel=w.uav_vel, target_pos=w.target_pos,
+                 target_vel=w.target_vel, obstacles=w.obstacles, steps=w.steps, capture_run=w.capture_run,
+                 best_run=w.best_run, success=w.success, done=w.done, cause=w.cause, episode_id=w.episode_id,
+                 prev_distance=w.prev_distance, next_episode=np.array(w.next_episode), obs=self.obs,
+                 returns=self.returns)
+        state = {"env_steps": self.env_steps, "episodes": self.episodes, "updates": self.learner.updates,
+                 "update_credit": self.update_credit, "wall_s": self.wall_s, "best": self.best,
+                 "warm_started": self.warm_started, "buffer_cursor": self.buffer.cursor,
+                 "curriculum": self.curriculum.state(), "rng": self.rng.bit_generator.state,
+                 "buffer_rng": self.buffer.generator.bit_generator.state}
+        _atomic_json(tmp / "state.json", state)
+        old = self.run_dir / "checkpoint.old"
+        shutil.rmtree(old, ignore_errors=True)
+        if final.exists():
+            os.replace(final, old)
+        os.replace(tmp, final)
+        shutil.rmtree(old, ignore_errors=True)
+        self._truncate_logs(self.episodes)
+
+    def _truncate_logs(self, episodes: int) -> None:
+        """On resume, drop log rows written after the checkpoint (they will be produced again)."""
+        for name, column in (("episodes.csv", 0), ("evaluations.csv", 0)):
+            path = self.run_dir / name
+            if not path.exists():
+                continue
+            with open(path, newline="") as handle:
+                rows = list(csv.reader(handle))
+            kept = [rows[0]] + [r for r in rows[1:] if r and int(r[column]) <= episodes]
+            if len(kept) != len(rows):
+                with open(path, "w", newline="") as handle:
+                    csv.writer(handle).writerows(kept)
+
+    def _load_checkpoint(self) -> None:
+        from safetensors.torch import load_file
+
+        ckpt = self.run_dir / "checkpoint"
+        if not (ckpt / "state.json").is_file():
+            raise FileNotFoundError(f"{self.run_dir}: no checkpoint to resume from")
+        state = json.loads((ckpt / "state.json").read_text())
+        self.learner.load_tensors(load_file(str(ckpt / "learner.safetensors")))
+        self.learner.updates = state["updates"]
+        arrays = {name: np.load(ckpt / f"buffer_{name}.npy", allow_pickle=False)
+                  for name in ("obs", "next_obs", "actions", "rewards", "done")}
+        self.buffer.load_arrays(arrays, state["buffer_cursor"])
+        self.curriculum.load_state(state["curriculum"])
+        self.env_steps, self.episodes = state["env_steps"], state["episodes"]
+        self.update_credit, self.wall_before = state["update_credit"], state["wall_s"]
+        self.best, self.warm_started = state["best"], state["warm_started"]
+        self.rng.bit_generator.state = state["rng"]
+        self.buffer.generator.bit_generator.state = state["buffer_rng"]
+        self.world = self._make_world()
+        with np.load(ckpt / "world.npz", allow_pickle=False) as data:
+            w = self.world
+            for name in ("uav_pos", "uav_vel", "target_pos", "target_vel", "obstacles", "steps", "capture_run",
+                         "best_run", "success", "done", "cause", "episode_id", "prev_distance"):
+                setattr(w, name, data[name].copy())
+            w.next_episode = int(data["next_episode"])
+            self.obs, self.returns = data["obs"].copy(), data["returns"].copy()
+        self._truncate_logs(self.episodes)
+
+
+PAPER_SUCCESS = {0: (0.986, 0.970, 0.951), 1: (0.860, 0.839, 0.794), 2: (0.840, 0.821, 0.752), 3: (0.805, 0.754, 0.692)}
+FINAL_EVAL_SEED = 0  # evaluation seeds 0 .. 4 * 10^6: never used by training (>= 10^8) or periodic evals
+
+
+def evaluate_policy_folder(folder: Path, config: TrainConfig, episodes: int, seed: int = FINAL_EVAL_SEED) -> dict:
+    """success@1/5/10 on every level (learned target), beside the paper's figures."""
+    from harness.metrics import summarise
+    from harness.policy import load_policy
+    from harness.rollout import run_episodes
+
+    out = {"episodes_per_level": episodes, "seed": seed, "backend": "pointmass", "levels": {}}
+    for level in config.curriculum.levels:
+        scenario = level_scenario(config, level)
+        level_seed = seed + 1_000_000 * level
+        start = time.perf_counter()
+        summary = summarise(run_episodes(scenario, load_policy(folder, scenario), episodes, seed=level_seed),
+                            time.perf_counter() - start)
+        out["levels"][f"level{level}"] = {
+            "seed": level_seed,
+            **{f"success@{k}": {key: round(float(v), 4) for key, v in summary[f"success@{k}"].items()}
+               for k in (1, 5, 10)},
+            "paper": {f"success@{k}": PAPER_SUCCESS[level][i] for i, k in enumerate((1, 5, 10))},
+            "failure_causes": summary["failure_causes"],
+        }
+    return out
+
+
+def finish_run(trainer: Trainer, export: Optional[Path] = None, log: Callable[[str], None] = print) -> None:
+    """Plot, make sure a final policy exists, evaluate every exported policy on fresh seeds, copy out."""
+    import yaml
+
+    from harness.train.plots import plot_training
+
+    run_dir, config = trainer.run_dir, trainer.config
+    log(f"wrote {plot_training(run_dir)}")
+    policies = run_dir / "policies"
+    if not (policies / "maddpg-cl").exists():
+        # Never evaluated in the last level: ship the current actors, the card says how far they got.
+        trainer.export(policies / "maddpg-cl")
+    for folder in sorted(p for p in policies.iterdir() if p.is_dir() and not p.name.startswith(".")):
+        if config.final_eval_episodes > 0:
+            evaluation = evaluate_policy_folder(folder, config, config.final_eval_episodes)
+            card_path = folder / "card.yaml"
+            card = yaml.safe_load(card_path.read_text())
+            card["evaluation"] = evaluation
+            tmp = card_path.with_suffix(".tmp")
+            tmp.write_text(yaml.safe_dump(card, sort_keys=False, width=100))
+            os.replace(tmp, card_path)
+            rates = " ".join(f"{name} {v['success@10']['rate'] * 100:.1f}%" for name, v in evaluation["levels"].items())
+            log(f"{folder.name}: success@10 {rates}")
+        if export is not None:
+            target = Path(export) / folder.name
+            shutil.rmtree(target, ignore_errors=True)
+            shutil.copytree(folder, target)
+            log(f"exported {target}")

@@ -1,0 +1,70 @@
+"""The batched learner against the plain per-agent reference, and the training loop's contracts."""
+
+import numpy as np
+import pytest
+import torch
+
+from harness.bench import NaiveMADDPG, random_batch
+from harness.train.curriculum import Curriculum, CurriculumConfig
+from harness.train.maddpg import MADDPG, MADDPGConfig, ReplayBuffer
+
+
+@pytest.mark.parametrize("shared", [True, False])
+def test_batched_update_equals_naive_update_in_float64(shared):
+    config = MADDPGConfig(hidden=(16, 16), batch_size=32, shared_pursuer_actor=shared, grad_clip=0.5)
+    batched = MADDPG((26, 23), config, seed=3, dtype=torch.float64)
+    naive = NaiveMADDPG(batched)
+    gen = torch.Generator().manual_seed(1)
+    for _ in range(5):
+        batch = random_batch(batched, config.batch_size, gen)
+        batched.update(batch)
+        naive.update(batch)
+    for k in range(batched.n_actors):
+        in_size = 23 if k == batched.n_actors - 1 else 26
+        for layer, (w, b) in enumerate(zip(batched.actors.weights, batched.actors.biases)):
+            linear = naive.actors[k][2 * layer]
+            rows = in_size if layer == 0 else w.shape[1]
+            torch.testing.assert_close(w[k, :rows].T, linear.weight.detach(), rtol=1e-9, atol=1e-11)
+            torch.testing.assert_close(b[k, 0], linear.bias.detach(), rtol=1e-9, atol=1e-11)
+    for i in range(4):
+        for layer, w in enumerate(batched.critics.weights):
+            torch.testing.assert_close(w[i].T, naive.critics[i][2 * layer].weight.detach(), rtol=1e-9, atol=1e-11)
+        for layer, w in enumerate(batched.critics_target.weights):
+            torch.testing.assert_close(w[i].T, naive.critics_target[i][2 * layer].weight.detach(), rtol=1e-9,
+                                       atol=1e-11)
+    # Something did change: the comparison is not between two untouched copies.
+    fresh = MADDPG((26, 23), config, seed=3, dtype=torch.float64)
+    assert not torch.allclose(fresh.critics.weights[0], batched.critics.weights[0])
+
+
+def test_target_padding_columns_stay_zero_in_effect():
+    config = MADDPGConfig(hidden=(8, 8), batch_size=16)
+    learner = MADDPG((26, 23), config, seed=0)
+    gen = torch.Generator().manual_seed(0)
+    before = learner.actors.weights[0][1, 23:].clone()
+    for _ in range(3):
+        learner.update(random_batch(learner, 16, gen))
+    torch.testing.assert_close(learner.actors.weights[0][1, 23:], before)  # padding inputs are always zero
+
+
+def test_replay_buffer_wraps_around():
+    buffer = ReplayBuffer(5, 4, np.random.default_rng(0))
+    for k in range(3):
+        obs = np.full((2, 4, 4), k, np.float32)
+        buffer.add(obs, np.zeros((2, 4, 2)), np.full((2, 4), k), obs + 1, np.zeros(2))
+    assert buffer.size == 5 and buffer.cursor == 1
+    assert buffer.rewards[0, 0] == 2 and buffer.rewards[1, 0] == 0
+    sample = buffer.sample(7)
+    assert sample["obs"].shape == (7, 4, 4)
+
+
+def test_curriculum_dual_condition():
+    cur = Curriculum(CurriculumConfig(window=10, threshold=0.8, min_episodes=20, min_steps=1000, max_episodes=100))
+    assert not cur.record([True] * 15, 5000)  # window full and rate 1.0, but only 15 episodes
+    assert cur.record([True] * 5, 10)  # 20 episodes, enough steps
+    assert cur.level == 1 and cur.history == [(0, 20, 5010, False)]
+    assert not cur.record([True] * 30, 500)  # not enough steps in the new level
+    cur.record([False] * 3, 600)
+    assert cur.success_rate == pytest.approx(0.7) and cur.level == 1
+    assert not cur.record([False] * 66, 10_000)  # 99 episodes, far below the threshold
+    assert cur.record([False], 10) and cur.history[-1] == (1, 100, 11_110, True)  # forced at max_episodes

@@ -1,0 +1,104 @@
+"""Training loop contracts: resume is exact, logs and plots are written, a short run learns."""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from harness.cli import app
+from harness.train.curriculum import CurriculumConfig
+from harness.train.maddpg import MADDPGConfig
+from harness.train.trainer import TrainConfig, Trainer, evaluate_policy_folder, finish_run
+
+
+def tiny_config(**overrides) -> TrainConfig:
+    base = dict(n_envs=8, warmup_env_steps=0, max_env_steps=640, max_minutes=10.0, imitation_episodes=16,
+                imitation_epochs=2, critic_warmup_updates=5, eval_every_episodes=0, checkpoint_minutes=100.0,
+                final_eval_episodes=0, threads=1, updates_per_env_step=0.125,
+                maddpg=MADDPGConfig(hidden=(16, 16), batch_size=32, buffer_size=4000, anchor_weight=1.0),
+                curriculum=CurriculumConfig(window=10, threshold=0.5, min_episodes=10, min_steps=100))
+    base.update(overrides)
+    return TrainConfig(**base)
+
+
+def csv_without_wall(path):
+    with open(path, newline="") as handle:
+        rows = list(csv.reader(handle))
+    wall = rows[0].index("wall_s")
+    return [r[:wall] + r[wall + 1:] for r in rows]
+
+
+def test_resume_continues_bitwise(tmp_path):
+    straight = Trainer(tiny_config(), tmp_path / "a")
+    straight.run()
+    first = Trainer(tiny_config(max_env_steps=320), tmp_path / "b")
+    first.run()
+    resumed = Trainer(tiny_config(), tmp_path / "b", resume=True)
+    assert resumed.env_steps == 320
+    resumed.run()
+    a, b = straight.learner.tensors(), resumed.learner.tensors()
+    assert a.keys() == b.keys()
+    for key in a:
+        assert a[key].numpy().tobytes() == b[key].numpy().tobytes(), key
+    assert csv_without_wall(tmp_path / "a" / "episodes.csv") == csv_without_wall(tmp_path / "b" / "episodes.csv")
+    assert len(csv_without_wall(tmp_path / "a" / "episodes.csv")) > 5
+
+
+def test_a_new_run_refuses_an_existing_folder(tmp_path):
+    Trainer(tiny_config(max_env_steps=16), tmp_path / "r").run()
+    with pytest.raises(FileExistsError):
+        Trainer(tiny_config(), tmp_path / "r")
+
+
+def test_finish_run_plots_evaluates_and_exports(tmp_path):
+    config = tiny_config(final_eval_episodes=8)
+    trainer = Trainer(config, tmp_path / "run")
+    trainer.run()
+    finish_run(trainer, export=tmp_path / "shipped", log=lambda m: None)
+    assert (tmp_path / "run" / "training.png").stat().st_size > 10_000
+    card = yaml.safe_load((tmp_path / "shipped" / "maddpg-cl" / "card.yaml").read_text())
+    assert card["training"]["seed"] == 0 and card["training"]["episodes_per_level"]
+    assert set(card["evaluation"]["levels"]) == {"level0", "level1", "level2", "level3"}
+    assert card["evaluation"]["levels"]["level3"]["success@10"]["n"] == 8
+    result = CliRunner().invoke(app, ["policy", "info", str(tmp_path / "shipped" / "maddpg-cl")])
+    assert result.exit_code == 0 and "episodes_per_level" in result.stdout
+    result = CliRunner().invoke(app, ["policy", "export-onnx", str(tmp_path / "shipped" / "maddpg-cl"),
+                                      "--out", str(tmp_path / "onnx")])
+    assert result.exit_code == 0, result.output
+    import onnx
+    from onnx.reference import ReferenceEvaluator
+
+    from harness.policy import load_policy
+    from harness.scenario import load_scenario
+
+    model = onnx.load(tmp_path / "onnx" / "pursuer.onnx")
+    onnx.checker.check_model(model)
+    obs = np.random.default_rng(0).uniform(-1, 1, (5, 26)).astype(np.float32)
+    bundle = load_policy(tmp_path / "shipped" / "maddpg-cl", load_scenario("level0"))
+    (onnx_actions,) = ReferenceEvaluator(model).run(None, {"observation": obs})
+    np.testing.assert_allclose(onnx_actions, bundle.pursuers.actors[0](obs), atol=1e-5)
+
+
+def test_short_training_beats_the_untrained_policy(tmp_path):
+    """A one-minute run at level 0 must fly better than the same learner before training."""
+    config = tiny_config(max_env_steps=6400, n_envs=32, imitation_episodes=200, imitation_epochs=6,
+                         critic_warmup_updates=200, maddpg=MADDPGConfig(hidden=(64, 64), anchor_weight=1.0),
+                         curriculum=CurriculumConfig(levels=(0,)))
+    untrained = Trainer(config, tmp_path / "untrained")
+    untrained.export(tmp_path / "untrained" / "policies" / "maddpg-cl")
+    trained = Trainer(config, tmp_path / "trained")
+    trained.run()
+    trained.export(tmp_path / "trained" / "policies" / "maddpg-cl")
+    before = evaluate_policy_folder(tmp_path / "untrained" / "policies" / "maddpg-cl", config, 100)
+    after = evaluate_policy_folder(tmp_path / "trained" / "policies" / "maddpg-cl", config, 100)
+    rate_before = before["levels"]["level0"]["success@10"]["rate"]
+    rate_after = after["levels"]["level0"]["success@10"]["rate"]
+    assert rate_after > rate_before + 0.3, (rate_before, rate_after)
+
+
+def test_train_cli_refuses_to_resume_nothing(tmp_path):
+    result = CliRunner().invoke(app, ["train", "--out", str(tmp_path / "none"), "--resume"])
+    assert result.exit_code == 2 and "no run to resume" in result.stderr
