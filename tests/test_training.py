@@ -1,7 +1,6 @@
 """Training loop contracts: resume is exact, logs and plots are written, a short run learns."""
 
 import csv
-import json
 
 import numpy as np
 import pytest

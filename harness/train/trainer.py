@@ -20,7 +20,6 @@ import json
 import os
 import platform
 import shutil
-import socket
 import sys
 import time
 from dataclasses import asdict, dataclass, field
@@ -32,7 +31,7 @@ import torch
 
 from harness.scenario import Scenario, resolve_params
 from harness.train.curriculum import Curriculum, CurriculumConfig
-from harness.train.maddpg import N_AGENTS, MADDPG, MADDPGConfig, ReplayBuffer
+from harness.train.maddpg import MADDPG, N_AGENTS, MADDPGConfig, ReplayBuffer
 from harness.world import CAUSE, CAUSES, VecWorld, target_observation_layout, uav_observation_layout
 
 TRAIN_SEED_BASE = 100_000_000  # training episodes use seeds >= this; evaluation seeds below it are fresh
@@ -103,7 +102,16 @@ def _atomic_json(path: Path, data: dict) -> None:
 
 
 def machine_description() -> str:
-    return f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, {platform.system()} ({socket.gethostname()})"
+    """CPU model and core count, for policy cards."""
+    model = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{model}, {os.cpu_count()} cores, {platform.system()}, torch {torch.__version__}"
 
 
 class Trainer:
