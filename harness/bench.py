@@ -108,29 +108,32 @@ class NaiveMADDPG:
         return self.torch.cat([self._obs_of(obs, i) for i in range(4)], dim=1)
 
     def update(self, batch):
+        """Agent by agent, as the original MADDPG code is organised (OpenAI's ``maddpg``): each agent's
+        critic and actor have their own loss, backward pass and optimizer, and each agent's update
+        evaluates the target actors it needs. Steps are applied after every agent's gradients are in,
+        so the result equals the batched update (the test compares them in float64)."""
         torch, cfg = self.torch, self.config
         obs, next_obs, actions = batch["obs"], batch["next_obs"], batch["actions"]
         joint, next_joint = self._joint(obs), self._joint(next_obs)
-        with torch.no_grad():
-            next_act = torch.cat([self.actors_target[self.actor_of[i]](self._obs_of(next_obs, i)) for i in range(4)], 1)
+        flat_actions = actions.reshape(len(actions), -1)
         for opt in self.actor_opts + self.critic_opts:
             opt.zero_grad(set_to_none=True)
-        own = [self.actors[self.actor_of[i]](self._obs_of(obs, i)) for i in range(4)]
-        flat_actions = actions.reshape(len(actions), -1)
         for i in range(4):
             critic = self.critics[i]
             with torch.no_grad():
+                next_act = torch.cat([self.actors_target[self.actor_of[j]](self._obs_of(next_obs, j))
+                                      for j in range(4)], 1)
                 q_next = self.critics_target[i](torch.cat((next_joint, next_act), 1))[:, 0]
                 y = cfg.reward_scale * batch["rewards"][:, i] + cfg.gamma * (1 - batch["done"]) * q_next
             q = critic(torch.cat((joint, flat_actions), 1))[:, 0]
-            critic_loss = ((q - y) ** 2).mean()
-            mixed = [actions[:, j] if j != i else own[i] for j in range(4)]
+            ((q - y) ** 2).mean().backward()
+            own = self.actors[self.actor_of[i]](self._obs_of(obs, i))
+            mixed = [actions[:, j] if j != i else own for j in range(4)]
             for p in critic.parameters():
                 p.requires_grad_(False)
-            actor_loss = -critic(torch.cat([joint] + mixed, 1))[:, 0].mean()
+            (-critic(torch.cat([joint] + mixed, 1))[:, 0].mean()).backward()
             for p in critic.parameters():
                 p.requires_grad_(True)
-            (critic_loss + actor_loss).backward()
         if cfg.grad_clip > 0:
             torch.nn.utils.clip_grad_norm_([p for a in self.actors for p in a.parameters()], cfg.grad_clip)
             torch.nn.utils.clip_grad_norm_([p for c in self.critics for p in c.parameters()], cfg.grad_clip)

@@ -281,12 +281,13 @@ def train(
     from tqdm import tqdm
 
     with tqdm(total=int(config.max_minutes * 60), desc="training", unit="s", file=sys.stderr,
-              dynamic_ncols=True, initial=int(trainer.wall_before)) as bar:
+              dynamic_ncols=True, initial=int(trainer.wall_before), mininterval=2.0) as bar:
         def progress(status: dict) -> None:
-            bar.n = min(int(status["wall_s"]), bar.total)
-            bar.set_postfix(level=status["level"], episodes=status["episodes"],
-                            success=f"{status['success_rate'] * 100:.0f}%", refresh=False)
-            bar.refresh() if bar.n % 5 == 0 else None
+            seconds = min(int(status["wall_s"]), bar.total)
+            if seconds > bar.n:
+                bar.set_postfix(level=status["level"], episodes=status["episodes"],
+                                success=f"{status['success_rate'] * 100:.0f}%", refresh=False)
+                bar.update(seconds - bar.n)  # tqdm redraws at most every mininterval
 
         try:
             trainer.run(progress)
