@@ -16,7 +16,8 @@ from harness.scenario import UAV_NAMES, WorldParams
 
 
 def write_policy(folder: Path, nets: dict[str, list[tuple[np.ndarray, np.ndarray]]], params: WorldParams,
-                 name: str, training: Optional[dict] = None, evaluation: Optional[dict] = None) -> Path:
+                 name: str, training: Optional[dict] = None, evaluation: Optional[dict] = None,
+                 preset: Optional[str] = None) -> Path:
     """Write a policy folder atomically (a temporary sibling, then a rename).
 
     ``nets`` maps a network name to its layers (weight (out, in), bias (out,)). A network named
@@ -33,6 +34,7 @@ def write_policy(folder: Path, nets: dict[str, list[tuple[np.ndarray, np.ndarray
     card = {
         "name": name,
         "format": "harness-policy/1",
+        "preset": preset,
         "preset_params": {"ay_max": params.ay_max, "ax_max": params.ax_max, "laser_range": params.laser_range,
                           "laser_count": params.laser_count},
         "observation": expected_layouts(params),

@@ -373,7 +373,7 @@ class Trainer:
                     "episodes": self.episodes, "env_steps": self.env_steps, "updates": self.learner.updates,
                     "episodes_per_level": history, "config": self.config.to_dict()}
         write_policy(folder, self.learner.actor_nets(), self.params, name=folder.name, training=training,
-                     evaluation=evaluation)
+                     evaluation=evaluation, preset=self.config.preset)
 
     # ---- checkpoints ----------------------------------------------------------------------------
 
