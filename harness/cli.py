@@ -20,6 +20,8 @@ policy_app = typer.Typer(no_args_is_help=True, help="Inspect and export policy f
 app.add_typer(scenario_app, name="scenario")
 app.add_typer(bench_app, name="bench")
 app.add_typer(policy_app, name="policy")
+airframe_app = typer.Typer(no_args_is_help=True, help="JSBSim airframes: trim and turn envelope.")
+app.add_typer(airframe_app, name="airframe")
 
 BACKENDS = ("pointmass",)
 
@@ -328,6 +330,28 @@ def policy_export_onnx(
         fail(str(error))
     for path in written:
         typer.echo(f"wrote {path}")
+
+
+@airframe_app.command("envelope")
+def airframe_envelope(
+    aircraft: str = typer.Option("aerosonde-uav", "--aircraft"),
+    speeds: str = typer.Option("18,20,24,28,32,35", "--speeds"),
+    as_json: bool = typer.Option(False, "--json"),
+) -> None:
+    """Largest steady level-turn bank, load factor and R_min that trim at each speed."""
+    from harness.airframe import turn_envelope
+
+    try:
+        rows = turn_envelope(aircraft, _floats(speeds, "--speeds"))
+    except FileNotFoundError as error:
+        fail(str(error))
+    if as_json:
+        typer.echo(json.dumps(rows, indent=2))
+        return
+    typer.echo(f"{'speed':>6} {'max bank':>9} {'n':>6} {'R_min':>8} {'alpha':>7} {'stall margin':>13}")
+    for r in rows:
+        typer.echo(f"{r['speed']:6.1f} {r['max_bank_deg']:8.0f}° {r['load_factor']:6.2f} {r['radius_min']:7.1f}m "
+                   f"{r['alpha_deg']:6.1f}° {r['stall_margin_deg']:12.1f}°")
 
 
 def main() -> None:

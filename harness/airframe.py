@@ -1,0 +1,149 @@
+"""One JSBSim aircraft from ``aircraft/<name>/``: load it, trim it, read its turn envelope.
+
+JSBSim works in imperial units; everything here takes and returns SI (m, m/s, deg, kg).
+The autopilot design and the JSBSim fleet both build on these functions; this module imports
+neither.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import sys
+from dataclasses import asdict, dataclass
+from typing import Optional, Sequence
+
+from harness.paths import data_dir
+
+FT = 0.3048
+G = 9.80665
+STALL_ALPHA_DEG = {"aerosonde-uav": 12.0}  # from the airframe's lift table (SOURCES.md)
+
+
+@contextlib.contextmanager
+def quiet_stdout():
+    """Silence C-level stdout: JSBSim's turn trim prints to it whatever the debug level."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(devnull)
+        os.close(saved)
+
+
+class TrimError(RuntimeError):
+    """JSBSim could not trim the aircraft at the requested condition."""
+
+
+@dataclass
+class TrimPoint:
+    speed: float  # true airspeed, m/s
+    bank_deg: float
+    trimmed: bool
+    alpha_deg: float = math.nan
+    beta_deg: float = math.nan
+    pitch_deg: float = math.nan
+    throttle: float = math.nan
+    elevator: float = math.nan  # normalised, elevator command + pitch trim
+    aileron: float = math.nan
+    rudder: float = math.nan
+    load_factor: float = math.nan
+    stall_margin_deg: float = math.nan
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def load_aircraft(name: str = "aerosonde-uav", dt: float = 1.0 / 120.0):
+    """A fresh ``jsbsim.FGFDMExec`` with the project's airframe ``name`` loaded (quiet)."""
+    os.environ.setdefault("JSBSIM_DEBUG", "0")
+    import jsbsim
+
+    root = data_dir("aircraft")
+    folder = root / name
+    if not (folder / f"{name}.xml").is_file():
+        raise FileNotFoundError(f"no airframe {name!r} in {root}")
+    fdm = jsbsim.FGFDMExec(str(root.parent), None)
+    fdm.set_debug_level(0)
+    fdm.set_aircraft_path(str(root))
+    fdm.set_engine_path(str(folder / "Engines"))
+    fdm.set_systems_path(str(folder))
+    if not fdm.load_model(name):
+        raise RuntimeError(f"JSBSim could not load {folder}")
+    fdm.set_dt(dt)
+    return fdm
+
+
+def trim(fdm, speed: float, bank_deg: float = 0.0, altitude: float = 300.0, heading_deg: float = 0.0,
+         lat_deg: float = 40.0, lon_deg: float = -105.0, aircraft: str = "aerosonde-uav") -> TrimPoint:
+    """Trim in level flight (bank 0) or in a steady level turn at ``bank_deg``.
+
+    Raises
+    ------
+    TrimError
+        When JSBSim's trim does not converge.
+    """
+    import jsbsim
+
+    fdm["ic/h-sl-ft"] = altitude / FT
+    fdm["ic/vt-fps"] = speed / FT
+    fdm["ic/psi-true-deg"] = heading_deg
+    fdm["ic/phi-deg"] = bank_deg
+    fdm["ic/lat-geod-deg"] = lat_deg
+    fdm["ic/long-gc-deg"] = lon_deg
+    fdm.run_ic()
+    try:
+        with quiet_stdout():
+            fdm["simulation/do_simple_trim"] = 1 if abs(bank_deg) < 1e-9 else 5
+    except jsbsim.TrimFailureError as error:
+        raise TrimError(f"trim failed at {speed:g} m/s, bank {bank_deg:g} deg") from error
+    alpha = fdm["aero/alpha-deg"]
+    return TrimPoint(speed=speed, bank_deg=bank_deg, trimmed=True, alpha_deg=alpha, beta_deg=fdm["aero/beta-deg"],
+                     pitch_deg=fdm["attitude/theta-deg"], throttle=fdm["fcs/throttle-cmd-norm"],
+                     elevator=fdm["fcs/pitch-trim-cmd-norm"] + fdm["fcs/elevator-cmd-norm"],
+                     aileron=fdm["fcs/aileron-cmd-norm"], rudder=fdm["fcs/rudder-cmd-norm"],
+                     load_factor=fdm["accelerations/Nz"],
+                     stall_margin_deg=STALL_ALPHA_DEG.get(aircraft, math.nan) - alpha)
+
+
+def trim_grid(aircraft: str, speeds: Sequence[float], banks: Sequence[float]) -> list[TrimPoint]:
+    """Trim every (speed, bank) pair in a fresh FDM; failures are returned with ``trimmed`` False."""
+    points = []
+    for speed in speeds:
+        for bank in banks:
+            try:
+                points.append(trim(load_aircraft(aircraft), speed, bank, aircraft=aircraft))
+            except TrimError:
+                points.append(TrimPoint(speed=speed, bank_deg=bank, trimmed=False))
+    return points
+
+
+def turn_envelope(aircraft: str, speeds: Sequence[float], bank_step: float = 1.0,
+                  max_bank: float = 80.0) -> list[dict]:
+    """The largest steady level-turn bank that trims at each speed, with its load factor and R_min.
+
+    Banks are tried upward in ``bank_step`` steps until trim fails; R_min = V^2 / (g tan(bank)).
+    """
+    rows = []
+    for speed in speeds:
+        best: Optional[TrimPoint] = None
+        bank = bank_step
+        while bank <= max_bank + 1e-9:
+            try:
+                best = trim(load_aircraft(aircraft), speed, bank, aircraft=aircraft)
+            except TrimError:
+                break
+            bank += bank_step
+        if best is None:
+            rows.append({"speed": speed, "max_bank_deg": 0.0, "load_factor": 1.0, "radius_min": math.inf,
+                         "alpha_deg": math.nan, "stall_margin_deg": math.nan})
+            continue
+        radius = speed**2 / (G * math.tan(math.radians(best.bank_deg)))
+        rows.append({"speed": speed, "max_bank_deg": best.bank_deg, "load_factor": best.load_factor,
+                     "radius_min": radius, "alpha_deg": best.alpha_deg, "stall_margin_deg": best.stall_margin_deg})
+    return rows
