@@ -8,6 +8,7 @@ neither.
 from __future__ import annotations
 
 import contextlib
+import io
 import math
 import os
 import sys
@@ -23,13 +24,15 @@ STALL_ALPHA_DEG = {"aerosonde-uav": 12.0}  # from the airframe's lift table (SOU
 
 @contextlib.contextmanager
 def quiet_stdout():
-    """Silence C-level stdout: JSBSim's turn trim prints to it whatever the debug level."""
+    """Silence stdout: JSBSim's turn trim prints to it whatever the debug level (through Python's
+    sys.stdout in the jsbsim module, and to file descriptor 1 from C++)."""
     sys.stdout.flush()
     saved = os.dup(1)
     devnull = os.open(os.devnull, os.O_WRONLY)
     try:
         os.dup2(devnull, 1)
-        yield
+        with contextlib.redirect_stdout(io.StringIO()):
+            yield
     finally:
         os.dup2(saved, 1)
         os.close(devnull)
