@@ -150,3 +150,61 @@ def turn_envelope(aircraft: str, speeds: Sequence[float], bank_step: float = 1.0
         rows.append({"speed": speed, "max_bank_deg": best.bank_deg, "load_factor": best.load_factor,
                      "radius_min": radius, "alpha_deg": best.alpha_deg, "stall_margin_deg": best.stall_margin_deg})
     return rows
+
+
+@dataclass
+class Linearisation:
+    """JSBSim's linear model about the current (trimmed) state, as ``jsbsim.FGLinearization`` gives it:
+    12 states (Vt, alpha, theta, q, beta, phi, p, psi, r, lat, lon, alt; ft, rad, s) and 4 inputs
+    (throttle, aileron, elevator, rudder; normalised)."""
+
+    A: "np.ndarray"
+    B: "np.ndarray"
+    C: "np.ndarray"
+    D: "np.ndarray"
+    x_names: list
+    u_names: list
+
+    def eigenvalues(self):
+        import numpy as np
+
+        return np.linalg.eigvals(self.A)
+
+
+def linearise(fdm) -> Linearisation:
+    """Linearise a trimmed FDM (takes ~0.1 s)."""
+    import jsbsim
+    import numpy as np
+
+    with quiet_stdout():
+        lin = jsbsim.FGLinearization(fdm)
+    A, B, C, D = (np.asarray(m, dtype=float) for m in lin.state_space)
+    return Linearisation(A, B, C, D, list(lin.x_names), list(lin.u_names))
+
+
+def dynamic_modes(lin: Linearisation) -> dict[str, complex]:
+    """Name the classic modes from the eigenvalues: the fastest real one is the roll subsidence, the
+    faster oscillation the short period or Dutch roll (told apart by their eigenvectors), the slow
+    oscillation the phugoid, the slow real one the spiral."""
+    import numpy as np
+
+    values, vectors = np.linalg.eig(lin.A)
+    index = {name: k for k, name in enumerate(lin.x_names)}
+    lateral = [index[n] for n in ("Beta", "Phi", "P", "R")]
+    longitudinal = [index[n] for n in ("Vt", "Alpha", "Theta", "Q")]
+    modes: dict[str, complex] = {}
+    oscillatory = [k for k in range(len(values)) if values[k].imag > 1e-6]
+    for k in oscillatory:
+        weight = np.abs(vectors[:, k])
+        if weight[lateral].max() > weight[longitudinal].max():
+            modes.setdefault("dutch_roll", values[k])
+        elif abs(values[k]) > 1.0:
+            modes["short_period"] = values[k]
+        else:
+            modes["phugoid"] = values[k]
+    real = sorted((values[k] for k in range(len(values)) if abs(values[k].imag) < 1e-9 and abs(values[k]) > 1e-6),
+                  key=lambda v: v.real)
+    if real:
+        modes["roll"] = real[0]
+        modes["spiral"] = real[-1]
+    return modes

@@ -48,3 +48,19 @@ def test_envelope_cli_prints_clean_json():
     rows = json.loads(result.stdout)
     assert [r["speed"] for r in rows] == [20.0, 32.0]
     assert rows[0]["max_bank_deg"] >= 46.0 and rows[0]["radius_min"] <= 40.0 * 1.01
+
+
+@pytest.mark.parametrize("speed", [20.0, 32.0])
+def test_linearised_modes_are_those_of_a_conventional_aircraft(speed):
+    from harness.airframe import dynamic_modes, linearise
+
+    fdm = load_aircraft()
+    trim(fdm, speed)
+    lin = linearise(fdm)
+    assert lin.A.shape == (12, 12) and lin.B.shape == (12, 4)
+    assert lin.u_names == ["ThtlCmd", "DaCmd", "DeCmd", "DrCmd"]
+    modes = dynamic_modes(lin)
+    assert set(modes) == {"short_period", "dutch_roll", "phugoid", "roll", "spiral"}
+    assert modes["short_period"].real < -2.0 and modes["dutch_roll"].real < -0.5
+    assert modes["roll"].real < -10.0 and -0.2 < modes["phugoid"].real < 0.0
+    assert modes["spiral"].real < 0.15  # mildly unstable at most: time to double > 4.6 s
