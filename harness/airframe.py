@@ -15,6 +15,8 @@ import sys
 from dataclasses import asdict, dataclass
 from typing import Optional, Sequence
 
+import numpy as np
+
 from harness.paths import data_dir
 
 FT = 0.3048
@@ -158,23 +160,20 @@ class Linearisation:
     12 states (Vt, alpha, theta, q, beta, phi, p, psi, r, lat, lon, alt; ft, rad, s) and 4 inputs
     (throttle, aileron, elevator, rudder; normalised)."""
 
-    A: "np.ndarray"
-    B: "np.ndarray"
-    C: "np.ndarray"
-    D: "np.ndarray"
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
     x_names: list
     u_names: list
 
-    def eigenvalues(self):
-        import numpy as np
-
+    def eigenvalues(self) -> np.ndarray:
         return np.linalg.eigvals(self.A)
 
 
 def linearise(fdm) -> Linearisation:
     """Linearise a trimmed FDM (takes ~0.1 s)."""
     import jsbsim
-    import numpy as np
 
     with quiet_stdout():
         lin = jsbsim.FGLinearization(fdm)
@@ -186,8 +185,6 @@ def dynamic_modes(lin: Linearisation) -> dict[str, complex]:
     """Name the classic modes from the eigenvalues: the fastest real one is the roll subsidence, the
     faster oscillation the short period or Dutch roll (told apart by their eigenvectors), the slow
     oscillation the phugoid, the slow real one the spiral."""
-    import numpy as np
-
     values, vectors = np.linalg.eig(lin.A)
     index = {name: k for k, name in enumerate(lin.x_names)}
     lateral = [index[n] for n in ("Beta", "Phi", "P", "R")]
