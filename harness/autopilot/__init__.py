@@ -1,0 +1,1 @@
+"""Acceleration-tracking autopilot: loop design from JSBSim's linearisation (``design``)."""
