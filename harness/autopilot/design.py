@@ -67,8 +67,8 @@ def design_roll(lin: Linearisation, speed: float, omega: float = 12.0, zeta: flo
 
     Pole placement on p' = -a1 p + a2 da: kp = omega^2 / a2, kd = (2 zeta omega - a1) / a2 (clipped
     at 0: this airframe's own roll damping a1, 16-27 /s, already exceeds 2 zeta omega at most
-    speeds, so the rate term is small). The design is checked on the full lateral model (rudder held) with servo lag and delay; omega is
-    lowered in 10 % steps until GM >= 6 dB and PM >= 45 deg.
+    speeds, so the rate term is small). The design is checked on the full lateral model (rudder
+    held) with servo lag and delay; omega is lowered in 10 % steps until GM >= 6 dB and PM >= 45 deg.
     """
     model = lateral_model(lin)
     i_p, i_phi = LATERAL_STATES.index("P"), LATERAL_STATES.index("Phi")
