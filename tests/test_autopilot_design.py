@@ -32,3 +32,17 @@ def test_actuator_model_lags_and_delays():
     response = actuator()(1j * 20.0)  # at the servo's corner frequency 1/tau
     assert abs(response) == pytest.approx(1 / np.sqrt(2), rel=1e-6)
     assert np.angle(response, deg=True) < -45.0  # lag plus the sample delay's phase
+
+
+@pytest.mark.parametrize("speed", [20.0, 32.0])
+def test_sideslip_loop_margins_with_roll_loop_closed(speed):
+    from harness.autopilot.design import design_sideslip
+
+    fdm = load_aircraft()
+    trim(fdm, speed)
+    lin = linearise(fdm)
+    design = design_sideslip(lin, speed, design_roll(lin, speed))
+    assert design.gain_margin_db >= MIN_GAIN_MARGIN_DB
+    assert design.phase_margin_deg >= MIN_PHASE_MARGIN_DEG
+    assert design.gains["k_int"] > 0.0 and design.gains["k_beta"] > 0.0
+    assert design.overshoot_pct < 10.0 and design.rise_time_s < 5.0

@@ -92,3 +92,55 @@ def design_roll(lin: Linearisation, speed: float, omega: float = 12.0, zeta: flo
     bandwidth = float(control.bandwidth(phi_response))
     return LoopDesign("roll", speed, {"kp": float(kp), "kd": float(kd), "omega": float(omega), "zeta": zeta},
                       gm_db, pm, bandwidth, float(info["RiseTime"]), float(info["Overshoot"]))
+
+
+def design_sideslip(lin: Linearisation, speed: float, roll: LoopDesign, beta_deg: float = 2.0,
+                    integral_deg_s: float = 2.0, rate_deg_s: float = 20.0, rudder: float = 0.5,
+                    max_tries: int = 30) -> LoopDesign:
+    """Rudder loop holding sideslip at zero: dr = -(k_beta beta + k_int int(beta) + k_r r).
+
+    LQR (python-control ``lqr``) on the lateral model with the roll loop closed (phi_c = 0) and an
+    integrator of beta appended, Bryson's rule for the weights: 1 deg of sideslip, 0.5 deg s of its
+    integral, 20 deg/s of yaw rate and 0.3 of rudder cost the same. LQR rather than pole placement
+    because the sideslip dynamics couple yaw, roll and side force and have no dominant scalar model.
+    The integrator is what holds beta at zero in a steady turn, where the yaw rate term alone
+    would oppose the turn. Margins are checked with the loop broken at the rudder command, servo and
+    delay included (LQR's own guarantees ignore both); while they miss GM >= 6 dB or PM >= 45 deg the
+    rudder's cost is raised by 40 % and the design redone.
+    """
+    model = lateral_model(lin)
+    i_beta, i_phi, i_p, i_r = (LATERAL_STATES.index(n) for n in LATERAL_STATES)
+    roll_gain = np.zeros((1, 4))
+    roll_gain[0, i_phi], roll_gain[0, i_p] = roll.gains["kp"], roll.gains["kd"]
+    a = model.A - model.B[:, [0]] @ roll_gain  # aileron closes the roll loop
+    b = model.B[:, [1]]
+    # Augment with the integral of beta.
+    a_aug = np.zeros((5, 5))
+    a_aug[:4, :4] = a
+    a_aug[4, i_beta] = 1.0
+    b_aug = np.vstack((b, [[0.0]]))
+    weights = np.zeros(5)
+    weights[i_beta] = 1.0 / np.radians(beta_deg) ** 2
+    weights[4] = 1.0 / np.radians(integral_deg_s) ** 2
+    weights[i_r] = 1.0 / np.radians(rate_deg_s) ** 2
+    plant = control.ss(a_aug, b_aug, np.eye(5), np.zeros((5, 1))) * actuator()
+    rudder_cost = 1.0 / rudder**2
+    for _ in range(max_tries):
+        gain, _, _ = control.lqr(a_aug, b_aug, np.diag(weights), np.array([[rudder_cost]]))
+        gain = np.asarray(gain)
+        # Loop broken at the rudder command, with the actuator: L = K (sI - A)^-1 B * act.
+        loop = control.ss2tf(control.series(plant, control.ss([], [], [], gain)))
+        gm_db, pm = _margins(loop)
+        if gm_db >= MIN_GAIN_MARGIN_DB and pm >= MIN_PHASE_MARGIN_DEG:
+            break
+        rudder_cost *= 1.4
+    # Step of a sideslip command entering the integrator (int(beta - beta_c)), servo lag neglected.
+    reference = np.zeros((5, 1))
+    reference[4, 0] = -1.0
+    tracking = control.ss(a_aug - b_aug @ gain, reference, np.eye(5)[[i_beta]], [[0.0]])
+    info = control.step_info(tracking, T=np.linspace(0, 10, 4001))
+    bandwidth = float(control.bandwidth(tracking))
+    return LoopDesign("sideslip", speed, {"k_beta": float(gain[0, i_beta]), "k_int": float(gain[0, 4]),
+                                          "k_r": float(gain[0, i_r]), "k_phi": float(gain[0, i_phi]),
+                                          "k_p": float(gain[0, i_p])},
+                      gm_db, pm, bandwidth, float(info["RiseTime"]), float(info["Overshoot"]))
