@@ -238,7 +238,10 @@ def train(
     out: Path = typer.Option(..., "--out", help="Run folder (checkpoints, logs, plots, exported policies)."),
     resume: bool = typer.Option(False, "--resume", help="Continue the run in --out from its last checkpoint."),
     seed: int = typer.Option(0, "--seed", min=0),
-    minutes: float = typer.Option(95.0, "--minutes", min=0.1, help="Training time budget (wall clock)."),
+    minutes: float = typer.Option(95.0, "--minutes", min=0.1,
+                                  help="Training time budget (wall clock, the whole run: resumes included)."),
+    max_env_steps: int = typer.Option(50_000_000, "--max-env-steps", min=1,
+                                      help="Step budget: with a generous --minutes, a run is reproducible bitwise."),
     preset: str = typer.Option("paper-data", "--preset"),
     n_envs: int = typer.Option(64, "--n-envs", min=1),
     updates_per_env_step: float = typer.Option(0.125, "--updates-per-env-step", min=0.0),
@@ -267,11 +270,12 @@ def train(
         saved = json.loads(config_path.read_text())
         config = TrainConfig.from_dict(saved["config"])
         config.max_minutes = minutes
+        config.max_env_steps = max_env_steps if max_env_steps != 50_000_000 else config.max_env_steps
         command = saved["command"]
     else:
         if (out / "checkpoint").exists():
             fail(f"{out}: holds a run already; pass --resume or choose another --out")
-        config = TrainConfig(preset=preset, seed=seed, n_envs=n_envs, max_minutes=minutes,
+        config = TrainConfig(preset=preset, seed=seed, n_envs=n_envs, max_minutes=minutes, max_env_steps=max_env_steps,
                              updates_per_env_step=updates_per_env_step, imitation_episodes=imitation_episodes,
                              final_eval_episodes=final_eval_episodes,
                              maddpg=MADDPGConfig(noise_start=noise_start, anchor_weight=anchor_weight,
