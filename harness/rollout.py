@@ -53,13 +53,9 @@ def run_episodes(scenario: Scenario, bundle: PolicyBundle, episodes: int, seed: 
         if len(restart):
             ids = np.arange(next_episode, next_episode + len(restart))
             next_episode += len(restart)
-            mask = np.zeros(world.n_envs, dtype=bool)
-            mask[restart] = True
-            new_uav, new_target = world.reset_envs(mask, ids)
-            obs_uav, obs_target = obs_uav.copy(), obs_target.copy()
-            obs_uav[mask], obs_target[mask] = new_uav, new_target
-            returns_uav[mask] = 0.0
-            returns_target[mask] = 0.0
+            obs_uav, obs_target = world.restart(restart, obs_uav, obs_target, ids)
+            returns_uav[restart] = 0.0
+            returns_target[restart] = 0.0
     return [results[j] for j in range(episodes)]
 
 

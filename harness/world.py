@@ -434,6 +434,16 @@ class VecWorld:
             self.backend.reset(index, self.uav_pos[index], self.uav_vel[index])
         return self.observe(index)
 
+    def restart(self, envs: np.ndarray, obs_uav: np.ndarray, obs_target: np.ndarray,
+                episode_ids: Optional[Sequence[int]] = None) -> tuple[np.ndarray, np.ndarray]:
+        """Start new episodes in ``envs``; return copies of the batch's observations with theirs in."""
+        mask = np.zeros(self.n_envs, dtype=bool)
+        mask[envs] = True
+        new_uav, new_target = self.reset_envs(mask, episode_ids)
+        obs_uav, obs_target = obs_uav.copy(), obs_target.copy()
+        obs_uav[mask], obs_target[mask] = new_uav, new_target
+        return obs_uav, obs_target
+
     # ---- observations ---------------------------------------------------------------------------
 
     def _target_distances(self) -> np.ndarray:

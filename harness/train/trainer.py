@@ -233,11 +233,7 @@ class Trainer:
             finished += int(step.done.sum())
             restart = np.flatnonzero(step.done)[: max(cfg.imitation_episodes - started, 0)]
             if len(restart):
-                mask = np.zeros(world.n_envs, bool)
-                mask[restart] = True
-                new_uav, new_target = world.reset_envs(mask)
-                obs_uav, obs_target = obs_uav.copy(), obs_target.copy()
-                obs_uav[mask], obs_target[mask] = new_uav, new_target
+                obs_uav, obs_target = world.restart(restart, obs_uav, obs_target)
                 started += len(restart)
         return np.concatenate(states), np.concatenate(labels)
 
