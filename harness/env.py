@@ -73,8 +73,8 @@ class EncirclementEnv(ParallelEnv):
         rewards[TARGET_NAME] = float(result.reward_target[0])
         done = bool(result.done[0])
         cause = CAUSES[int(result.cause[0])]
-        truncated = done and cause == "timeout"
-        terminations = {name: done and not truncated for name in self.agents}
+        truncated = bool(result.truncated[0])
+        terminations = {name: bool(result.terminated[0]) for name in self.agents}
         truncations = {name: truncated for name in self.agents}
         info = {"capture": bool(result.capture[0]), "capture_run": int(result.capture_run[0]),
                 "cause": cause if done else None, "success": bool(self.world.success[0])}

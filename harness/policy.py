@@ -20,6 +20,7 @@ from typing import Any, Optional, Protocol
 import numpy as np
 import yaml
 
+from harness.dynamics.pointmass import hold_speed_ax
 from harness.scenario import TARGET_NAME, UAV_NAMES, Scenario, WorldParams, resolve_params
 from harness.world import N_UAVS, laser_directions, target_observation_layout, uav_observation_layout
 
@@ -116,9 +117,8 @@ class ScriptedPursuers:
         error = np.arctan2(cross, dot)
         a_y = np.clip(speed * error / self.turn_time, -p.ay_max, p.ay_max)
         v_target = np.where(distance > self.approach_distance, self.cruise_speed, p.v_min)
-        # Hold speed through the turn: |v + a dt| = v needs a_x = (sqrt(v^2 - (a_y dt)^2) - v) / dt.
-        hold = (np.sqrt(np.maximum(speed**2 - (a_y * p.dt) ** 2, 0.0)) - speed) / p.dt
-        a_x = np.clip(hold + (v_target - speed) / p.dt, -p.ax_max, p.ax_max)
+        # Hold speed through the turn (a turn with a_x = 0 speeds the point mass up), then correct it.
+        a_x = np.clip(hold_speed_ax(speed, a_y, p.dt) + (v_target - speed) / p.dt, -p.ax_max, p.ax_max)
         return np.stack((a_x / p.ax_max, a_y / p.ay_max), axis=-1)
 
 
@@ -207,7 +207,7 @@ class PolicyBundle:
     card: dict = field(default_factory=dict)
 
 
-def _load_actor(tensors: dict[str, np.ndarray], prefix: str, source: Path) -> MLPActor:
+def load_actor(tensors: dict[str, np.ndarray], prefix: str, source: Path) -> MLPActor:
     weights, biases = [], []
     k = 0
     while f"{prefix}.{k}.weight" in tensors:
@@ -261,7 +261,7 @@ def load_policy_dir(path: Path, params: WorldParams) -> PolicyBundle:
     def actor(name: str, size: int) -> MLPActor:
         net = str(actor_map[name])
         if net not in cache:
-            cache[net] = _load_actor(tensors, net, weights_path)
+            cache[net] = load_actor(tensors, net, weights_path)
         if cache[net].input_size != size:
             raise PolicyError(f"{weights_path}: actor {net!r} for {name} takes {cache[net].input_size} inputs, "
                               f"the scenario's observation has {size}")

@@ -65,7 +65,7 @@ def export_onnx(folder: Path, out: Path) -> list[Path]:
     import torch
     from safetensors.numpy import load_file
 
-    from harness.policy import PolicyError
+    from harness.policy import PolicyError, load_actor
 
     folder, out = Path(folder), Path(out)
     weights = folder / "actors.safetensors"
@@ -76,15 +76,14 @@ def export_onnx(folder: Path, out: Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     written = []
     for net in nets:
-        layers, k = [], 0
-        while f"{net}.{k}.weight" in tensors:
-            w, b = tensors[f"{net}.{k}.weight"], tensors[f"{net}.{k}.bias"]
+        actor = load_actor(tensors, net, weights)
+        layers = []
+        for w, b in zip(actor.weights, actor.biases):
             linear = torch.nn.Linear(w.shape[1], w.shape[0])
             with torch.no_grad():
                 linear.weight.copy_(torch.from_numpy(w))
                 linear.bias.copy_(torch.from_numpy(b))
             layers += [linear, torch.nn.ReLU()]
-            k += 1
         model = torch.nn.Sequential(*layers[:-1], torch.nn.Tanh()).eval()
         path = out / f"{net}.onnx"
         example = torch.zeros(1, layers[0].in_features)

@@ -6,13 +6,9 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from harness.dynamics.pointmass import hold_speed_ax
 from harness.metrics import fit_circle
 from harness.scenario import WorldParams
-
-
-def hold_speed_ax(speed: float, ay: float, dt: float) -> float:
-    """The a_x that keeps |v + (a_x t + a_y n) dt| = v in the point-mass update."""
-    return (np.sqrt(max(speed**2 - (ay * dt) ** 2, 0.0)) - speed) / dt
 
 
 def pointmass_turn_sweep(params: WorldParams, speeds: Sequence[float], lateral: Sequence[float],

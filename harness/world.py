@@ -344,6 +344,16 @@ class StepResult:
     capture_run: np.ndarray  # (N,) int: consecutive capture steps so far
     active: np.ndarray  # (N,) bool: the env was running at the start of this step
 
+    @property
+    def truncated(self) -> np.ndarray:
+        """Ended by the step limit: the state still has a future (bootstrap from it)."""
+        return self.done & (self.cause == CAUSE["timeout"])
+
+    @property
+    def terminated(self) -> np.ndarray:
+        """Ended by success or a collision: no future beyond this step."""
+        return self.done & (self.cause != CAUSE["timeout"])
+
 
 class VecWorld:
     """N environments of one scenario stepped at once.

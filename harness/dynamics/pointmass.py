@@ -21,6 +21,11 @@ def trajectory_frame(vel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return tangent, normal
 
 
+def hold_speed_ax(speed, ay, dt: float):
+    """The a_x that keeps |v + (a_x t + a_y n) dt| = v in the point-mass update (works on arrays)."""
+    return (np.sqrt(np.maximum(np.square(speed) - np.square(np.multiply(ay, dt)), 0.0)) - speed) / dt
+
+
 def pointmass_step(pos: np.ndarray, vel: np.ndarray, accel: np.ndarray, params: WorldParams,
                    dt: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Advance point masses by one step.

@@ -138,11 +138,6 @@ class MADDPG:
 
     # ---- acting ---------------------------------------------------------------------------------
 
-    def pad_obs(self, obs_uav: torch.Tensor, obs_target: torch.Tensor) -> torch.Tensor:
-        """(B, 3, 26), (B, 23) -> (B, 4, pad) with the target's observation zero-padded."""
-        pad = torch.zeros(obs_target.shape[0], self.obs_pad - self.target_obs, dtype=obs_target.dtype)
-        return torch.cat((obs_uav, torch.cat((obs_target, pad), dim=1)[:, None]), dim=1)
-
     def _act(self, actors: StackedMLP, obs: torch.Tensor) -> torch.Tensor:
         """obs (B, 4, pad) -> actions (B, 4, 2) through each agent's actor."""
         batch = obs.shape[0]
@@ -154,10 +149,9 @@ class MADDPG:
         return actors(obs.transpose(0, 1)).transpose(0, 1)
 
     @torch.no_grad()
-    def act(self, obs_uav: np.ndarray, obs_target: np.ndarray) -> np.ndarray:
-        """Deterministic actions (N, 4, 2) for numpy observations."""
-        obs = self.pad_obs(torch.as_tensor(obs_uav, dtype=self.dtype), torch.as_tensor(obs_target, dtype=self.dtype))
-        return self._act(self.actors, obs).numpy()
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """Deterministic actions (N, 4, 2) for padded numpy observations (N, 4, pad)."""
+        return self._act(self.actors, torch.as_tensor(obs, dtype=self.dtype)).numpy()
 
     # ---- learning -------------------------------------------------------------------------------
 

@@ -32,7 +32,7 @@ import torch
 from harness.scenario import Scenario, resolve_params
 from harness.train.curriculum import Curriculum, CurriculumConfig
 from harness.train.maddpg import MADDPG, N_AGENTS, MADDPGConfig, ReplayBuffer
-from harness.world import CAUSE, CAUSES, VecWorld, target_observation_layout, uav_observation_layout
+from harness.world import CAUSES, VecWorld, target_observation_layout, uav_observation_layout
 
 TRAIN_SEED_BASE = 100_000_000  # training episodes use seeds >= this; evaluation seeds below it are fresh
 EVAL_SEED_BASE = 50_000_000  # periodic evaluations during training (never used by training episodes)
@@ -164,10 +164,6 @@ class Trainer:
         out[:, 3, : obs_target.shape[1]] = obs_target
         return out
 
-    def _act(self, obs: np.ndarray) -> np.ndarray:
-        with torch.no_grad():
-            return self.learner._act(self.learner.actors, torch.as_tensor(obs)).numpy()
-
     @property
     def wall_s(self) -> float:
         return self.wall_before + (time.perf_counter() - self._session_start)
@@ -219,14 +215,14 @@ class Trainer:
             expert = np.concatenate((np.clip(pursuers.act(obs_uav, world), -1, 1),
                                      np.clip(evader.act(obs_target, world), -1, 1)[:, None]), axis=1)
             obs = self._pad(obs_uav, obs_target)
-            flown = expert if round_index == 0 else np.clip(self._act(obs), -1.0, 1.0)
+            flown = expert if round_index == 0 else np.clip(self.learner.act(obs), -1.0, 1.0)
             step = world.step(flown[:, :3], flown[:, 3])
             live = step.active
             if to_buffer:
                 rewards = np.concatenate((step.reward_uav, step.reward_target[:, None]), axis=1)
-                terminal = step.done & (step.cause != CAUSE["timeout"])
                 self.buffer.add(obs[live], flown[live], rewards[live],
-                                self._pad(step.obs_uav, step.obs_target)[live], terminal[live].astype(np.float32))
+                                self._pad(step.obs_uav, step.obs_target)[live],
+                                step.terminated[live].astype(np.float32))
             states.append(obs[live])
             labels.append(expert[live].astype(np.float32))
             obs_uav, obs_target = step.obs_uav, step.obs_target
@@ -270,13 +266,12 @@ class Trainer:
         cfg = self.config
         world = self.world
         noise = cfg.noise(self.env_steps)
-        actions = self._act(self.obs)
+        actions = self.learner.act(self.obs)
         actions = np.clip(actions + noise * self.rng.standard_normal(actions.shape).astype(np.float32), -1.0, 1.0)
         step = world.step(actions[:, :3], actions[:, 3])
         rewards = np.concatenate((step.reward_uav, step.reward_target[:, None]), axis=1).astype(np.float32)
         next_obs = self._pad(step.obs_uav, step.obs_target)
-        terminal = (step.done & (step.cause != CAUSE["timeout"])).astype(np.float32)
-        self.buffer.add(self.obs, actions, rewards, next_obs, terminal)
+        self.buffer.add(self.obs, actions, rewards, next_obs, step.terminated.astype(np.float32))
         self.returns += rewards
         self.env_steps += world.n_envs
         self.obs = next_obs
