@@ -13,6 +13,7 @@ import math
 import os
 import sys
 from dataclasses import asdict, dataclass
+from pathlib import Path
 from typing import Optional, Sequence
 
 import numpy as np
@@ -64,12 +65,13 @@ class TrimPoint:
         return asdict(self)
 
 
-def load_aircraft(name: str = "aerosonde-uav", dt: float = 1.0 / 120.0):
-    """A fresh ``jsbsim.FGFDMExec`` with the project's airframe ``name`` loaded (quiet)."""
+def load_aircraft(name: str = "aerosonde-uav", dt: float = 1.0 / 120.0, root=None):
+    """A fresh ``jsbsim.FGFDMExec`` with the airframe ``name`` loaded (quiet), from the project's
+    ``aircraft/`` folder or from ``root``."""
     os.environ.setdefault("JSBSIM_DEBUG", "0")
     import jsbsim
 
-    root = data_dir("aircraft")
+    root = data_dir("aircraft") if root is None else Path(root)
     folder = root / name
     if not (folder / f"{name}.xml").is_file():
         raise FileNotFoundError(f"no airframe {name!r} in {root}")
@@ -77,7 +79,7 @@ def load_aircraft(name: str = "aerosonde-uav", dt: float = 1.0 / 120.0):
     fdm.set_debug_level(0)
     fdm.set_aircraft_path(str(root))
     fdm.set_engine_path(str(folder / "Engines"))
-    fdm.set_systems_path(str(folder))
+    fdm.set_systems_path(str(folder / "Systems"))
     if not fdm.load_model(name):
         raise RuntimeError(f"JSBSim could not load {folder}")
     fdm.set_dt(dt)

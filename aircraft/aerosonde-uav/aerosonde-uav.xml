@@ -15,6 +15,10 @@
   <mass_balance file="Mass.xml"/>
   <ground_reactions file="Gear.xml"/>
   <propulsion file="Propulsion.xml"/>
+  <!-- Autopilot (Systems/): gains written by `harness autopilot design`, laws hand-written; both run
+       before the FCS, which switches to the autopilot's outputs when ap/engage is 1. -->
+  <system file="autopilot-gains"/>
+  <system file="autopilot"/>
   <flight_control file="FlightControl.xml"/>
   <aerodynamics file="Aero.xml"/>
 </fdm_config>

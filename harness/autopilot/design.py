@@ -12,12 +12,16 @@ GM >= 6 dB or PM >= 45 deg is retried at a lower bandwidth.
 
 from __future__ import annotations
 
+import contextlib
+import shutil
+import tempfile
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import control
 import numpy as np
 
-from harness.airframe import Linearisation
+from harness.airframe import FT, G, Linearisation, TrimError, linearise
 
 SERVO_TAU = 0.05  # s, first-order servo lag
 SAMPLE_DELAY = 1.0 / 60.0  # s, one control sample at 60 Hz
@@ -144,3 +148,369 @@ def design_sideslip(lin: Linearisation, speed: float, roll: LoopDesign, beta_deg
                                           "k_r": float(gain[0, i_r]), "k_phi": float(gain[0, i_phi]),
                                           "k_p": float(gain[0, i_p])},
                       gm_db, pm, bandwidth, float(info["RiseTime"]), float(info["Overshoot"]))
+
+
+# --------------------------------------------------------------------------------------------------
+# Margins from the frequency response (robust at the model orders of the outer loops, where
+# transfer-function algebra loses precision)
+# --------------------------------------------------------------------------------------------------
+
+def margins(loop: control.StateSpace, w: np.ndarray | None = None) -> tuple[float, float, float]:
+    """Upper gain margin (dB), phase margin (deg) and crossover frequency (rad/s) of a SISO loop.
+
+    Read off the loop's frequency response on a dense log grid: the phase margin at the gain
+    crossover nearest to instability, the gain margin at the -180 deg crossings where |L| < 1 (how
+    much the gain may rise). Closed-loop stability is checked separately by the callers.
+    """
+    w = np.logspace(-3, 3, 30000) if w is None else w
+    response = np.squeeze(control.frequency_response(loop, w).complex)
+    mag, phase = np.abs(response), np.degrees(np.unwrap(np.angle(response)))
+    pm, crossover = float("inf"), float("nan")
+    for k in np.flatnonzero((mag[:-1] - 1.0) * (mag[1:] - 1.0) < 0):
+        distance = (phase[k] + 180.0) % 360.0
+        distance = distance - 360.0 if distance > 180.0 else distance
+        if abs(distance) < abs(pm):
+            pm, crossover = float(distance), float(w[k])
+    gm = float("inf")
+    for k in np.flatnonzero(np.diff(np.floor((phase + 180.0) / 360.0)) != 0):
+        if mag[k] < 1.0:
+            gm = min(gm, float(-20.0 * np.log10(mag[k])))
+    return gm, pm, crossover
+
+
+def closed_loop_bandwidth(system: control.StateSpace) -> float:
+    """First frequency (rad/s) where |T(jw)| falls 3 dB below |T(0)|."""
+    w = np.logspace(-3, 3, 30000)
+    mag = np.abs(np.squeeze(control.frequency_response(system, w).complex))
+    below = np.flatnonzero(mag < mag[0] / np.sqrt(2.0))
+    return float(w[below[0]]) if len(below) else float("inf")
+
+
+def _actuator_ss() -> control.StateSpace:
+    return control.tf2ss(actuator())
+
+
+def _with_actuators(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """Append one actuator (servo lag + delay) per input column: returns the augmented A, the
+    matrix that feeds the actuator inputs, and the plant's state count."""
+    act = _actuator_ss()
+    n, m, na = a.shape[0], b.shape[1], act.nstates
+    big = np.zeros((n + m * na, n + m * na))
+    feed = np.zeros((n + m * na, m))
+    big[:n, :n] = a
+    for j in range(m):
+        s = slice(n + j * na, n + (j + 1) * na)
+        big[s, s] = act.A
+        big[:n, s] += b[:, [j]] @ act.C
+        feed[s, j] = act.B[:, 0]
+    return big, feed, n
+
+
+def _step_metrics(system: control.StateSpace, horizon: float) -> tuple[float, float, float]:
+    """10-90 % rise time, overshoot (% of the final value) and final value of a unit step."""
+    t = np.linspace(0.0, horizon, 4001)
+    y = np.squeeze(control.step_response(system, t).outputs)
+    final = float(y[-1])
+    if not np.isfinite(final) or abs(final) < 1e-9:
+        return float("nan"), float("nan"), final
+    rise = float(t[np.argmax(y >= 0.9 * final)] - t[np.argmax(y >= 0.1 * final)])
+    return rise, float(max(0.0, (y.max() - final) / abs(final) * 100.0)), final
+
+
+# --------------------------------------------------------------------------------------------------
+# Lateral acceleration: bank feed-forward atan(a_y / g) plus an integral correction
+# --------------------------------------------------------------------------------------------------
+
+def lateral_closed_loop(lin: Linearisation, speed: float, roll: LoopDesign,
+                        sideslip: LoopDesign) -> control.StateSpace:
+    """phi_c -> a_y with the roll and sideslip loops closed through their actuators.
+
+    a_y is the measured lateral acceleration the autopilot feeds back: V times the yaw rate (the
+    heading rate in a level turn). States: beta, phi, p, r, int(beta), then the actuators.
+    """
+    model = lateral_model(lin)
+    a_aug = np.zeros((5, 5))
+    a_aug[:4, :4] = model.A
+    a_aug[4, 0] = 1.0
+    b_aug = np.vstack((model.B, np.zeros((1, 2))))
+    a, feed, n = _with_actuators(a_aug, b_aug)
+    i_beta, i_phi, i_p, i_r = range(4)
+    kp, kd = roll.gains["kp"], roll.gains["kd"]
+    aileron = np.zeros(a.shape[0])
+    aileron[i_phi], aileron[i_p] = -kp, -kd
+    rudder = np.zeros(a.shape[0])
+    rudder[:5] = [-sideslip.gains[k] for k in ("k_beta", "k_phi", "k_p", "k_r", "k_int")]
+    a = a + feed[:, [0]] @ aileron[None, :] + feed[:, [1]] @ rudder[None, :]
+    c = np.zeros((1, a.shape[0]))
+    c[0, i_r] = speed
+    return control.ss(a, feed[:, [0]] * kp, c, [[0.0]])
+
+
+def design_lateral_accel(lin: Linearisation, speed: float, roll: LoopDesign, sideslip: LoopDesign,
+                         start: float = 1.0, min_scale: float = 0.05) -> LoopDesign:
+    """Integral correction of the bank command: phi_c = atan(a_y,c / g) + k_i int(a_y,c - a_y).
+
+    Integral only: the feed-forward already gives the bank of a coordinated turn, the integrator
+    removes what the roll loop's proportional law and the sideslip leave. A proportional term was
+    tried and rejected: the yaw rate answers the roll loop within 0.1 s (adverse yaw and the rudder's
+    response), and any phi_c gain on it destabilises the loop (closed-loop poles at +0.4 /s for
+    k_p = 0.3 / DC gain). k_i starts at ``start`` / DC gain (crossover near 1 rad/s, a third of the
+    roll bandwidth) and is lowered by 20 % until GM >= 6 dB and PM >= 45 deg with the loop broken
+    at phi_c and the closed loop stable.
+    """
+    plant = lateral_closed_loop(lin, speed, roll, sideslip)
+    dc = float(np.squeeze(control.dcgain(plant)))
+    scale = start
+    while True:
+        ki = scale / dc
+        loop = control.series(control.ss([[0.0]], [[1.0]], [[ki]], [[0.0]]), plant)
+        gm_db, pm, _ = margins(loop)
+        stable = np.linalg.eigvals(control.feedback(loop, 1).A).real.max() < 0
+        if (stable and gm_db >= MIN_GAIN_MARGIN_DB and pm >= MIN_PHASE_MARGIN_DEG) or scale * 0.8 < min_scale:
+            break
+        scale *= 0.8
+    # Command response with the feed-forward: a_y / a_y,c = G (1/g + C) / (1 + G C) (small angles).
+    controller = control.parallel(control.ss([], [], [], [[1.0 / G]]), control.ss([[0.0]], [[1.0]], [[ki]], [[0.0]]))
+    tracking = control.series(controller, control.feedback(plant, control.ss([[0.0]], [[1.0]], [[ki]], [[0.0]])))
+    rise, overshoot, _ = _step_metrics(tracking, 10.0)
+    return LoopDesign("lateral_accel", speed, {"ki": float(ki), "dc_gain": dc}, gm_db, pm,
+                      closed_loop_bandwidth(tracking), rise, overshoot)
+
+
+# --------------------------------------------------------------------------------------------------
+# Longitudinal: speed and altitude by throttle and elevator together (a TECS-like coupled law)
+# --------------------------------------------------------------------------------------------------
+
+G_SI = G
+LONGITUDINAL_STATES = ("Vt", "Alpha", "Theta", "Q", "Alt")
+LONGITUDINAL_AUGMENTED = ("speed", "alpha", "theta", "q", "altitude", "speed_integral", "altitude_integral")
+
+
+def longitudinal_model(lin: Linearisation) -> control.StateSpace:
+    """States V (m/s), alpha, theta (rad), q (rad/s), h (m); inputs throttle, elevator (normalised)."""
+    idx = [lin.x_names.index(n) for n in LONGITUDINAL_STATES]
+    inputs = [lin.u_names.index("ThtlCmd"), lin.u_names.index("DeCmd")]
+    scale = np.diag([FT, 1.0, 1.0, 1.0, FT])  # JSBSim's ft and ft/s to SI
+    a = scale @ lin.A[np.ix_(idx, idx)] @ np.linalg.inv(scale)
+    b = scale @ lin.B[np.ix_(idx, inputs)]
+    return control.ss(a, b, np.eye(5), np.zeros((5, 2)))
+
+
+def design_longitudinal(lin: Linearisation, speed: float, speed_err: float = 0.5, altitude_err: float = 1.0,
+                        speed_int: float = 1.0, altitude_int: float = 2.0, rate_err_deg_s: float = 10.0,
+                        throttle: float = 0.3, elevator: float = 0.1, max_tries: int = 30) -> list[LoopDesign]:
+    """One LQR servo for speed and altitude: [throttle, elevator] = u_trim - K x.
+
+    x = (V - V_c, alpha - alpha_ff, theta - theta_ff, q, h - h_c, int(V - V_c), int(h - h_c)).
+    This is the TECS idea in state-feedback form: throttle and elevator act together on total
+    energy (speed and height) and its distribution, so a speed command does not cost height and a
+    climb does not cost speed. LQR because the coupling (thrust changes pitch, pitch trades speed for
+    height) has no single-loop model; Bryson's rule for the weights (``speed_err`` m/s, ``altitude_err``
+    m, their integrals in m s, ``rate_err_deg_s`` of pitch rate, and ``throttle``/``elevator`` of
+    command cost the same). The integrators remove the feed-forward's error. Margins are checked per
+    actuator with the loop broken there and the other closed, servo lag and delay included; while
+    they miss, the command costs are raised by 40 %.
+    """
+    model = longitudinal_model(lin)
+    a = np.zeros((7, 7))
+    a[:5, :5] = model.A
+    a[5, 0] = 1.0
+    a[6, 4] = 1.0
+    b = np.vstack((model.B, np.zeros((2, 2))))
+    q = np.diag([1 / speed_err**2, 0.0, 0.0, 1 / np.radians(rate_err_deg_s) ** 2, 1 / altitude_err**2,
+                 1 / speed_int**2, 1 / altitude_int**2])
+    r = np.diag([1 / throttle**2, 1 / elevator**2])
+    aa, feed, n = _with_actuators(a, b)
+    for _ in range(max_tries):
+        gain = np.asarray(control.lqr(a, b, q, r)[0])
+        results = []
+        for channel in range(2):
+            other = 1 - channel
+            closed = aa - feed[:, [other]] @ np.hstack((gain[[other]], np.zeros((1, aa.shape[0] - n))))
+            k_row = np.hstack((gain[[channel]], np.zeros((1, aa.shape[0] - n))))
+            loop = control.ss(closed, feed[:, [channel]], k_row, [[0.0]])
+            results.append(margins(loop))
+        ok = all(gm >= MIN_GAIN_MARGIN_DB and pm >= MIN_PHASE_MARGIN_DEG for gm, pm, _ in results)
+        if ok:
+            break
+        r = r * 1.4
+    full = aa - feed @ np.hstack((gain, np.zeros((2, aa.shape[0] - n))))
+    if np.linalg.eigvals(full).real.max() >= 0:
+        raise RuntimeError(f"longitudinal design unstable at {speed} m/s")
+    gains = {f"k_{u}_{x}": float(gain[i, j]) for i, u in enumerate(("throttle", "elevator"))
+             for j, x in enumerate(LONGITUDINAL_AUGMENTED)}
+    designs = []
+    # Step responses: a 1 m/s speed command and a 1 m altitude command, entering the integrators.
+    for name, (gm_db, pm, _), index in (("speed", results[0], 5), ("altitude", results[1], 6)):
+        ref = np.zeros((aa.shape[0], 1))
+        ref[index, 0] = -1.0  # the integrator integrates x - x_c
+        state = 0 if name == "speed" else 4
+        # Proportional paths see (x - x_c) too: -K[:, state] x_c enters through the actuators.
+        ref -= feed @ (-gain[:, [state]])
+        out = np.zeros((1, aa.shape[0]))
+        out[0, state] = 1.0
+        tracking = control.ss(full, ref, out, [[0.0]])
+        rise, overshoot, _ = _step_metrics(tracking, 30.0)
+        designs.append(LoopDesign(name, speed, gains if name == "speed" else {}, gm_db, pm,
+                                  closed_loop_bandwidth(tracking), rise, overshoot))
+    return designs
+
+
+# --------------------------------------------------------------------------------------------------
+# Feed-forward from trims, the whole design, and the gains file the flight code reads
+# --------------------------------------------------------------------------------------------------
+
+FEEDFORWARD_SPEEDS = (18.0, 20.0, 22.0, 24.0, 26.0, 28.0, 30.0, 32.0, 34.0, 35.0)
+FEEDFORWARD_BANKS = (0.0, 20.0, 35.0, 45.0)
+DESIGN_SPEEDS = (20.0, 24.0, 28.0, 32.0)
+
+
+@contextlib.contextmanager
+def design_copy(aircraft: str):
+    """A temporary copy of ``aircraft/<name>/`` whose gains file is neutral (zeros).
+
+    The design trims and linearises with the autopilot disengaged, so the gains do not matter, but
+    JSBSim must load the model: a copy keeps the design independent of the file it is about to
+    replace (which may be missing or stale), and leaves that file untouched until the end.
+    """
+    from harness.paths import data_dir
+
+    source = data_dir("aircraft") / aircraft
+    if not (source / f"{aircraft}.xml").is_file():
+        raise FileNotFoundError(f"no airframe {aircraft!r} in {source.parent}")
+    with tempfile.TemporaryDirectory(prefix="harness-design-") as tmp:
+        shutil.copytree(source, Path(tmp) / aircraft)
+        (Path(tmp) / aircraft / "Systems" / "autopilot-gains.xml").write_text(neutral_gains_xml())
+        yield Path(tmp)
+
+
+def neutral_gains_xml() -> str:
+    """A gains file with every property the laws read, all zero."""
+    keys = (["roll-kp", "roll-kd", "yaw-k-beta", "yaw-k-int", "yaw-k-r", "yaw-k-phi", "yaw-k-p", "ay-ki"]
+            + [f"{u}-{x.replace('_', '-')}" for u in ("throttle", "elevator") for x in LONGITUDINAL_AUGMENTED])
+    zeros = [0.0, 0.0]
+    feedforward = {"speeds": [20.0, 32.0], "throttle_per_ax": zeros,
+                   **{k: {"level": zeros, "per_load": zeros} for k in ("throttle", "elevator", "alpha_rad", "theta_rad")}}
+    design = {"speeds": [20.0, 32.0], "schedule": {k: zeros for k in keys}, "feedforward": feedforward}
+    return gains_xml(design, "neutral gains (zeros)")
+
+
+def feedforward_tables(aircraft: str, speeds=FEEDFORWARD_SPEEDS, banks=FEEDFORWARD_BANKS, root=None) -> dict:
+    """Trim values as a + b (n - 1) per speed (n = 1 / cos(bank)): the turn compensation.
+
+    For throttle, elevator, alpha and theta, a least-squares line through the level and turning
+    trims at each speed (banks that fail to trim are left out). Also the throttle per m/s^2 of
+    acceleration, 1 / (dV'/d throttle) from the level linearisation.
+    """
+    from harness.airframe import load_aircraft, trim
+
+    rows = {k: {"level": [], "per_load": []} for k in ("throttle", "elevator", "alpha_rad", "theta_rad")}
+    per_ax = []
+    for speed in speeds:
+        samples = []
+        for bank in banks:
+            try:
+                fdm = load_aircraft(aircraft, root=root)
+                point = trim(fdm, speed, bank, aircraft=aircraft)
+            except TrimError:
+                continue
+            if bank == 0.0:
+                model = longitudinal_model(linearise(fdm))
+                per_ax.append(1.0 / float(model.B[0, 0]))
+            samples.append((1.0 / np.cos(np.radians(bank)) - 1.0, point))
+        if len(samples) < 2 or samples[0][0] != 0.0:
+            raise TrimError(f"{aircraft}: too few trims at {speed} m/s for the feed-forward")
+        x = np.array([s[0] for s in samples])
+        for key, values in (("throttle", [s[1].throttle for s in samples]),
+                            ("elevator", [s[1].elevator for s in samples]),
+                            ("alpha_rad", [np.radians(s[1].alpha_deg) for s in samples]),
+                            ("theta_rad", [np.radians(s[1].pitch_deg) for s in samples])):
+            slope, intercept = np.polyfit(x, np.asarray(values), 1)
+            rows[key]["level"].append(float(intercept))
+            rows[key]["per_load"].append(float(slope))
+    return {"speeds": [float(v) for v in speeds], **rows, "throttle_per_ax": per_ax}
+
+
+def design_speed(aircraft: str, speed: float, root=None) -> list[LoopDesign]:
+    """Every loop at one trimmed speed, inner to outer."""
+    from harness.airframe import load_aircraft, trim
+
+    fdm = load_aircraft(aircraft, root=root)
+    trim(fdm, speed, aircraft=aircraft)
+    lin = linearise(fdm)
+    roll = design_roll(lin, speed)
+    sideslip = design_sideslip(lin, speed, roll)
+    lateral = design_lateral_accel(lin, speed, roll, sideslip)
+    return [roll, sideslip, lateral, *design_longitudinal(lin, speed)]
+
+
+def design_aircraft(aircraft: str, speeds=DESIGN_SPEEDS) -> dict:
+    """The full design: loops per speed, the gain schedule and the feed-forward tables."""
+    with design_copy(aircraft) as root:
+        loops = [loop for speed in speeds for loop in design_speed(aircraft, float(speed), root)]
+        feedforward = feedforward_tables(aircraft, root=root)
+    schedule: dict[str, list[float]] = {}
+    for loop in loops:
+        for key, value in _schedule_entries(loop).items():
+            schedule.setdefault(key, []).append(value)
+    return {"aircraft": aircraft, "speeds": [float(v) for v in speeds], "loops": loops, "schedule": schedule,
+            "feedforward": feedforward,
+            "method": {"servo_tau_s": SERVO_TAU, "sample_delay_s": SAMPLE_DELAY,
+                       "min_gain_margin_db": MIN_GAIN_MARGIN_DB, "min_phase_margin_deg": MIN_PHASE_MARGIN_DEG}}
+
+
+def _schedule_entries(loop: LoopDesign) -> dict[str, float]:
+    g = loop.gains
+    if loop.loop == "roll":
+        return {"roll-kp": g["kp"], "roll-kd": g["kd"]}
+    if loop.loop == "sideslip":
+        return {"yaw-k-beta": g["k_beta"], "yaw-k-int": g["k_int"], "yaw-k-r": g["k_r"], "yaw-k-phi": g["k_phi"],
+                "yaw-k-p": g["k_p"]}
+    if loop.loop == "lateral_accel":
+        return {"ay-ki": g["ki"]}
+    if loop.loop == "speed":
+        return {f"{u}-{x.replace('_', '-')}": g[f"k_{u}_{x}"] for u in ("throttle", "elevator")
+                for x in LONGITUDINAL_AUGMENTED}
+    return {}
+
+
+def _table(name: str, fps: list[float], values: list[float]) -> str:
+    rows = "\n".join(f"            {v:10.4f}  {y: .8g}" for v, y in zip(fps, values))
+    return (f'    <fcs_function name="{name}">\n      <function>\n        <table>\n'
+            f'          <independentVar lookup="row">velocities/vt-fps</independentVar>\n'
+            f'          <tableData>\n{rows}\n          </tableData>\n        </table>\n      </function>\n'
+            f'    </fcs_function>\n')
+
+
+def gains_xml(design: dict, command: str) -> str:
+    command = command.replace("--", "")  # XML comments may not hold a double hyphen
+    """The JSBSim system file with the gain schedule and the feed-forward, tables on airspeed.
+
+    JSBSim clamps a table outside its breakpoints, so gains hold their end values beyond the grid.
+    """
+    fps = [v / FT for v in design["speeds"]]
+    parts = [f'<?xml version="1.0"?>\n<!-- Written by `{command}` from python-control designs on JSBSim\'s '
+             f'linearisation; do not edit.\n     Gains scheduled on true airspeed (breakpoints in ft/s = '
+             f'{", ".join(f"{v:g}" for v in design["speeds"])} m/s). -->\n<system name="autopilot-gains">\n'
+             f'  <channel name="gain schedule">\n']
+    for key, values in design["schedule"].items():
+        parts.append(_table(f"ap/gain/{key}", fps, values))
+    parts.append('  </channel>\n  <channel name="feed-forward">\n')
+    ff = design["feedforward"]
+    ff_fps = [v / FT for v in ff["speeds"]]
+    for key in ("throttle", "elevator", "alpha_rad", "theta_rad"):
+        name = key.replace("_", "-")
+        parts.append(_table(f"ap/ff/{name}-level", ff_fps, ff[key]["level"]))
+        parts.append(_table(f"ap/ff/{name}-per-load", ff_fps, ff[key]["per_load"]))
+        # Turn compensation: value(V, n) = level(V) + per_load(V) (1 / cos(phi) - 1)
+        parts.append(
+            f'    <fcs_function name="ap/ff/{name}">\n      <function>\n        <sum>\n'
+            f'          <property> ap/ff/{name}-level </property>\n'
+            f'          <product>\n            <property> ap/ff/{name}-per-load </property>\n'
+            f'            <difference>\n              <quotient> <value> 1 </value> <cos> <property> '
+            f'attitude/phi-rad </property> </cos> </quotient>\n              <value> 1 </value>\n'
+            f'            </difference>\n          </product>\n        </sum>\n      </function>\n'
+            f'    </fcs_function>\n')
+    parts.append(_table("ap/ff/throttle-per-ax", ff_fps, ff["throttle_per_ax"]))
+    parts.append("  </channel>\n</system>\n")
+    return "".join(parts)

@@ -1,0 +1,522 @@
+<?xml version="1.0"?>
+<!-- Written by `harness autopilot design aircraft aerosonde-uav` from python-control designs on JSBSim's linearisation; do not edit.
+     Gains scheduled on true airspeed (breakpoints in ft/s = 20, 24, 28, 32 m/s). -->
+<system name="autopilot-gains">
+  <channel name="gain schedule">
+    <fcs_function name="ap/gain/roll-kp">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               65.6168   4.1982748
+               78.7402   2.9154686
+               91.8635   2.1419769
+              104.9869   1.6399511
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/gain/roll-kd">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               65.6168   0.055171765
+               78.7402   0
+               91.8635   0
+              104.9869   0
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/gain/yaw-k-beta">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               65.6168   4.4624798
+               78.7402   4.3275262
+               91.8635   3.3562089
+              104.9869   3.3251003
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/gain/yaw-k-int">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               65.6168   6.1765015
+               78.7402   6.1765015
+               91.8635   5.2200965
+              104.9869   5.2200965
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/gain/yaw-k-r">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               65.6168  -1.0643677
+               78.7402  -0.91637598
+               91.8635  -0.70407724
+              104.9869  -0.65238182
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/gain/yaw-k-phi">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               65.6168  -0.8165011
+               78.7402  -0.48253969
+               91.8635  -0.27341836
+              104.9869  -0.14564963
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/gain/yaw-k-p">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               65.6168   0.095121116
+               78.7402   0.08644441
+               91.8635   0.066642997
+              104.9869   0.061071746
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/gain/ay-ki">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               65.6168   0.10106299
+               78.7402   0.10059863
+               91.8635   0.10050048
+              104.9869   0.10052708
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/gain/throttle-speed">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               65.6168   0.72839104
+               78.7402   0.72687637
+               91.8635   0.72699466
+              104.9869   0.72957697
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/gain/throttle-alpha">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               65.6168  -1.8488897
+               78.7402  -0.66362838
+               91.8635   0.080536334
+              104.9869   0.32663158
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/gain/throttle-theta">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               65.6168   1.9425771
+               78.7402   0.52960766
+               91.8635  -0.35713051
+              104.9869  -0.65157142
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/gain/throttle-q">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               65.6168   0.084261069
+               78.7402   0.018345578
+               91.8635  -0.012218545
+              104.9869  -0.018584743
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/gain/throttle-altitude">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               65.6168   0.21605427
+               78.7402   0.14863394
+               91.8635   0.11523305
+              104.9869   0.10603074
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/gain/throttle-speed-integral">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               65.6168   0.27596269
+               78.7402   0.28842829
+               91.8635   0.29298317
+              104.9869   0.29413565
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/gain/throttle-altitude-integral">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               65.6168   0.058831525
+               78.7402   0.041258702
+               91.8635   0.032252376
+              104.9869   0.029513631
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/gain/elevator-speed">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               65.6168  -0.0052430968
+               78.7402   0.0035941651
+               91.8635   0.010149527
+              104.9869   0.01752222
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/gain/elevator-alpha">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               65.6168   3.6729779
+               78.7402   3.8054791
+               91.8635   3.8789152
+              104.9869   3.9333929
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/gain/elevator-theta">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               65.6168  -4.3334355
+               78.7402  -4.4341812
+               91.8635  -4.4537851
+              104.9869  -4.4469103
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/gain/elevator-q">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               65.6168  -0.39246559
+               78.7402  -0.3945267
+               91.8635  -0.39887215
+              104.9869  -0.40496906
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/gain/elevator-altitude">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               65.6168  -0.165997
+               78.7402  -0.16333184
+               91.8635  -0.15787741
+              104.9869  -0.15218777
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/gain/elevator-speed-integral">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               65.6168   0.039221016
+               78.7402   0.027505802
+               91.8635   0.021501584
+              104.9869   0.019675754
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/gain/elevator-altitude-integral">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               65.6168  -0.045993782
+               78.7402  -0.048071382
+               91.8635  -0.048830528
+              104.9869  -0.049022609
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+  </channel>
+  <channel name="feed-forward">
+    <fcs_function name="ap/ff/throttle-level">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               59.0551   0.21977417
+               65.6168   0.24283967
+               72.1785   0.27691877
+               78.7402   0.32155174
+               85.3018   0.37885801
+               91.8635   0.45595991
+               98.4252   0.55182974
+              104.9869   0.66872318
+              111.5486   0.80837613
+              114.8294   0.88909837
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/ff/throttle-per-load">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               59.0551   0.23755922
+               65.6168   0.21278805
+               72.1785   0.18957482
+               78.7402   0.1730237
+               85.3018   0.15715943
+               91.8635   0.1249675
+               98.4252   0.089775625
+              104.9869   0.057216784
+              111.5486   0.049627492
+              114.8294   0.046191142
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/ff/throttle">
+      <function>
+        <sum>
+          <property> ap/ff/throttle-level </property>
+          <product>
+            <property> ap/ff/throttle-per-load </property>
+            <difference>
+              <quotient> <value> 1 </value> <cos> <property> attitude/phi-rad </property> </cos> </quotient>
+              <value> 1 </value>
+            </difference>
+          </product>
+        </sum>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/ff/elevator-level">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               59.0551  -0.60479538
+               65.6168  -0.37730178
+               72.1785  -0.20682255
+               78.7402  -0.076837805
+               85.3018   0.024466641
+               91.8635   0.10497011
+               98.4252   0.16994744
+              104.9869   0.22313828
+              111.5486   0.26722113
+              114.8294   0.28648482
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/ff/elevator-per-load">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               59.0551  -1.638982
+               65.6168  -1.3114081
+               72.1785  -1.0877737
+               78.7402  -0.91618999
+               85.3018  -0.78186866
+               91.8635  -0.67499399
+               98.4252  -0.58848077
+              104.9869  -0.51748598
+              111.5486  -0.45849089
+              114.8294  -0.43269882
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/ff/elevator">
+      <function>
+        <sum>
+          <property> ap/ff/elevator-level </property>
+          <product>
+            <property> ap/ff/elevator-per-load </property>
+            <difference>
+              <quotient> <value> 1 </value> <cos> <property> attitude/phi-rad </property> </cos> </quotient>
+              <value> 1 </value>
+            </difference>
+          </product>
+        </sum>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/ff/alpha-rad-level">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               59.0551   0.14447726
+               65.6168   0.10840765
+               72.1785   0.081590994
+               78.7402   0.061144425
+               85.3018   0.045209414
+               91.8635   0.032546446
+               98.4252   0.022325767
+              104.9869   0.013959108
+              111.5486   0.0070251296
+              114.8294   0.0039950716
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/ff/alpha-rad-per-load">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               59.0551   0.18607305
+               65.6168   0.15159774
+               72.1785   0.12591856
+               78.7402   0.10614246
+               85.3018   0.090624792
+               91.8635   0.078265144
+               98.4252   0.068248396
+              104.9869   0.060021109
+              111.5486   0.053178526
+              114.8294   0.050186662
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/ff/alpha-rad">
+      <function>
+        <sum>
+          <property> ap/ff/alpha-rad-level </property>
+          <product>
+            <property> ap/ff/alpha-rad-per-load </property>
+            <difference>
+              <quotient> <value> 1 </value> <cos> <property> attitude/phi-rad </property> </cos> </quotient>
+              <value> 1 </value>
+            </difference>
+          </product>
+        </sum>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/ff/theta-rad-level">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               59.0551   0.14444298
+               65.6168   0.10848306
+               72.1785   0.081755448
+               78.7402   0.061365015
+               85.3018   0.045469641
+               91.8635   0.032838418
+               98.4252   0.022643857
+              104.9869   0.01429905
+              111.5486   0.0073827798
+              114.8294   0.0043605938
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/ff/theta-rad-per-load">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               59.0551  -0.017016719
+               65.6168  -0.00033460348
+               72.1785   0.0090807996
+               78.7402   0.014859362
+               85.3018   0.018616025
+               91.8635   0.02120397
+               98.4252   0.023055732
+              104.9869   0.024436236
+              111.5486   0.02550294
+              114.8294   0.025951021
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/ff/theta-rad">
+      <function>
+        <sum>
+          <property> ap/ff/theta-rad-level </property>
+          <product>
+            <property> ap/ff/theta-rad-per-load </property>
+            <difference>
+              <quotient> <value> 1 </value> <cos> <property> attitude/phi-rad </property> </cos> </quotient>
+              <value> 1 </value>
+            </difference>
+          </product>
+        </sum>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/ff/throttle-per-ax">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               59.0551   0.31760794
+               65.6168   0.33196225
+               72.1785   0.34854261
+               78.7402   0.36736886
+               85.3018   0.38864912
+               91.8635   0.41273643
+               98.4252   0.44012883
+              104.9869   0.47149514
+              111.5486   0.5077272
+              114.8294   0.52802756
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+  </channel>
+</system>

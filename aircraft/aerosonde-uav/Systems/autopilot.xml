@@ -1,0 +1,282 @@
+<?xml version="1.0"?>
+<!--
+  Acceleration-tracking autopilot: the control laws, run inside JSBSim's C++ step. The gains and
+  feed-forward tables it reads (ap/gain/*, ap/ff/*) come from autopilot-gains.xml, written by
+  `harness autopilot design`; this file is hand-written and holds no numbers from the design.
+
+  Inputs (set by the flight code, SI, aircraft conventions):
+    ap/engage              0 = surfaces and throttle on the trim path (fcs/*-cmd-norm), 1 = autopilot
+    ap/ay-cmd-mps2         lateral acceleration, positive turning right (positive bank)
+    ap/speed-cmd-mps       airspeed reference at time ap/ramp-start-sec ...
+    ap/speed-rate-cmd-mps2 ... and its rate (the a_x command) from then on
+    ap/altitude-cmd-m      altitude to hold
+  Outputs: ap/aileron-servo, ap/elevator-servo, ap/rudder-servo, ap/throttle-servo (FlightControl.xml
+  switches to them when engaged) and ap/saturated/* flags (1 while a limit clips a command).
+  Servo lag (50 ms) is modelled here, not in the FCS: trim runs with integration suspended.
+-->
+<system name="autopilot">
+  <property value="0"> ap/engage </property>
+  <property value="0"> ap/ay-cmd-mps2 </property>
+  <property value="20"> ap/speed-cmd-mps </property>
+  <property value="0"> ap/speed-rate-cmd-mps2 </property>
+  <property value="0"> ap/ramp-start-sec </property>
+  <property value="300"> ap/altitude-cmd-m </property>
+  <property value="50"> ap/limit/bank-deg </property>
+  <property value="30"> ap/limit/pitch-deg </property>
+  <property value="18"> ap/limit/speed-min-mps </property>
+  <property value="35"> ap/limit/speed-max-mps </property>
+
+  <channel name="measurements">
+    <fcs_function name="ap/vt-mps">
+      <function> <product> <property> velocities/vt-fps </property> <value> 0.3048 </value> </product> </function>
+    </fcs_function>
+    <!-- Lateral acceleration of the ground track: ground speed times the heading rate. -->
+    <fcs_function name="ap/ay-mps2">
+      <function>
+        <product>
+          <property> velocities/psidot-rad_sec </property>
+          <property> velocities/vg-fps </property>
+          <value> 0.3048 </value>
+        </product>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/altitude-m">
+      <function> <product> <property> position/h-sl-ft </property> <value> 0.3048 </value> </product> </function>
+    </fcs_function>
+    <!-- Integrators: -1 resets them while disengaged, +1 holds them while their command saturates
+         (JSBSim's pid trigger). These read last frame's saturation flags (computed further down). -->
+    <fcs_function name="ap/trigger/lateral">
+      <function>
+        <ifthen>
+          <lt> <property> ap/engage </property> <value> 0.5 </value> </lt>
+          <value> -1 </value>
+          <!-- hold only while the error would drive the command further into the limit -->
+          <and>
+            <property> ap/saturated/bank </property>
+            <gt>
+              <product> <property> ap/ay-error </property> <property> ap/bank-cmd-raw-rad </property> </product>
+              <value> 0 </value>
+            </gt>
+          </and>
+        </ifthen>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/trigger/longitudinal">
+      <function>
+        <ifthen>
+          <lt> <property> ap/engage </property> <value> 0.5 </value> </lt>
+          <value> -1 </value>
+          <max> <property> ap/saturated/throttle </property> <property> ap/saturated/elevator </property> </max>
+        </ifthen>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/trigger/sideslip">
+      <function>
+        <ifthen>
+          <lt> <property> ap/engage </property> <value> 0.5 </value> </lt>
+          <value> -1 </value>
+          <property> ap/saturated/rudder </property>
+        </ifthen>
+      </function>
+    </fcs_function>
+  </channel>
+
+  <channel name="lateral">
+    <fcs_function name="ap/ay-error">
+      <function> <difference> <property> ap/ay-cmd-mps2 </property> <property> ap/ay-mps2 </property> </difference> </function>
+    </fcs_function>
+    <pid name="ap/ay-integral">
+      <input> ap/ay-error </input>
+      <kp> 0 </kp> <ki> ap/gain/ay-ki </ki> <kd> 0 </kd>
+      <trigger> ap/trigger/lateral </trigger>
+    </pid>
+    <!-- Bank command: coordinated-turn feed-forward atan(a_y / g) plus the integral correction. -->
+    <fcs_function name="ap/bank-cmd-raw-rad">
+      <function>
+        <sum>
+          <atan> <quotient> <property> ap/ay-cmd-mps2 </property> <value> 9.80665 </value> </quotient> </atan>
+          <property> ap/ay-integral </property>
+        </sum>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/limit/bank-rad">
+      <function> <toradians> <property> ap/limit/bank-deg </property> </toradians> </function>
+    </fcs_function>
+    <fcs_function name="ap/bank-cmd-rad">
+      <function>
+        <max>
+          <product> <value> -1 </value> <property> ap/limit/bank-rad </property> </product>
+          <min> <property> ap/bank-cmd-raw-rad </property> <property> ap/limit/bank-rad </property> </min>
+        </max>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/saturated/bank">
+      <function>
+        <gt> <abs> <property> ap/bank-cmd-raw-rad </property> </abs> <property> ap/limit/bank-rad </property> </gt>
+      </function>
+    </fcs_function>
+    <!-- Roll attitude: da = kp (phi_c - phi) - kd p -->
+    <fcs_function name="ap/aileron-cmd-raw">
+      <function>
+        <difference>
+          <product>
+            <property> ap/gain/roll-kp </property>
+            <difference> <property> ap/bank-cmd-rad </property> <property> attitude/phi-rad </property> </difference>
+          </product>
+          <product> <property> ap/gain/roll-kd </property> <property> velocities/p-rad_sec </property> </product>
+        </difference>
+      </function>
+      <clipto> <min> -1 </min> <max> 1 </max> </clipto>
+    </fcs_function>
+    <fcs_function name="ap/saturated/aileron">
+      <function> <gt> <abs> <property> ap/aileron-cmd-raw </property> </abs> <value> 0.999 </value> </gt> </function>
+    </fcs_function>
+    <lag_filter name="ap/aileron-servo">
+      <input> ap/aileron-cmd-raw </input>
+      <c1> 20.0 </c1>
+    </lag_filter>
+    <!-- Sideslip held at zero: dr = -(k_beta beta + k_int int(beta) + k_r r + k_phi phi + k_p p) -->
+    <pid name="ap/beta-integral">
+      <input> aero/beta-rad </input>
+      <kp> 0 </kp> <ki> 1 </ki> <kd> 0 </kd>
+      <trigger> ap/trigger/sideslip </trigger>
+    </pid>
+    <fcs_function name="ap/rudder-cmd-unclipped">
+      <function>
+        <product>
+          <value> -1 </value>
+          <sum>
+            <product> <property> ap/gain/yaw-k-beta </property> <property> aero/beta-rad </property> </product>
+            <product> <property> ap/gain/yaw-k-int </property> <property> ap/beta-integral </property> </product>
+            <product> <property> ap/gain/yaw-k-r </property> <property> velocities/r-rad_sec </property> </product>
+            <product> <property> ap/gain/yaw-k-phi </property> <property> attitude/phi-rad </property> </product>
+            <product> <property> ap/gain/yaw-k-p </property> <property> velocities/p-rad_sec </property> </product>
+          </sum>
+        </product>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/saturated/rudder">
+      <function> <gt> <abs> <property> ap/rudder-cmd-unclipped </property> </abs> <value> 1 </value> </gt> </function>
+    </fcs_function>
+    <fcs_function name="ap/rudder-cmd-raw">
+      <function> <property> ap/rudder-cmd-unclipped </property> </function>
+      <clipto> <min> -1 </min> <max> 1 </max> </clipto>
+    </fcs_function>
+    <lag_filter name="ap/rudder-servo">
+      <input> ap/rudder-cmd-raw </input>
+      <c1> 20.0 </c1>
+    </lag_filter>
+  </channel>
+
+  <channel name="longitudinal">
+    <!-- Airspeed reference: the speed command ramped at the a_x command, within the speed limits. -->
+    <fcs_function name="ap/speed-ref-mps">
+      <function>
+        <max>
+          <property> ap/limit/speed-min-mps </property>
+          <min>
+            <property> ap/limit/speed-max-mps </property>
+            <sum>
+              <property> ap/speed-cmd-mps </property>
+              <product>
+                <property> ap/speed-rate-cmd-mps2 </property>
+                <difference> <property> simulation/sim-time-sec </property> <property> ap/ramp-start-sec </property> </difference>
+              </product>
+            </sum>
+          </min>
+        </max>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/speed-error">
+      <function> <difference> <property> ap/vt-mps </property> <property> ap/speed-ref-mps </property> </difference> </function>
+    </fcs_function>
+    <fcs_function name="ap/altitude-error">
+      <function> <difference> <property> ap/altitude-m </property> <property> ap/altitude-cmd-m </property> </difference> </function>
+    </fcs_function>
+    <fcs_function name="ap/alpha-error">
+      <function> <difference> <property> aero/alpha-rad </property> <property> ap/ff/alpha-rad </property> </difference> </function>
+    </fcs_function>
+    <fcs_function name="ap/theta-error">
+      <function> <difference> <property> attitude/theta-rad </property> <property> ap/ff/theta-rad </property> </difference> </function>
+    </fcs_function>
+    <pid name="ap/speed-integral">
+      <input> ap/speed-error </input>
+      <kp> 0 </kp> <ki> 1 </ki> <kd> 0 </kd>
+      <trigger> ap/trigger/longitudinal </trigger>
+    </pid>
+    <pid name="ap/altitude-integral">
+      <input> ap/altitude-error </input>
+      <kp> 0 </kp> <ki> 1 </ki> <kd> 0 </kd>
+      <trigger> ap/trigger/longitudinal </trigger>
+    </pid>
+    <!-- Coupled speed/altitude law (LQR servo, TECS-like): u = u_ff - K x -->
+    <fcs_function name="ap/throttle-cmd-unclipped">
+      <function>
+        <difference>
+          <sum>
+            <property> ap/ff/throttle </property>
+            <product> <property> ap/ff/throttle-per-ax </property> <property> ap/speed-rate-cmd-mps2 </property> </product>
+          </sum>
+          <sum>
+            <product> <property> ap/gain/throttle-speed </property> <property> ap/speed-error </property> </product>
+            <product> <property> ap/gain/throttle-alpha </property> <property> ap/alpha-error </property> </product>
+            <product> <property> ap/gain/throttle-theta </property> <property> ap/theta-error </property> </product>
+            <product> <property> ap/gain/throttle-q </property> <property> velocities/q-rad_sec </property> </product>
+            <product> <property> ap/gain/throttle-altitude </property> <property> ap/altitude-error </property> </product>
+            <product> <property> ap/gain/throttle-speed-integral </property> <property> ap/speed-integral </property> </product>
+            <product> <property> ap/gain/throttle-altitude-integral </property> <property> ap/altitude-integral </property> </product>
+          </sum>
+        </difference>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/elevator-cmd-unclipped">
+      <function>
+        <difference>
+          <property> ap/ff/elevator </property>
+          <sum>
+            <product> <property> ap/gain/elevator-speed </property> <property> ap/speed-error </property> </product>
+            <product> <property> ap/gain/elevator-alpha </property> <property> ap/alpha-error </property> </product>
+            <product> <property> ap/gain/elevator-theta </property> <property> ap/theta-error </property> </product>
+            <product> <property> ap/gain/elevator-q </property> <property> velocities/q-rad_sec </property> </product>
+            <product> <property> ap/gain/elevator-altitude </property> <property> ap/altitude-error </property> </product>
+            <product> <property> ap/gain/elevator-speed-integral </property> <property> ap/speed-integral </property> </product>
+            <product> <property> ap/gain/elevator-altitude-integral </property> <property> ap/altitude-integral </property> </product>
+          </sum>
+        </difference>
+      </function>
+    </fcs_function>
+    <!-- The coupled law commands no pitch attitude to clip: flag pitch beyond its limit instead. -->
+    <fcs_function name="ap/saturated/pitch">
+      <function>
+        <gt> <abs> <property> attitude/theta-deg </property> </abs> <property> ap/limit/pitch-deg </property> </gt>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/saturated/throttle">
+      <function>
+        <or>
+          <lt> <property> ap/throttle-cmd-unclipped </property> <value> 0 </value> </lt>
+          <gt> <property> ap/throttle-cmd-unclipped </property> <value> 1 </value> </gt>
+        </or>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/saturated/elevator">
+      <function> <gt> <abs> <property> ap/elevator-cmd-unclipped </property> </abs> <value> 1 </value> </gt> </function>
+    </fcs_function>
+    <fcs_function name="ap/throttle-cmd-raw">
+      <function> <property> ap/throttle-cmd-unclipped </property> </function>
+      <clipto> <min> 0 </min> <max> 1 </max> </clipto>
+    </fcs_function>
+    <fcs_function name="ap/elevator-cmd-raw">
+      <function> <property> ap/elevator-cmd-unclipped </property> </function>
+      <clipto> <min> -1 </min> <max> 1 </max> </clipto>
+    </fcs_function>
+    <lag_filter name="ap/throttle-servo">
+      <input> ap/throttle-cmd-raw </input>
+      <c1> 20.0 </c1>
+    </lag_filter>
+    <lag_filter name="ap/elevator-servo">
+      <input> ap/elevator-cmd-raw </input>
+      <c1> 20.0 </c1>
+    </lag_filter>
+  </channel>
+</system>
