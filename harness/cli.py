@@ -23,7 +23,7 @@ app.add_typer(policy_app, name="policy")
 airframe_app = typer.Typer(no_args_is_help=True, help="JSBSim airframes: trim and turn envelope.")
 app.add_typer(airframe_app, name="airframe")
 
-BACKENDS = ("pointmass",)
+BACKENDS = ("pointmass", "jsbsim")
 
 
 def fail(message: str, code: int = 2) -> None:

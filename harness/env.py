@@ -99,7 +99,7 @@ def make_env(scenario: Union[str, Path, Scenario, dict], backend: Any = "pointma
     Parameters
     ----------
     scenario : str, Path, Scenario or dict
-    backend : {"pointmass"} or a dynamics backend object
+    backend : {"pointmass", "jsbsim"} or a dynamics backend object
     seed : int, optional
         Base seed; defaults to the scenario's ``seed``.
     """

@@ -174,6 +174,53 @@ class TargetSpec(BaseModel):
     )
 
 
+class HomePosition(BaseModel):
+    """Where the arena sits on the earth: its origin (x = 0, y = 0) and the flight altitude."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    lat_deg: float = Field(40.0, ge=-85, le=85)
+    lon_deg: float = Field(-105.0, ge=-180, le=180)
+    altitude_m: float = Field(300.0, gt=0, description="altitude the UAVs trim at and hold (above sea level)")
+
+
+class Wind(BaseModel):
+    """Steady wind and turbulence, applied after trim (JSBSim wipes wind written before it)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    north_mps: float = Field(0.0, ge=-20, le=20, description="wind blowing towards the north")
+    east_mps: float = Field(0.0, ge=-20, le=20, description="wind blowing towards the east")
+    down_mps: float = Field(0.0, ge=-5, le=5)
+    turbulence: Literal["none", "milspec"] = "none"
+    turbulence_severity: int = Field(3, ge=1, le=7, description="MIL-F-8785C probability of exceedance index")
+    turbulence_windspeed_20ft_mps: float = Field(5.0, ge=0, le=30)
+
+
+class UpsetLimits(BaseModel):
+    """States that end a JSBSim episode with the cause 'upset'."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    bank_deg: float = Field(75.0, gt=0, le=180)
+    pitch_deg: float = Field(40.0, gt=0, le=90)
+    altitude_floor_m: float = Field(50.0, ge=0, description="how far below the home altitude a UAV may sink")
+    stall_margin_deg: float = Field(0.0, description="angle of attack allowed beyond the airframe's stall angle")
+
+
+class JSBSimSettings(BaseModel):
+    """The JSBSim backend: airframe, rates, frame, wind and upset limits (ignored by the point mass)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    aircraft: str = Field("aerosonde-uav", description="folder name under aircraft/")
+    rate_hz: int = Field(60, ge=60, le=120, description="JSBSim and autopilot rate inside each decision step")
+    home: HomePosition = Field(default_factory=HomePosition)
+    wind: Wind = Field(default_factory=Wind)
+    upset: UpsetLimits = Field(default_factory=UpsetLimits)
+    bank_limit_deg: float = Field(50.0, gt=0, lt=75, description="autopilot bank command limit")
+
+
 class Scenario(BaseModel):
     """One scenario file."""
 
@@ -190,6 +237,7 @@ class Scenario(BaseModel):
     target: TargetSpec = Field(default_factory=TargetSpec)
     initial_state: Optional[InitialState] = None
     obstacles: Optional[list[Obstacle]] = Field(None, max_length=16)
+    jsbsim: JSBSimSettings = Field(default_factory=JSBSimSettings)
 
     @model_validator(mode="after")
     def _geometry_in_arena(self) -> "Scenario":

@@ -7,6 +7,9 @@ The fixed-wing motion is delegated to a dynamics backend (``harness.dynamics``) 
     reset(env_index, pos, vel)                      -> None
     step(pos, vel, accel, active)                    -> (pos, vel)
 
+and optionally an ``upset`` (N, 3) bool array, read after each step: aircraft that departed controlled
+flight end their episode with the cause "upset" (a collision in the same step takes precedence).
+
 where ``accel`` holds (a_x, a_y) in m/s^2 in the trajectory frame, shape (N, 3, 2). The point mass and
 the JSBSim fleet differ only there; everything the metrics read comes from here.
 
@@ -384,8 +387,11 @@ class VecWorld:
         if backend == "pointmass":
             from harness.dynamics.pointmass import PointMassFleet
             backend = PointMassFleet(self.params, self.n_envs)
+        elif backend == "jsbsim":
+            from harness.dynamics.jsbsim_fleet import JSBSimFleet
+            backend = JSBSimFleet(self.params, self.n_envs, scenario.jsbsim)
         elif isinstance(backend, str):
-            raise ValueError(f"unknown backend {backend!r}; this world knows 'pointmass'")
+            raise ValueError(f"unknown backend {backend!r}; this world knows 'pointmass' and 'jsbsim'")
         self.backend = backend
         self.directions = laser_directions(self.params.laser_count)
         self.sampler = GeometrySampler(scenario, self.params)
@@ -567,6 +573,9 @@ class VecWorld:
 
         distance = self._target_distances()
         uav_codes = self.collisions()
+        upset = getattr(self.backend, "upset", None)  # (N, 3) from a 6-DoF backend: departed aircraft
+        if upset is not None:
+            uav_codes = np.where((uav_codes == 0) & upset & active[:, None], CAUSE["upset"], uav_codes)
         collided = uav_codes > 0
         crash = collided.any(axis=1)
         # The env's failure cause: the highest-priority cause among its UAVs (obstacle < wall < ...).

@@ -390,7 +390,8 @@ def neutral_gains_xml() -> str:
             + [f"{u}-{x.replace('_', '-')}" for u in ("throttle", "elevator") for x in LONGITUDINAL_AUGMENTED])
     zeros = [0.0, 0.0]
     feedforward = {"speeds": [20.0, 32.0], "throttle_per_ax": zeros,
-                   **{k: {"level": zeros, "per_load": zeros} for k in ("throttle", "elevator", "alpha_rad", "theta_rad")}}
+                   **{k: {"level": zeros, "per_load": zeros} for k in ("throttle", "elevator", "alpha_rad",
+                                                                       "theta_rad")}}
     design = {"speeds": [20.0, 32.0], "schedule": {k: zeros for k in keys}, "feedforward": feedforward}
     return gains_xml(design, "neutral gains (zeros)")
 

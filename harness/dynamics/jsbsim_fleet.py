@@ -1,0 +1,246 @@
+"""Fixed-wing dynamics backend: JSBSim 6-DoF aircraft flown by the acceleration-tracking autopilot.
+
+Each UAV is one ``jsbsim.FGFDMExec`` with the airframe from ``aircraft/<name>/``; the autopilot's
+control laws are a JSBSim system (``Systems/autopilot.xml``) that runs inside the C++ step, so Python
+only writes the commands once per decision step and reads the state back at its end.
+
+Frame convention (documented in the README): the arena's x axis points east, y north, its origin
+is the scenario's ``jsbsim.home`` (latitude, longitude), and the UAVs fly at ``home.altitude_m``.
+Positions map to geodetic coordinates on a flat earth about home (WGS-84 radii of curvature at
+the home latitude); arena headings are counter-clockwise from +x (east), JSBSim's psi clockwise
+from north: psi = 90 deg - heading. A positive arena a_y turns left (counter-clockwise), which is a
+negative (left-wing-down) bank.
+
+Command mapping: the point mass's speed update v' = sat(|v + (a_x t + a_y n) dt|) is kept as the
+airspeed reference: each decision the reference ramps from its value to the point mass's next
+speed (``ap/speed-cmd-mps`` and ``ap/speed-rate-cmd-mps2``), a_y is the lateral-acceleration
+command, and the altitude command is home's.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from harness.airframe import FT, G, STALL_ALPHA_DEG, TrimError, load_aircraft, trim
+from harness.scenario import JSBSimSettings, WorldParams
+
+EARTH_A = 6378137.0  # WGS-84 semi-major axis, m
+EARTH_E2 = 6.69437999014e-3  # WGS-84 first eccentricity squared
+PREROLL_FRAMES = 15  # frames flown on the trim path so the servo lags settle before engaging
+
+
+def radii_of_curvature(lat_deg: float) -> tuple[float, float]:
+    """Meridian and prime-vertical radii (m) at a latitude: metres per radian north and east."""
+    s = math.sin(math.radians(lat_deg))
+    w = math.sqrt(1.0 - EARTH_E2 * s * s)
+    return EARTH_A * (1.0 - EARTH_E2) / w**3, EARTH_A / w
+
+
+@dataclass
+class ArenaFrame:
+    """Flat-earth mapping between arena metres (x east, y north) and geodetic degrees about home."""
+
+    lat0: float
+    lon0: float
+
+    def __post_init__(self) -> None:
+        meridian, normal = radii_of_curvature(self.lat0)
+        self._north_per_deg = math.radians(1.0) * meridian
+        self._east_per_deg = math.radians(1.0) * normal * math.cos(math.radians(self.lat0))
+
+    def to_geodetic(self, x: float, y: float) -> tuple[float, float]:
+        return self.lat0 + y / self._north_per_deg, self.lon0 + x / self._east_per_deg
+
+    def to_arena(self, lat: float, lon: float) -> tuple[float, float]:
+        return (lon - self.lon0) * self._east_per_deg, (lat - self.lat0) * self._north_per_deg
+
+
+def velocity_bank_deg(phi: float, theta: float, psi: float, alpha: float, beta: float) -> float:
+    """Bank of the lift vector about the velocity (wind-axis bank mu, deg) from Euler angles (rad).
+
+    In a steady coordinated level turn mu = atan(a_y / g) and the load factor is 1 / cos(mu); the
+    Euler roll differs from mu by a degree or so at high angle of attack.
+    """
+    cf, sf, ct, st, cp, sp = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi)
+    # Body-to-NED rotation, columns are the body axes in NED.
+    body = np.array([[ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp],
+                     [ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp],
+                     [-st, sf * ct, cf * ct]])
+    ca, sa, cb, sb = math.cos(alpha), math.sin(alpha), math.cos(beta), math.sin(beta)
+    x_wind = body @ np.array([ca * cb, sb, sa * cb])
+    z_wind = body @ np.array([-sa, 0.0, ca])
+    y_level = np.cross(np.array([0.0, 0.0, 1.0]), x_wind)
+    y_level /= max(np.linalg.norm(y_level), 1e-12)
+    z_level = np.cross(x_wind, y_level)
+    return math.degrees(math.atan2(-float(z_wind @ y_level), float(z_wind @ z_level)))
+
+
+# Properties read back after each decision step.
+STATE_PROPERTIES = ("position/lat-geod-deg", "position/long-gc-deg", "position/h-sl-ft", "velocities/v-east-fps",
+                    "velocities/v-north-fps", "velocities/vt-fps", "attitude/phi-rad", "attitude/theta-rad",
+                    "attitude/psi-rad", "aero/alpha-rad", "aero/beta-rad", "accelerations/Nx", "accelerations/Ny",
+                    "accelerations/Nz", "ap/ay-mps2")
+SATURATION_PROPERTIES = ("ap/saturated/bank", "ap/saturated/aileron", "ap/saturated/rudder", "ap/saturated/throttle",
+                         "ap/saturated/elevator", "ap/saturated/pitch")
+
+
+class FlyingAircraft:
+    """One JSBSim aircraft with its autopilot: start it trimmed, command it, read it back."""
+
+    def __init__(self, settings: JSBSimSettings, frame: ArenaFrame, params: Optional[WorldParams] = None):
+        self.settings = settings
+        self.frame = frame
+        self.dt = 1.0 / settings.rate_hz
+        self.fdm = load_aircraft(settings.aircraft, dt=self.dt)
+        self.stall_alpha_deg = STALL_ALPHA_DEG.get(settings.aircraft, math.inf)
+        self.v_min = params.v_min if params is not None else 18.0
+        self.v_max = params.v_max if params is not None else 35.0
+        self.speed_ref = 0.0
+
+    def start(self, x: float, y: float, heading_deg: float, speed: float, seed: int = 0) -> None:
+        """Trim in level flight at ``speed`` and place the aircraft at arena (x, y), heading ``heading_deg``.
+
+        The aircraft is trimmed a few frames behind the point and flown there on the trim path while the
+        servo lags settle; then the autopilot engages, and wind and turbulence are switched on.
+        """
+        fdm, s = self.fdm, self.settings
+        fdm["ap/engage"] = 0
+        for name in ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps"):
+            fdm[name] = 0.0
+        fdm["atmosphere/turb-type"] = 0
+        fdm["simulation/randomseed"] = int(seed) % (2**31 - 1)
+        lead = PREROLL_FRAMES * self.dt * speed
+        heading = math.radians(heading_deg)
+        lat, lon = self.frame.to_geodetic(x - lead * math.cos(heading), y - lead * math.sin(heading))
+        try:
+            trim(fdm, speed, 0.0, altitude=s.home.altitude_m, heading_deg=(90.0 - heading_deg) % 360.0,
+                 lat_deg=lat, lon_deg=lon, aircraft=s.aircraft)
+        except TrimError as error:
+            raise TrimError(f"{s.aircraft}: {error}") from None
+        self.speed_ref = speed
+        self.command(0.0, 0.0)
+        fdm["ap/altitude-cmd-m"] = s.home.altitude_m
+        fdm["ap/limit/bank-deg"] = s.bank_limit_deg
+        for _ in range(PREROLL_FRAMES):
+            fdm.run()
+        fdm["ap/engage"] = 1
+        self.command(0.0, 0.0)
+        wind = s.wind
+        fdm["atmosphere/wind-north-fps"] = wind.north_mps / FT
+        fdm["atmosphere/wind-east-fps"] = wind.east_mps / FT
+        fdm["atmosphere/wind-down-fps"] = wind.down_mps / FT
+        if wind.turbulence == "milspec":
+            fdm["atmosphere/turb-type"] = 3
+            fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = wind.turbulence_windspeed_20ft_mps / FT
+            fdm["atmosphere/turbulence/milspec/severity"] = wind.turbulence_severity
+
+    def command(self, ax: float, ay: float, duration: float = 0.5) -> None:
+        """Arena-frame (a_x, a_y) for the next ``duration`` seconds, as the point mass reads them."""
+        fdm = self.fdm
+        v = self.speed_ref
+        target = min(max(math.hypot(v + ax * duration, ay * duration), self.v_min), self.v_max)
+        fdm["ap/speed-cmd-mps"] = v
+        fdm["ap/speed-rate-cmd-mps2"] = (target - v) / duration
+        fdm["ap/ramp-start-sec"] = fdm["simulation/sim-time-sec"]
+        fdm["ap/ay-cmd-mps2"] = -ay  # arena: positive turns left; aircraft: positive banks right
+        self._next_speed_ref = target
+
+    def advance(self, frames: int) -> None:
+        run = self.fdm.run
+        for _ in range(frames):
+            run()
+        self.speed_ref = self._next_speed_ref
+
+    def read(self) -> dict:
+        """The state in SI and arena terms."""
+        fdm = self.fdm
+        lat, lon, h_ft, ve, vn, vt, phi, theta, psi, alpha, beta, nx, ny, nz, ay = (fdm[p] for p in STATE_PROPERTIES)
+        x, y = self.frame.to_arena(lat, lon)
+        return {"x": x, "y": y, "vx": ve * FT, "vy": vn * FT, "airspeed": vt * FT, "altitude": h_ft * FT,
+                "roll_deg": math.degrees(phi), "pitch_deg": math.degrees(theta), "alpha_deg": math.degrees(alpha),
+                "sideslip_deg": math.degrees(beta), "bank_deg": velocity_bank_deg(phi, theta, psi, alpha, beta),
+                "load_factor": math.sqrt(nx * nx + ny * ny + nz * nz), "ay_measured": -ay,
+                "saturated": [name.rsplit("/", 1)[1] for name in SATURATION_PROPERTIES if fdm[name] > 0.5]}
+
+    def upset(self, state: dict) -> Optional[str]:
+        """Why this state ends the flight (stall, bank, pitch, altitude, non-finite), or None."""
+        limits = self.settings.upset
+        values = (state["x"], state["y"], state["altitude"], state["airspeed"], state["roll_deg"], state["pitch_deg"])
+        if not all(math.isfinite(v) for v in values):
+            return "non-finite state"
+        if state["alpha_deg"] > self.stall_alpha_deg + limits.stall_margin_deg:
+            return "stall"
+        if abs(state["roll_deg"]) > limits.bank_deg:
+            return "bank"
+        if abs(state["pitch_deg"]) > limits.pitch_deg:
+            return "pitch"
+        if state["altitude"] < self.settings.home.altitude_m - limits.altitude_floor_m:
+            return "altitude"
+        return None
+
+
+class JSBSimFleet:
+    """The backend the world plugs in: ``n_envs`` x 3 aircraft, advanced by one decision step at a time.
+
+    After each ``step``, ``upset`` (N, 3) marks aircraft that departed (the world ends those episodes
+    with the cause 'upset'), ``upset_reason`` names why, and ``telemetry`` holds per-aircraft bank,
+    roll, load factor, sideslip, altitude error, angle of attack and saturation flags for the sinks.
+    """
+
+    name = "jsbsim"
+
+    def __init__(self, params: WorldParams, n_envs: int, settings: JSBSimSettings, n_uavs: int = 3):
+        frames = settings.rate_hz * params.dt
+        if abs(frames - round(frames)) > 1e-9:
+            raise ValueError(f"jsbsim.rate_hz: {settings.rate_hz} Hz does not divide the {params.dt} s decision step")
+        self.params = params
+        self.settings = settings
+        self.n_envs = n_envs
+        self.frames = int(round(frames))
+        frame = ArenaFrame(settings.home.lat_deg, settings.home.lon_deg)
+        self.aircraft = [[FlyingAircraft(settings, frame, params) for _ in range(n_uavs)] for _ in range(n_envs)]
+        self.upset = np.zeros((n_envs, n_uavs), dtype=bool)
+        self.upset_reason = np.full((n_envs, n_uavs), "", dtype=object)
+        self.telemetry: list[list[dict]] = [[{} for _ in range(n_uavs)] for _ in range(n_envs)]
+        self.seed_base = 0
+
+    def reset(self, env_index: np.ndarray, pos: np.ndarray, vel: np.ndarray) -> None:
+        for k, env in enumerate(np.asarray(env_index)):
+            for i, craft in enumerate(self.aircraft[env]):
+                speed = float(np.hypot(*vel[k, i]))
+                heading = math.degrees(math.atan2(vel[k, i, 1], vel[k, i, 0]))
+                craft.start(float(pos[k, i, 0]), float(pos[k, i, 1]), heading, speed,
+                            seed=self.seed_base + 3 * int(env) + i)
+                self.telemetry[env][i] = craft.read()
+            self.upset[env] = False
+            self.upset_reason[env] = ""
+
+    def step(self, pos: np.ndarray, vel: np.ndarray, accel: np.ndarray,
+             active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        new_pos, new_vel = pos.copy(), vel.copy()
+        duration = self.params.dt
+        for env in np.flatnonzero(active):
+            for i, craft in enumerate(self.aircraft[env]):
+                craft.command(float(accel[env, i, 0]), float(accel[env, i, 1]), duration)
+                craft.advance(self.frames)
+                state = craft.read()
+                self.telemetry[env][i] = state
+                new_pos[env, i] = (state["x"], state["y"])
+                new_vel[env, i] = (state["vx"], state["vy"])
+                reason = craft.upset(state)
+                self.upset[env, i] = reason is not None
+                self.upset_reason[env, i] = reason or ""
+                if reason == "non-finite state":
+                    new_pos[env, i], new_vel[env, i] = pos[env, i], vel[env, i]
+        return new_pos, new_vel
+
+
+def make_jsbsim_fleet(params: WorldParams, n_envs: int, settings: JSBSimSettings) -> JSBSimFleet:
+    return JSBSimFleet(params, n_envs, settings)
+
+
+__all__ = ["ArenaFrame", "FlyingAircraft", "JSBSimFleet", "make_jsbsim_fleet", "velocity_bank_deg", "G"]
