@@ -186,3 +186,76 @@ def bench_learner(min_seconds: float = 3.0, threads: int = 2, shared_pursuer_act
     return {"benchmark": "learner", "batch_size": config.batch_size, "threads": threads,
             "shared_pursuer_actor": shared_pursuer_actor, "updates_per_s": batched_rate,
             "naive_updates_per_s": naive_rate, "speedup_vs_naive": batched_rate / naive_rate}
+
+
+def _bare_airframe_copy(aircraft: str, tmp: str) -> str:
+    """A copy of the airframe whose autopilot files declare only the properties the FCS reads: the
+    airframe as it would fly with no autopilot at all."""
+    import shutil
+    from pathlib import Path
+
+    from harness.paths import data_dir
+
+    target = Path(tmp) / aircraft
+    shutil.copytree(data_dir("aircraft") / aircraft, target)
+    declared = "".join(f"  <property value=\"0\"> {name} </property>\n" for name in
+                       ("ap/engage", "ap/aileron-servo", "ap/elevator-servo", "ap/rudder-servo", "ap/throttle-servo"))
+    (target / "Systems" / "autopilot.xml").write_text(f'<?xml version="1.0"?>\n<system name="autopilot">\n{declared}'
+                                                      "</system>\n")
+    (target / "Systems" / "autopilot-gains.xml").write_text('<?xml version="1.0"?>\n<system name="autopilot-gains"/>\n')
+    return tmp
+
+
+def bench_jsbsim(scenario: Scenario, n_envs: int = 4, min_seconds: float = 3.0, seed: int = 0) -> dict:
+    """Aircraft-steps/s of the JSBSim backend against bare ``run()`` of the same airframe, one run.
+
+    Backend: the scripted pursuers fly ``scenario`` through a ``VecWorld`` with the JSBSim fleet
+    (autopilot system engaged, commands written and state read back every decision step,
+    observations, lasers, collisions, rewards, episode records and resets with trim included), for
+    at least ``min_seconds``. Aircraft-steps are JSBSim frames times aircraft flown.
+    Bare: one aircraft of the same airframe without its autopilot, trimmed, ``run()`` in a loop for
+    as many frames. ``ratio_vs_bare_run`` = backend / bare.
+    """
+    import tempfile
+
+    from harness.airframe import load_aircraft, trim
+    from harness.policy import load_policy
+    from harness.rollout import run_episodes
+
+    bundle = load_policy("scripted", scenario)
+    settings = scenario.jsbsim
+    frames_per_step = int(round(settings.rate_hz * scenario_dt(scenario)))
+    # One world (its aircraft are loaded once, as in any evaluation); episodes restart in place with
+    # a trim each. Rounds of n_envs * 4 episodes until min_seconds have passed.
+    from harness.world import VecWorld
+
+    world = VecWorld(scenario, n_envs, backend="jsbsim", end_run=10, seed=seed)
+    flown_steps, episodes, start = 0, 0, time.perf_counter()
+    while time.perf_counter() - start < min_seconds:
+        records = run_episodes(scenario, bundle, n_envs * 4, seed=seed + episodes, backend=world.backend, batch=n_envs)
+        flown_steps += sum(r["steps"] for r in records)
+        episodes += len(records)
+    backend_time = time.perf_counter() - start
+    aircraft_steps = flown_steps * 3 * frames_per_step
+    backend_rate = aircraft_steps / backend_time
+
+    with tempfile.TemporaryDirectory(prefix="harness-bench-") as tmp:
+        bare_root = _bare_airframe_copy(settings.aircraft, tmp)
+        fdm = load_aircraft(settings.aircraft, dt=1.0 / settings.rate_hz, root=bare_root)
+        trim(fdm, 25.0, altitude=settings.home.altitude_m, aircraft=settings.aircraft)
+        run = fdm.run
+        frames = max(aircraft_steps // 4, 20000)
+        t0 = time.perf_counter()
+        for _ in range(frames):
+            run()
+        bare_rate = frames / (time.perf_counter() - t0)
+    return {"scenario": scenario.name, "rate_hz": settings.rate_hz, "n_envs": n_envs, "episodes": episodes,
+            "decision_steps": flown_steps, "aircraft_steps": aircraft_steps,
+            "aircraft_steps_per_s": backend_rate, "bare_run_steps_per_s": bare_rate,
+            "ratio_vs_bare_run": backend_rate / bare_rate}
+
+
+def scenario_dt(scenario: Scenario) -> float:
+    from harness.scenario import resolve_params
+
+    return resolve_params(scenario).dt

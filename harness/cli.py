@@ -22,6 +22,8 @@ app.add_typer(bench_app, name="bench")
 app.add_typer(policy_app, name="policy")
 airframe_app = typer.Typer(no_args_is_help=True, help="JSBSim airframes: trim and turn envelope.")
 app.add_typer(airframe_app, name="airframe")
+autopilot_app = typer.Typer(no_args_is_help=True, help="Autopilot design from the airframe's linearisation.")
+app.add_typer(autopilot_app, name="autopilot")
 
 BACKENDS = ("pointmass", "jsbsim")
 
@@ -139,7 +141,24 @@ def turn_sweep(
     speed_values, ay_values = _floats(speeds, "--speeds"), _floats(ay, "--ay")
     if any(a <= 0 for a in ay_values) or any(v <= 0 for v in speed_values):
         fail("--speeds and --ay must be positive")
-    params = resolve_params(_load_scenario(scenario))
+    loaded = _load_scenario(scenario)
+    if backend == "jsbsim":
+        from harness.turn_sweep import jsbsim_turn_sweep
+
+        rows = jsbsim_turn_sweep(loaded.jsbsim, speed_values, ay_values)
+        if as_json:
+            typer.echo(json.dumps(rows, indent=2))
+            return
+        typer.echo(f"{'speed':>6} {'ay':>6} {'radius':>8} {'V^2/ay':>8} {'error':>7} {'bank':>6} {'atan':>6} "
+                   f"{'n':>6} {'1/cos':>6} {'beta':>6} {'dh_m':>6} {'stall':>6} {'rise_s':>6} {'os%':>6}  saturated")
+        for r in rows:
+            typer.echo(f"{r['speed']:6.1f} {r['ay']:6.2f} {r['radius']:8.2f} {r['radius_theory']:8.2f} "
+                       f"{r['radius_error'] * 100:6.2f}% {r['bank_deg']:6.2f} {r['bank_theory_deg']:6.2f} "
+                       f"{r['load_factor']:6.3f} {r['load_factor_theory']:6.3f} {r['sideslip_deg']:6.2f} "
+                       f"{r['altitude_error_m']:6.2f} {r['stall_margin_deg']:6.1f} {r['rise_time_s']:6.2f} "
+                       f"{r['overshoot_pct']:6.0f}  {','.join(r['saturated']) or '-'}")
+        return
+    params = resolve_params(loaded)
     rows = pointmass_turn_sweep(params, speed_values, ay_values)
     if as_json:
         typer.echo(json.dumps(rows, indent=2))
@@ -212,6 +231,28 @@ def bench_world_cmd(
     for row in rows:
         typer.echo(f"  batch {row['batch']:5d}: {row['env_steps_per_s']:10.0f} env-steps/s "
                    f"(mean episode {row['mean_episode_steps']:.0f} steps)")
+
+
+@bench_app.command("jsbsim")
+def bench_jsbsim_cmd(
+    scenario: str = typer.Option("level1", "--scenario", help="Scenario flown by the scripted pursuers."),
+    envs: int = typer.Option(4, "--envs", min=1, help="Environments per batch (3 aircraft each)."),
+    seconds: float = typer.Option(3.0, "--seconds", min=0.2, help="Minimum time for the backend run."),
+    as_json: bool = typer.Option(False, "--json"),
+) -> None:
+    """JSBSim backend aircraft-steps/s (autopilot, world, metrics) against bare run() of the airframe."""
+    from harness.bench import bench_jsbsim, pin_to_one_core
+
+    loaded = _load_scenario(scenario)
+    core = pin_to_one_core()
+    report = {"benchmark": "jsbsim", "core": core, **bench_jsbsim(loaded, envs, seconds)}
+    if as_json:
+        typer.echo(json.dumps(report, indent=2))
+        return
+    typer.echo(f"jsbsim ({report['scenario']}, {report['rate_hz']} Hz, {report['episodes']} episodes, one core)")
+    typer.echo(f"  backend:  {report['aircraft_steps_per_s']:10.0f} aircraft-steps/s (autopilot, world, metrics)")
+    typer.echo(f"  bare run: {report['bare_run_steps_per_s']:10.0f} steps/s (same airframe, no autopilot)")
+    typer.echo(f"  ratio_vs_bare_run {report['ratio_vs_bare_run']:.2f}")
 
 
 @bench_app.command("learner")
@@ -334,6 +375,41 @@ def policy_export_onnx(
         fail(str(error))
     for path in written:
         typer.echo(f"wrote {path}")
+
+
+@autopilot_app.command("design")
+def autopilot_design(
+    aircraft: str = typer.Option("aerosonde-uav", "--aircraft", help="Folder name under aircraft/."),
+    speeds: str = typer.Option("20,24,28,32", "--speeds", help="Design grid, m/s (at least two)."),
+    as_json: bool = typer.Option(False, "--json", help="Print design.json to stdout as well."),
+) -> None:
+    """Design every autopilot loop from JSBSim's linearisation; write gains, design.json and a report."""
+    from harness.airframe import TrimError
+    from harness.autopilot.design import design_aircraft
+    from harness.autopilot.report import all_margins_met, design_json, write_design
+    from harness.paths import data_dir
+
+    grid = _floats(speeds, "--speeds")
+    if len(grid) < 2 or sorted(grid) != grid or len(set(grid)) != len(grid):
+        fail("--speeds: give at least two increasing airspeeds")
+    folder = data_dir("aircraft") / aircraft
+    try:
+        design = design_aircraft(aircraft, grid)
+    except (FileNotFoundError, TrimError) as error:
+        fail(f"--aircraft {aircraft}: {error}")
+    command = f"harness autopilot design --aircraft {aircraft} --speeds {','.join(f'{v:g}' for v in grid)}"
+    written = write_design(design, folder, command)
+    if as_json:
+        typer.echo(json.dumps(design_json(design), indent=2))
+        return
+    typer.echo(f"{'loop':14s} {'speed':>5s} {'GM dB':>6s} {'PM deg':>6s} {'bw rad/s':>8s}")
+    for loop in design["loops"]:
+        typer.echo(f"{loop.loop:14s} {loop.speed:5.0f} {loop.gain_margin_db:6.1f} {loop.phase_margin_deg:6.1f} "
+                   f"{loop.bandwidth_rad_s:8.2f}")
+    for path in written.values():
+        typer.echo(f"wrote {path}")
+    if not all_margins_met(design):
+        fail("some loop misses GM >= 6 dB or PM >= 45 deg (see the report)", code=1)
 
 
 @airframe_app.command("envelope")

@@ -246,6 +246,10 @@ class Scenario(BaseModel):
         except ValidationError as error:
             raise ValueError(_one_line(error, prefix="params.")) from None
         width, height = params.arena_width, params.arena_height
+        frames = self.jsbsim.rate_hz * params.dt
+        if abs(frames - round(frames)) > 1e-9:
+            raise ValueError(f"jsbsim.rate_hz: {self.jsbsim.rate_hz} Hz does not fit a whole number of frames "
+                             f"in the {params.dt} s decision step")
         if self.initial_state is not None:
             for name in AGENT_NAMES:
                 state: VehicleState = getattr(self.initial_state, name)

@@ -6,6 +6,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from harness.airframe import G
 from harness.dynamics.pointmass import hold_speed_ax
 from harness.metrics import fit_circle
 from harness.scenario import WorldParams
@@ -48,4 +49,74 @@ def pointmass_turn_sweep(params: WorldParams, speeds: Sequence[float], lateral: 
         results.append({"speed": speed, "ay": ay, "radius": radius, "radius_theory": theory,
                         "radius_error": (radius - theory) / theory, "ax": float(accel[i, 0, 0]),
                         "ay_flown": float(ay_cmd[i]), "speed_flown": flown_speed, "saturated": bool(saturated[i])})
+    return results
+
+
+def jsbsim_turn_sweep(settings, speeds: Sequence[float], lateral: Sequence[float], hold_s: float = 60.0,
+                      fit_s: float = 20.0, step_s: float = 10.0) -> list[dict[str, Any]]:
+    """Fly every (speed, a_y) pair through one JSBSim aircraft and its autopilot.
+
+    Each point starts trimmed in level flight at ``speed``, then holds a_y (a_x = 0: the reference
+    speed is the point mass's |v + a dt| limited to [V_min, V_max] of the airframe, 18-35 m/s, so it
+    stays at ``speed`` only if ``hold_speed_ax`` says so; here the sweep asks for the speed to be
+    held). After ``hold_s`` seconds the last ``fit_s`` seconds are fitted with a circle and averaged.
+    The first ``step_s`` seconds give the a_y step response: 10-90 % rise time and overshoot of the
+    measured lateral acceleration (ground speed times heading rate, the autopilot's feedback).
+
+    Returns
+    -------
+    list of dict
+        Keys ``speed``, ``ay``, ``radius``, ``radius_theory`` (V^2 / a_y), ``radius_error`` (relative),
+        ``bank_deg`` (bank of the lift vector about the velocity), ``bank_theory_deg`` (atan(a_y / g)),
+        ``roll_deg`` (Euler roll), ``load_factor`` (|specific force| / g), ``load_factor_theory``
+        (1 / cos(bank_deg)), ``sideslip_deg``, ``altitude_error_m`` (largest |h - h_c| over the fit
+        window), ``speed_flown``, ``alpha_deg``, ``stall_margin_deg``, ``rise_time_s``,
+        ``overshoot_pct``, ``saturated`` (autopilot limits that clipped during the fit window).
+    """
+    import math
+
+    from harness.dynamics.jsbsim_fleet import ArenaFrame, FlyingAircraft
+
+    frame = ArenaFrame(settings.home.lat_deg, settings.home.lon_deg)
+    craft = FlyingAircraft(settings, frame)
+    rate = settings.rate_hz
+    results = []
+    for speed in speeds:
+        for ay in lateral:
+            craft.start(0.0, 0.0, 90.0, float(speed))
+            craft.v_min = craft.v_max = float(speed)  # hold the speed through the turn
+            frames = int(round(hold_s * rate))
+            fit_from = frames - int(round(fit_s * rate))
+            step_frames = int(round(step_s * rate))
+            track, ay_trace, samples, saturated = [], [], [], set()
+            craft.command(0.0, float(ay), hold_s)
+            for k in range(frames):
+                craft.advance(1)
+                if k < step_frames:
+                    ay_trace.append(craft.fdm["ap/ay-mps2"] * -1.0)
+                if k >= fit_from:
+                    state = craft.read()
+                    track.append((state["x"], state["y"]))
+                    samples.append(state)
+                    saturated.update(state["saturated"])
+            _, _, radius = fit_circle(np.array(track))
+            mean = {key: float(np.mean([s[key] for s in samples]))
+                    for key in ("bank_deg", "roll_deg", "load_factor", "sideslip_deg", "airspeed", "alpha_deg")}
+            altitude_error = max(abs(s["altitude"] - settings.home.altitude_m) for s in samples)
+            theory = speed**2 / ay
+            trace = np.abs(np.array(ay_trace))
+            final = abs(ay)
+            t = np.arange(len(trace)) / rate
+            rise = float(t[np.argmax(trace >= 0.9 * final)] - t[np.argmax(trace >= 0.1 * final)])
+            bank = abs(mean["bank_deg"])
+            results.append({
+                "speed": float(speed), "ay": float(ay), "radius": float(radius), "radius_theory": theory,
+                "radius_error": (radius - theory) / theory, "bank_deg": bank,
+                "bank_theory_deg": math.degrees(math.atan(ay / G)), "roll_deg": abs(mean["roll_deg"]),
+                "load_factor": mean["load_factor"], "load_factor_theory": 1.0 / math.cos(math.radians(bank)),
+                "sideslip_deg": mean["sideslip_deg"], "altitude_error_m": float(altitude_error),
+                "speed_flown": mean["airspeed"], "alpha_deg": mean["alpha_deg"],
+                "stall_margin_deg": craft.stall_alpha_deg - mean["alpha_deg"], "rise_time_s": rise,
+                "overshoot_pct": float(max(0.0, (trace.max() - final) / final * 100.0)),
+                "saturated": sorted(saturated)})
     return results

@@ -15,7 +15,7 @@ from __future__ import annotations
 import contextlib
 import shutil
 import tempfile
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import control
@@ -41,9 +41,14 @@ class LoopDesign:
     bandwidth_rad_s: float
     rise_time_s: float
     overshoot_pct: float
+    # The loop broken at its actuator (for Bode plots) and the command response (for step plots).
+    loop_system: object = field(default=None, repr=False, compare=False)
+    step_system: object = field(default=None, repr=False, compare=False)
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        return {"loop": self.loop, "speed": self.speed, "gain_margin_db": self.gain_margin_db,
+                "phase_margin_deg": self.phase_margin_deg, "bandwidth_rad_s": self.bandwidth_rad_s,
+                "rise_time_s": self.rise_time_s, "overshoot_pct": self.overshoot_pct, "gains": self.gains}
 
 
 def actuator(tau: float = SERVO_TAU, delay: float = SAMPLE_DELAY) -> control.TransferFunction:
@@ -95,7 +100,7 @@ def design_roll(lin: Linearisation, speed: float, omega: float = 12.0, zeta: flo
     info = control.step_info(phi_response, T=np.linspace(0, 4, 2001))
     bandwidth = float(control.bandwidth(phi_response))
     return LoopDesign("roll", speed, {"kp": float(kp), "kd": float(kd), "omega": float(omega), "zeta": zeta},
-                      gm_db, pm, bandwidth, float(info["RiseTime"]), float(info["Overshoot"]))
+                      gm_db, pm, bandwidth, float(info["RiseTime"]), float(info["Overshoot"]), loop, phi_response)
 
 
 def design_sideslip(lin: Linearisation, speed: float, roll: LoopDesign, beta_deg: float = 2.0,
@@ -147,7 +152,7 @@ def design_sideslip(lin: Linearisation, speed: float, roll: LoopDesign, beta_deg
     return LoopDesign("sideslip", speed, {"k_beta": float(gain[0, i_beta]), "k_int": float(gain[0, 4]),
                                           "k_r": float(gain[0, i_r]), "k_phi": float(gain[0, i_phi]),
                                           "k_p": float(gain[0, i_p])},
-                      gm_db, pm, bandwidth, float(info["RiseTime"]), float(info["Overshoot"]))
+                      gm_db, pm, bandwidth, float(info["RiseTime"]), float(info["Overshoot"]), loop, tracking)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -274,7 +279,7 @@ def design_lateral_accel(lin: Linearisation, speed: float, roll: LoopDesign, sid
     tracking = control.series(controller, control.feedback(plant, control.ss([[0.0]], [[1.0]], [[ki]], [[0.0]])))
     rise, overshoot, _ = _step_metrics(tracking, 10.0)
     return LoopDesign("lateral_accel", speed, {"ki": float(ki), "dc_gain": dc}, gm_db, pm,
-                      closed_loop_bandwidth(tracking), rise, overshoot)
+                      closed_loop_bandwidth(tracking), rise, overshoot, loop, tracking)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -329,8 +334,8 @@ def design_longitudinal(lin: Linearisation, speed: float, speed_err: float = 0.5
             closed = aa - feed[:, [other]] @ np.hstack((gain[[other]], np.zeros((1, aa.shape[0] - n))))
             k_row = np.hstack((gain[[channel]], np.zeros((1, aa.shape[0] - n))))
             loop = control.ss(closed, feed[:, [channel]], k_row, [[0.0]])
-            results.append(margins(loop))
-        ok = all(gm >= MIN_GAIN_MARGIN_DB and pm >= MIN_PHASE_MARGIN_DEG for gm, pm, _ in results)
+            results.append((*margins(loop), loop))
+        ok = all(gm >= MIN_GAIN_MARGIN_DB and pm >= MIN_PHASE_MARGIN_DEG for gm, pm, _, _ in results)
         if ok:
             break
         r = r * 1.4
@@ -341,7 +346,7 @@ def design_longitudinal(lin: Linearisation, speed: float, speed_err: float = 0.5
              for j, x in enumerate(LONGITUDINAL_AUGMENTED)}
     designs = []
     # Step responses: a 1 m/s speed command and a 1 m altitude command, entering the integrators.
-    for name, (gm_db, pm, _), index in (("speed", results[0], 5), ("altitude", results[1], 6)):
+    for name, (gm_db, pm, _, loop), index in (("speed", results[0], 5), ("altitude", results[1], 6)):
         ref = np.zeros((aa.shape[0], 1))
         ref[index, 0] = -1.0  # the integrator integrates x - x_c
         state = 0 if name == "speed" else 4
@@ -352,7 +357,7 @@ def design_longitudinal(lin: Linearisation, speed: float, speed_err: float = 0.5
         tracking = control.ss(full, ref, out, [[0.0]])
         rise, overshoot, _ = _step_metrics(tracking, 30.0)
         designs.append(LoopDesign(name, speed, gains if name == "speed" else {}, gm_db, pm,
-                                  closed_loop_bandwidth(tracking), rise, overshoot))
+                                  closed_loop_bandwidth(tracking), rise, overshoot, loop, tracking))
     return designs
 
 
@@ -493,10 +498,13 @@ def gains_xml(design: dict, command: str) -> str:
     parts = [f'<?xml version="1.0"?>\n<!-- Written by `{command}` from python-control designs on JSBSim\'s '
              f'linearisation; do not edit.\n     Gains scheduled on true airspeed (breakpoints in ft/s = '
              f'{", ".join(f"{v:g}" for v in design["speeds"])} m/s). -->\n<system name="autopilot-gains">\n'
-             f'  <channel name="gain schedule">\n']
+             f'  <!-- The schedule moves with airspeed only: evaluated once per 0.5 s decision at 60 Hz. -->\n'
+             f'  <channel name="gain schedule" execrate="30">\n']
     for key, values in design["schedule"].items():
         parts.append(_table(f"ap/gain/{key}", fps, values))
-    parts.append('  </channel>\n  <channel name="feed-forward">\n')
+    parts.append('  </channel>\n'
+                 '  <!-- Trim feed-forward with turn compensation: 10 Hz at 60 Hz (bank settles in ~0.5 s). -->\n'
+                 '  <channel name="feed-forward" execrate="6">\n')
     ff = design["feedforward"]
     ff_fps = [v / FT for v in ff["speeds"]]
     for key in ("throttle", "elevator", "alpha_rad", "theta_rad"):

@@ -25,7 +25,7 @@ from typing import Optional
 
 import numpy as np
 
-from harness.airframe import FT, G, STALL_ALPHA_DEG, TrimError, load_aircraft, trim
+from harness.airframe import FT, STALL_ALPHA_DEG, G, TrimError, load_aircraft, trim
 from harness.scenario import JSBSimSettings, WorldParams
 
 EARTH_A = 6378137.0  # WGS-84 semi-major axis, m
@@ -65,18 +65,21 @@ def velocity_bank_deg(phi: float, theta: float, psi: float, alpha: float, beta: 
     In a steady coordinated level turn mu = atan(a_y / g) and the load factor is 1 / cos(mu); the
     Euler roll differs from mu by a degree or so at high angle of attack.
     """
-    cf, sf, ct, st, cp, sp = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi)
-    # Body-to-NED rotation, columns are the body axes in NED.
-    body = np.array([[ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp],
-                     [ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp],
-                     [-st, sf * ct, cf * ct]])
+    cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
     ca, sa, cb, sb = math.cos(alpha), math.sin(alpha), math.cos(beta), math.sin(beta)
-    x_wind = body @ np.array([ca * cb, sb, sa * cb])
-    z_wind = body @ np.array([-sa, 0.0, ca])
-    y_level = np.cross(np.array([0.0, 0.0, 1.0]), x_wind)
-    y_level /= max(np.linalg.norm(y_level), 1e-12)
-    z_level = np.cross(x_wind, y_level)
-    return math.degrees(math.atan2(-float(z_wind @ y_level), float(z_wind @ z_level)))
+    # Work in the heading frame (psi drops out): columns of the body-to-level rotation for yaw 0.
+    bx, by, bz = (ct, 0.0, -st), (sf * st, cf, sf * ct), (cf * st, -sf, cf * ct)
+    x_wind = [ca * cb * bx[j] + sb * by[j] + sa * cb * bz[j] for j in range(3)]
+    z_wind = [-sa * bx[j] + ca * bz[j] for j in range(3)]
+    # Level lateral axis: down x x_wind, normalised; the vertical-plane normal: x_wind x y_level.
+    y_level = [-x_wind[1], x_wind[0], 0.0]
+    norm = math.hypot(y_level[0], y_level[1]) or 1e-12
+    y_level = [y_level[0] / norm, y_level[1] / norm, 0.0]
+    z_level = [x_wind[1] * y_level[2] - x_wind[2] * y_level[1], x_wind[2] * y_level[0] - x_wind[0] * y_level[2],
+               x_wind[0] * y_level[1] - x_wind[1] * y_level[0]]
+    along_y = sum(z_wind[j] * y_level[j] for j in range(3))
+    along_z = sum(z_wind[j] * z_level[j] for j in range(3))
+    return math.degrees(math.atan2(-along_y, along_z))
 
 
 # Properties read back after each decision step.

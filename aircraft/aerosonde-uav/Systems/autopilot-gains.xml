@@ -1,8 +1,9 @@
 <?xml version="1.0"?>
-<!-- Written by `harness autopilot design aircraft aerosonde-uav` from python-control designs on JSBSim's linearisation; do not edit.
+<!-- Written by `harness autopilot design aircraft aerosonde-uav speeds 20,24,28,32` from python-control designs on JSBSim's linearisation; do not edit.
      Gains scheduled on true airspeed (breakpoints in ft/s = 20, 24, 28, 32 m/s). -->
 <system name="autopilot-gains">
-  <channel name="gain schedule">
+  <!-- The schedule moves with airspeed only: evaluated once per 0.5 s decision at 60 Hz. -->
+  <channel name="gain schedule" execrate="30">
     <fcs_function name="ap/gain/roll-kp">
       <function>
         <table>
@@ -290,7 +291,8 @@
       </function>
     </fcs_function>
   </channel>
-  <channel name="feed-forward">
+  <!-- Trim feed-forward with turn compensation: 10 Hz at 60 Hz (bank settles in ~0.5 s). -->
+  <channel name="feed-forward" execrate="6">
     <fcs_function name="ap/ff/throttle-level">
       <function>
         <table>

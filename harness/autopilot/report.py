@@ -1,0 +1,148 @@
+"""Write an autopilot design: the gains file the flight code reads, design.json, a Markdown report.
+
+Layout under ``aircraft/<name>/``::
+
+    Systems/autopilot-gains.xml   gain schedule and feed-forward tables (JSBSim system, read at load)
+    design/design.json            per loop and speed: loop, speed, gain_margin_db, phase_margin_deg,
+                                  bandwidth_rad_s, rise_time_s, overshoot_pct, gains
+    design/design.md              the report: method, margins table, plots
+    design/bode.png, step.png     loop Bode plots (broken at each actuator) and command step responses
+
+Everything is written to a temporary folder first and moved into place at the end, so a failed
+design leaves the previous files untouched.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from harness.autopilot.design import MIN_GAIN_MARGIN_DB, MIN_PHASE_MARGIN_DEG, SAMPLE_DELAY, SERVO_TAU, gains_xml
+
+LOOP_TITLES = {
+    "roll": "Roll attitude (aileron; pole placement, PD)",
+    "sideslip": "Sideslip (rudder; LQR with a sideslip integrator)",
+    "lateral_accel": "Lateral acceleration (bank command; atan(a_y/g) feed-forward + integral)",
+    "speed": "Speed (throttle; coupled LQR servo, broken at the throttle)",
+    "altitude": "Altitude (elevator; coupled LQR servo, broken at the elevator)",
+}
+
+
+def design_json(design: dict) -> dict:
+    return {"aircraft": design["aircraft"], "speeds": design["speeds"], "method": design["method"],
+            "all_margins_met": all_margins_met(design),
+            "loops": [loop.to_dict() for loop in design["loops"]]}
+
+
+def all_margins_met(design: dict) -> bool:
+    return all(loop.gain_margin_db >= MIN_GAIN_MARGIN_DB and loop.phase_margin_deg >= MIN_PHASE_MARGIN_DEG
+               for loop in design["loops"])
+
+
+def _plots(design: dict, folder: Path) -> None:
+    import control
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = list(dict.fromkeys(loop.loop for loop in design["loops"]))
+    w = np.logspace(-2, 3, 2000)
+    fig, axes = plt.subplots(2, len(names), figsize=(4 * len(names), 6), sharex=True)
+    for col, name in enumerate(names):
+        for loop in (d for d in design["loops"] if d.loop == name):
+            response = np.squeeze(control.frequency_response(loop.loop_system, w).complex)
+            axes[0, col].semilogx(w, 20 * np.log10(np.abs(response)), label=f"{loop.speed:g} m/s")
+            axes[1, col].semilogx(w, np.degrees(np.unwrap(np.angle(response))))
+        axes[0, col].axhline(0.0, color="grey", lw=0.5)
+        axes[1, col].axhline(-180.0, color="grey", lw=0.5)
+        axes[0, col].set_title(name, fontsize=10)
+        axes[1, col].set_xlabel("rad/s")
+        axes[0, col].legend(fontsize=7)
+    axes[0, 0].set_ylabel("|L| (dB)")
+    axes[1, 0].set_ylabel("phase (deg)")
+    fig.suptitle("Loop transfer functions, broken at the actuator (servo lag and one-sample delay included)")
+    fig.tight_layout()
+    fig.savefig(folder / "bode.png", dpi=110)
+    plt.close(fig)
+
+    horizons = {"roll": 3.0, "sideslip": 10.0, "lateral_accel": 5.0, "speed": 15.0, "altitude": 15.0}
+    fig, axes = plt.subplots(1, len(names), figsize=(4 * len(names), 3.2))
+    for col, name in enumerate(names):
+        t = np.linspace(0.0, horizons.get(name, 10.0), 1500)
+        for loop in (d for d in design["loops"] if d.loop == name):
+            y = np.squeeze(control.step_response(loop.step_system, t).outputs)
+            axes[col].plot(t, y, label=f"{loop.speed:g} m/s")
+        axes[col].set_title(name, fontsize=10)
+        axes[col].set_xlabel("s")
+        axes[col].legend(fontsize=7)
+    fig.suptitle("Unit command step responses (linear models)")
+    fig.tight_layout()
+    fig.savefig(folder / "step.png", dpi=110)
+    plt.close(fig)
+
+
+def design_markdown(design: dict, command: str) -> str:
+    lines = [f"# Autopilot design: {design['aircraft']}", "",
+             f"Written by `{command}`. Trimmed and linearised with JSBSim (`FGLinearization`) at "
+             f"{', '.join(f'{v:g}' for v in design['speeds'])} m/s; loops designed with python-control; every "
+             f"loop checked with a {SERVO_TAU * 1000:.0f} ms first-order servo lag and a "
+             f"{SAMPLE_DELAY * 1000:.1f} ms sample delay (2nd-order Pade) against GM >= {MIN_GAIN_MARGIN_DB:g} dB "
+             f"and PM >= {MIN_PHASE_MARGIN_DEG:g} deg, with the loop broken at its actuator input.", "",
+             "## Structure and methods", "",
+             "- **Roll** (aileron): PD on bank and roll rate, pole placement on the roll-subsidence model "
+             "p' = -a1 p + a2 da, scheduled on airspeed (a2 grows with dynamic pressure).",
+             "- **Sideslip** (rudder): LQR on the lateral model with the roll loop closed and an integrator "
+             "of sideslip appended (it holds beta at zero in steady turns); Bryson weights, rudder cost "
+             "raised until the margins hold.",
+             "- **Lateral acceleration**: bank command atan(a_y,c / g) as feed-forward plus an integral of "
+             "(a_y,c - a_y), a_y measured as ground speed times heading rate; integral only (a proportional "
+             "term on the fast yaw-rate response destabilised the loop). Anti-windup: the integrator holds "
+             "while the bank limit clips and the error pushes further into it.",
+             "- **Speed and altitude** (throttle and elevator together): one LQR servo with speed and altitude "
+             "integrators, the TECS idea in state-feedback form; feed-forward of throttle, elevator, alpha "
+             "and theta from trims, with turn compensation a + b (1/cos(phi) - 1) fitted on level and "
+             "turning trims, and a throttle-per-acceleration term for the a_x command.",
+             "", "`bandwidth_rad_s` is the closed-loop -3 dB bandwidth of each loop's command response. The "
+             "lateral-acceleration step (measured a_y) overshoots strongly for the first few tenths of a "
+             "second: the yaw rate answers the roll-in at once (adverse yaw, then the sideslip loop); the "
+             "turn itself settles without overshoot of bank (see step.png and the JSBSim turn sweep).", "",
+             "## Margins at every grid point", "",
+             "| loop | speed (m/s) | GM (dB) | PM (deg) | bandwidth (rad/s) | rise (s) | overshoot (%) | met |",
+             "|---|---:|---:|---:|---:|---:|---:|:-:|"]
+    for loop in design["loops"]:
+        met = loop.gain_margin_db >= MIN_GAIN_MARGIN_DB and loop.phase_margin_deg >= MIN_PHASE_MARGIN_DEG
+        lines.append(f"| {loop.loop} | {loop.speed:g} | {loop.gain_margin_db:.1f} | {loop.phase_margin_deg:.1f} | "
+                     f"{loop.bandwidth_rad_s:.2f} | {loop.rise_time_s:.2f} | {loop.overshoot_pct:.1f} | "
+                     f"{'yes' if met else 'NO'} |")
+    lines += ["", f"All margins met: **{'yes' if all_margins_met(design) else 'no'}**.", "",
+              "## Plots", "", "![Bode plots of every loop](bode.png)", "", "![Command step responses](step.png)", "",
+              "## Files", "",
+              "- `../Systems/autopilot-gains.xml`: the gain schedule (tables on airspeed, clamped beyond the grid) "
+              "and the feed-forward tables; `../Systems/autopilot.xml` holds the control laws and reads them.",
+              "- `design.json`: these figures, machine-readable.", ""]
+    return "\n".join(lines)
+
+
+def write_design(design: dict, aircraft_folder: Path, command: str) -> dict[str, Path]:
+    """Write the gains file, design.json, design.md and plots; all or nothing."""
+    aircraft_folder = Path(aircraft_folder)
+    targets = {"gains": aircraft_folder / "Systems" / "autopilot-gains.xml",
+               "design_json": aircraft_folder / "design" / "design.json",
+               "report": aircraft_folder / "design" / "design.md",
+               "bode": aircraft_folder / "design" / "bode.png",
+               "step": aircraft_folder / "design" / "step.png"}
+    with tempfile.TemporaryDirectory(prefix=".design-", dir=aircraft_folder) as tmp:
+        staging = Path(tmp)
+        (staging / "autopilot-gains.xml").write_text(gains_xml(design, command), encoding="utf-8")
+        (staging / "design.json").write_text(json.dumps(design_json(design), indent=2) + "\n", encoding="utf-8")
+        (staging / "design.md").write_text(design_markdown(design, command), encoding="utf-8")
+        _plots(design, staging)
+        for key, target in targets.items():
+            target.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(staging / target.name, target)
+    return targets

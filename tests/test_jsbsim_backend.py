@@ -1,0 +1,132 @@
+"""The JSBSim backend: turns flown by the autopilot, the design's outputs, episodes through the world."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from harness.scenario import JSBSimSettings, load_scenario
+
+SWEEP = {}
+
+
+def sweep():
+    if not SWEEP:
+        from harness.turn_sweep import jsbsim_turn_sweep
+
+        SWEEP["rows"] = jsbsim_turn_sweep(JSBSimSettings(), [20.0, 25.0, 32.0], [2.5, 10.0])
+    return SWEEP["rows"]
+
+
+@pytest.mark.parametrize("index", range(6))
+def test_turn_sweep_point_is_a_coordinated_level_turn(index):
+    row = sweep()[index]
+    assert abs(row["radius_error"]) < 0.05, row
+    assert abs(row["bank_deg"] - row["bank_theory_deg"]) < 2.0, row
+    assert abs(row["load_factor"] - 1.0 / math.cos(math.radians(row["bank_deg"]))) < 0.03, row
+    assert abs(row["sideslip_deg"]) <= 1.0, row
+    assert row["altitude_error_m"] <= 5.0, row
+    assert row["stall_margin_deg"] > 0.0 and not row["saturated"], row
+    # The a_y step response is reported (the fast roll-in transient overshoots; see design.md).
+    assert 0.0 < row["rise_time_s"] < 2.0 and math.isfinite(row["overshoot_pct"])
+
+
+def test_velocity_bank_matches_euler_roll_at_zero_incidence():
+    from harness.dynamics.jsbsim_fleet import velocity_bank_deg
+
+    assert velocity_bank_deg(math.radians(30.0), 0.0, 1.0, 0.0, 0.0) == pytest.approx(30.0, abs=1e-9)
+    # With incidence the lift vector banks less than the body in a level turn's attitude.
+    assert velocity_bank_deg(math.radians(45.0), math.radians(7.0), 0.0, math.radians(10.0), 0.0) < 45.0
+
+
+def test_arena_frame_round_trip_and_orientation():
+    from harness.dynamics.jsbsim_fleet import ArenaFrame
+
+    frame = ArenaFrame(40.0, -105.0)
+    lat, lon = frame.to_geodetic(1000.0, 500.0)
+    assert lat > 40.0 and lon > -105.0  # +y is north, +x is east
+    x, y = frame.to_arena(lat, lon)
+    assert (x, y) == pytest.approx((1000.0, 500.0), abs=1e-6)
+    assert (lat - 40.0) * 111_000 == pytest.approx(500.0, rel=0.01)
+
+
+@pytest.mark.parametrize("speed", [20.0, 32.0])
+def test_every_loop_meets_the_margins(speed):
+    from harness.autopilot.design import MIN_GAIN_MARGIN_DB, MIN_PHASE_MARGIN_DEG, design_copy, design_speed
+
+    with design_copy("aerosonde-uav") as root:
+        loops = design_speed("aerosonde-uav", speed, root)
+    assert [loop.loop for loop in loops] == ["roll", "sideslip", "lateral_accel", "speed", "altitude"]
+    for loop in loops:
+        assert loop.gain_margin_db >= MIN_GAIN_MARGIN_DB and loop.phase_margin_deg >= MIN_PHASE_MARGIN_DEG, loop
+
+
+def test_shipped_gains_and_design_json_come_from_the_design():
+    """The committed data file is what `harness autopilot design` writes today."""
+    from harness.autopilot.design import design_aircraft, gains_xml
+    from harness.paths import data_dir
+
+    folder = data_dir("aircraft") / "aerosonde-uav"
+    design = design_aircraft("aerosonde-uav")
+    command = "harness autopilot design --aircraft aerosonde-uav --speeds 20,24,28,32"
+    assert gains_xml(design, command) == (folder / "Systems" / "autopilot-gains.xml").read_text()
+    shipped = json.loads((folder / "design" / "design.json").read_text())
+    rows = shipped["loops"]
+    assert {(r["loop"], r["speed"]) for r in rows} == {(d.loop, d.speed) for d in design["loops"]}
+    for row in rows:
+        assert {"loop", "speed", "gain_margin_db", "phase_margin_deg", "bandwidth_rad_s"} <= set(row)
+    assert shipped["all_margins_met"] is True
+
+
+def test_episodes_through_the_jsbsim_backend_are_deterministic_and_succeed():
+    from harness.policy import load_policy
+    from harness.rollout import run_episodes
+
+    scenario = load_scenario("level0")
+    bundle = load_policy("scripted", scenario)
+    first = run_episodes(scenario, bundle, 2, seed=100000, backend="jsbsim")
+    again = run_episodes(scenario, bundle, 2, seed=100000, backend="jsbsim")
+    assert first == again
+    assert all(r["success@10"] for r in first), first
+
+
+def test_upset_ends_the_episode_with_its_own_cause():
+    from harness.policy import load_policy
+    from harness.rollout import run_episodes
+
+    scenario = load_scenario({"level": 0, "jsbsim": {"upset": {"bank_deg": 5.0}}})
+    records = run_episodes(scenario, load_policy("scripted", scenario), 2, seed=100000, backend="jsbsim")
+    assert [r["failure_cause"] for r in records] == ["upset", "upset"]
+
+
+def test_make_env_runs_on_jsbsim():
+    from harness import make_env
+
+    env = make_env("level0", backend="jsbsim", seed=3)
+    obs, _ = env.reset(seed=3)
+    for _ in range(5):
+        obs, rewards, terminations, truncations, _ = env.step({a: env.action_space(a).sample() * 0 for a in env.agents})
+    assert all(np.all(np.isfinite(o)) for o in obs.values())
+    assert env.world.backend.name == "jsbsim"
+
+
+def test_rate_that_does_not_divide_the_step_is_refused():
+    from harness.scenario import ScenarioError
+
+    with pytest.raises(ScenarioError, match="jsbsim.rate_hz"):
+        load_scenario({"level": 0, "jsbsim": {"rate_hz": 75}})
+
+
+def test_bench_and_design_cli(tmp_path):
+    from typer.testing import CliRunner
+
+    from harness.cli import app
+
+    result = CliRunner().invoke(app, ["bench", "jsbsim", "--seconds", "0.2", "--envs", "1", "--json",
+                                      "--scenario", "level0"])
+    assert result.exit_code == 0, result.output
+    report = json.loads(result.output)
+    assert report["ratio_vs_bare_run"] > 0 and report["aircraft_steps"] > 0
+    bad = CliRunner().invoke(app, ["autopilot", "design", "--speeds", "20"])
+    assert bad.exit_code == 2 and "--speeds" in bad.output
