@@ -71,13 +71,10 @@ class ScriptedPursuers:
     turn_time: float = 1.0
     cruise_speed: float = 22.0
     approach_distance: float = 250.0
-    orbit_spread: float = 0.0
 
     def __post_init__(self) -> None:
         if self.orbit_radius is None:
             self.orbit_radius = 1.05 * self.params.turn_radius_min
-        # UAV i orbits at orbit_radius + i * orbit_spread: concentric orbits keep teammates apart.
-        self._radii = self.orbit_radius + self.orbit_spread * np.arange(N_UAVS)
         self._slice = _slices(uav_observation_layout(self.params))
         self._beams = laser_directions(self.params.laser_count)
 
@@ -96,10 +93,9 @@ class ScriptedPursuers:
         # Vector field onto the orbit: inward far away, tangential (CCW) on the circle.
         away = -np.stack((np.cos(bearing), np.sin(bearing)), axis=-1)  # unit target -> UAV
         tangent = np.stack((-away[..., 1], away[..., 0]), axis=-1)
-        radius = self._radii[: obs.shape[-2]] if obs.ndim >= 2 else self._radii[0]
-        d2, r2 = distance**2, radius**2
+        d2, r2 = distance**2, self.orbit_radius**2
         radial = -(d2 - r2) / (d2 + r2)
-        along = 2.0 * distance * radius / (d2 + r2)
+        along = 2.0 * distance * self.orbit_radius / (d2 + r2)
         desired = radial[..., None] * away + along[..., None] * tangent
 
         # Repulsion from obstacles and walls seen by the forward-looking beams.
