@@ -2,6 +2,7 @@
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -70,7 +71,12 @@ def test_shipped_gains_and_design_json_come_from_the_design():
     folder = data_dir("aircraft") / "aerosonde-uav"
     design = design_aircraft("aerosonde-uav")
     command = "harness autopilot design --aircraft aerosonde-uav --speeds 20,24,28,32"
-    assert gains_xml(design, command) == (folder / "Systems" / "autopilot-gains.xml").read_text()
+    fresh, shipped_xml = gains_xml(design, command), (folder / "Systems" / "autopilot-gains.xml").read_text()
+    number = re.compile(r"-?\d+\.?\d*(?:[eE][-+]?\d+)?")
+    assert number.sub("#", fresh) == number.sub("#", shipped_xml)  # same structure
+    # Same numbers up to the last printed digits (LAPACK may round differently on another CPU).
+    np.testing.assert_allclose([float(v) for v in number.findall(fresh)],
+                               [float(v) for v in number.findall(shipped_xml)], rtol=1e-5, atol=1e-9)
     shipped = json.loads((folder / "design" / "design.json").read_text())
     rows = shipped["loops"]
     assert {(r["loop"], r["speed"]) for r in rows} == {(d.loop, d.speed) for d in design["loops"]}
@@ -130,3 +136,31 @@ def test_bench_and_design_cli(tmp_path):
     assert report["ratio_vs_bare_run"] > 0 and report["aircraft_steps"] > 0
     bad = CliRunner().invoke(app, ["autopilot", "design", "--speeds", "20"])
     assert bad.exit_code == 2 and "--speeds" in bad.output
+
+
+def test_wind_and_turbulence_are_applied_after_trim_and_stay_deterministic():
+    from harness.dynamics.jsbsim_fleet import ArenaFrame, FlyingAircraft
+
+    settings = JSBSimSettings(wind={"east_mps": 6.0, "turbulence": "milspec", "turbulence_severity": 3})
+    runs = []
+    for _ in range(2):
+        craft = FlyingAircraft(settings, ArenaFrame(40.0, -105.0))
+        craft.start(0.0, 0.0, 90.0, 25.0, seed=7)  # heading north, wind from the west
+        craft.command(0.0, 0.0, 5.0)
+        craft.advance(300)
+        runs.append(craft.read())
+    state = runs[0]
+    assert state == runs[1]
+    assert state["vx"] == pytest.approx(6.0, abs=1.5)  # drifting east with the wind
+    assert abs(state["airspeed"] - 25.0) < 2.0 and abs(state["altitude"] - 300.0) < 10.0
+
+
+def test_every_shipped_scenario_runs_on_jsbsim():
+    from harness.policy import load_policy
+    from harness.rollout import run_episodes
+    from harness.scenario import shipped_scenarios
+
+    for path in shipped_scenarios():
+        scenario = load_scenario(path)
+        record = run_episodes(scenario, load_policy("scripted", scenario), 1, backend="jsbsim")[0]
+        assert record["steps"] >= 1 and record["end_cause"] is not None, path.name
