@@ -4,7 +4,7 @@ This module owns every rule: initial geometry, multirotor target kinematics, las
 collisions with their causes, the capture counter and success, and the rewards of section 3.3.
 The fixed-wing motion is delegated to a dynamics backend (``harness.dynamics``) with the interface
 
-    reset(env_index, pos, vel)                      -> None
+    reset(env_index, pos, vel, seeds)               -> None   (seeds: each new episode's seed)
     step(pos, vel, accel, active)                    -> (pos, vel)
 
 and optionally an ``upset`` (N, 3) bool array, read after each step: aircraft that departed controlled
@@ -447,7 +447,8 @@ class VecWorld:
             self.done[index] = False
             self.cause[index] = 0
             self.prev_distance[index] = self._target_distances()[index]
-            self.backend.reset(index, self.uav_pos[index], self.uav_vel[index])
+            self.backend.reset(index, self.uav_pos[index], self.uav_vel[index],
+                               seeds=[self.episode_seed(int(e)) for e in episode_ids])
         return self.observe(index)
 
     def restart(self, envs: np.ndarray, obs_uav: np.ndarray, obs_target: np.ndarray,

@@ -164,3 +164,14 @@ def test_every_shipped_scenario_runs_on_jsbsim():
         scenario = load_scenario(path)
         record = run_episodes(scenario, load_policy("scripted", scenario), 1, backend="jsbsim")[0]
         assert record["steps"] >= 1 and record["end_cause"] is not None, path.name
+
+
+def test_turbulent_episodes_do_not_depend_on_the_batch():
+    from harness.policy import load_policy
+    from harness.rollout import run_episodes
+
+    scenario = load_scenario({"level": 0, "jsbsim": {"wind": {"turbulence": "milspec", "turbulence_severity": 4}}})
+    bundle = load_policy("scripted", scenario)
+    one_by_one = run_episodes(scenario, bundle, 2, seed=5, backend="jsbsim", batch=1)
+    together = run_episodes(scenario, bundle, 2, seed=5, backend="jsbsim", batch=2)
+    assert one_by_one == together

@@ -25,7 +25,7 @@ from typing import Optional
 
 import numpy as np
 
-from harness.airframe import FT, STALL_ALPHA_DEG, G, TrimError, load_aircraft, trim
+from harness.airframe import FT, STALL_ALPHA_DEG, TrimError, load_aircraft, trim
 from harness.scenario import JSBSimSettings, WorldParams
 
 EARTH_A = 6378137.0  # WGS-84 semi-major axis, m
@@ -103,6 +103,7 @@ class FlyingAircraft:
         self.v_min = params.v_min if params is not None else 18.0
         self.v_max = params.v_max if params is not None else 35.0
         self.speed_ref = 0.0
+        self._flown = False
 
     def start(self, x: float, y: float, heading_deg: float, speed: float, seed: int = 0) -> None:
         """Trim in level flight at ``speed`` and place the aircraft at arena (x, y), heading ``heading_deg``.
@@ -110,6 +111,12 @@ class FlyingAircraft:
         The aircraft is trimmed a few frames behind the point and flown there on the trim path while the
         servo lags settle; then the autopilot engages, and wind and turbulence are switched on.
         """
+        if self._flown:
+            # A fresh FDM per flight: a reused one carries filter and integrator history across
+            # run_ic (measured: returns differing in the 4th digit), which would make an episode
+            # depend on what its slot flew before.
+            self.fdm = load_aircraft(self.settings.aircraft, dt=self.dt)
+        self._flown = True
         fdm, s = self.fdm, self.settings
         fdm["ap/engage"] = 0
         for name in ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps"):
@@ -209,15 +216,17 @@ class JSBSimFleet:
         self.upset = np.zeros((n_envs, n_uavs), dtype=bool)
         self.upset_reason = np.full((n_envs, n_uavs), "", dtype=object)
         self.telemetry: list[list[dict]] = [[{} for _ in range(n_uavs)] for _ in range(n_envs)]
-        self.seed_base = 0
 
-    def reset(self, env_index: np.ndarray, pos: np.ndarray, vel: np.ndarray) -> None:
+    def reset(self, env_index: np.ndarray, pos: np.ndarray, vel: np.ndarray, seeds=None) -> None:
+        """Trim and start the aircraft of ``env_index``; turbulence is seeded from each episode's seed,
+        so an episode flies the same whatever the batch."""
         for k, env in enumerate(np.asarray(env_index)):
+            episode_seed = int(seeds[k]) if seeds is not None else int(env)
             for i, craft in enumerate(self.aircraft[env]):
                 speed = float(np.hypot(*vel[k, i]))
                 heading = math.degrees(math.atan2(vel[k, i, 1], vel[k, i, 0]))
                 craft.start(float(pos[k, i, 0]), float(pos[k, i, 1]), heading, speed,
-                            seed=self.seed_base + 3 * int(env) + i)
+                            seed=3 * episode_seed + i)
                 self.telemetry[env][i] = craft.read()
             self.upset[env] = False
             self.upset_reason[env] = ""
@@ -240,10 +249,3 @@ class JSBSimFleet:
                 if reason == "non-finite state":
                     new_pos[env, i], new_vel[env, i] = pos[env, i], vel[env, i]
         return new_pos, new_vel
-
-
-def make_jsbsim_fleet(params: WorldParams, n_envs: int, settings: JSBSimSettings) -> JSBSimFleet:
-    return JSBSimFleet(params, n_envs, settings)
-
-
-__all__ = ["ArenaFrame", "FlyingAircraft", "JSBSimFleet", "make_jsbsim_fleet", "velocity_bank_deg", "G"]

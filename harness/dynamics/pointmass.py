@@ -62,7 +62,7 @@ class PointMassFleet:
         self.params = params
         self.n_envs = n_envs
 
-    def reset(self, env_index: np.ndarray, pos: np.ndarray, vel: np.ndarray) -> None:
+    def reset(self, env_index: np.ndarray, pos: np.ndarray, vel: np.ndarray, seeds=None) -> None:
         """Nothing to do: the point mass holds no state of its own."""
 
     def step(self, pos: np.ndarray, vel: np.ndarray, accel: np.ndarray,
