@@ -209,53 +209,52 @@ def _bare_airframe_copy(aircraft: str, tmp: str) -> str:
 def bench_jsbsim(scenario: Scenario, n_envs: int = 4, min_seconds: float = 3.0, seed: int = 0) -> dict:
     """Aircraft-steps/s of the JSBSim backend against bare ``run()`` of the same airframe, one run.
 
-    Backend: the scripted pursuers fly ``scenario`` through a ``VecWorld`` with the JSBSim fleet
-    (autopilot system engaged, commands written and state read back every decision step,
-    observations, lasers, collisions, rewards, episode records and resets with trim included), for
-    at least ``min_seconds``. Aircraft-steps are JSBSim frames times aircraft flown.
-    Bare: one aircraft of the same airframe without its autopilot, trimmed, ``run()`` in a loop for
-    as many frames. ``ratio_vs_bare_run`` = backend / bare.
+    Backend: the scripted pursuers fly ``scenario`` through the world with one JSBSim fleet of
+    ``n_envs`` x 3 aircraft (autopilot system engaged, commands written and state read back every
+    decision step, observations, lasers, collisions, rewards, episode records, and a fresh trimmed
+    FDM per aircraft per episode included), in rounds of ``4 n_envs`` episodes for at least
+    ``min_seconds``. Aircraft-steps are JSBSim frames times aircraft flown.
+    Bare: one aircraft of the same airframe without its autopilot, trimmed, ``run()`` in a loop.
+    Engaged: the shipped airframe with its autopilot engaged, ``run()`` in a loop (the C++ cost of
+    the control laws alone). ``ratio_vs_bare_run`` = backend / bare.
     """
     import tempfile
 
     from harness.airframe import load_aircraft, trim
+    from harness.dynamics.jsbsim_fleet import JSBSimFleet
     from harness.policy import load_policy
     from harness.rollout import run_episodes
+    from harness.scenario import resolve_params
 
     bundle = load_policy("scripted", scenario)
     settings = scenario.jsbsim
-    frames_per_step = int(round(settings.rate_hz * scenario_dt(scenario)))
-    # One world (its aircraft are loaded once, as in any evaluation); episodes restart in place with
-    # a trim each. Rounds of n_envs * 4 episodes until min_seconds have passed.
-    from harness.world import VecWorld
-
-    world = VecWorld(scenario, n_envs, backend="jsbsim", end_run=10, seed=seed)
+    fleet = JSBSimFleet(resolve_params(scenario), n_envs, settings)
     flown_steps, episodes, start = 0, 0, time.perf_counter()
     while time.perf_counter() - start < min_seconds:
-        records = run_episodes(scenario, bundle, n_envs * 4, seed=seed + episodes, backend=world.backend, batch=n_envs)
+        records = run_episodes(scenario, bundle, n_envs * 4, seed=seed + episodes, backend=fleet, batch=n_envs)
         flown_steps += sum(r["steps"] for r in records)
         episodes += len(records)
     backend_time = time.perf_counter() - start
-    aircraft_steps = flown_steps * 3 * frames_per_step
+    aircraft_steps = flown_steps * 3 * fleet.frames
     backend_rate = aircraft_steps / backend_time
 
-    with tempfile.TemporaryDirectory(prefix="harness-bench-") as tmp:
-        bare_root = _bare_airframe_copy(settings.aircraft, tmp)
-        fdm = load_aircraft(settings.aircraft, dt=1.0 / settings.rate_hz, root=bare_root)
+    def loop_rate(fdm, engage: bool) -> float:
         trim(fdm, 25.0, altitude=settings.home.altitude_m, aircraft=settings.aircraft)
-        run = fdm.run
-        frames = max(aircraft_steps // 4, 20000)
+        fdm["ap/speed-cmd-mps"], fdm["ap/altitude-cmd-m"] = 25.0, settings.home.altitude_m
+        fdm["ap/engage"] = 1 if engage else 0
+        run, frames = fdm.run, max(aircraft_steps // 4, 20000)
         t0 = time.perf_counter()
         for _ in range(frames):
             run()
-        bare_rate = frames / (time.perf_counter() - t0)
+        return frames / (time.perf_counter() - t0)
+
+    dt = 1.0 / settings.rate_hz
+    with tempfile.TemporaryDirectory(prefix="harness-bench-") as tmp:
+        bare_root = _bare_airframe_copy(settings.aircraft, tmp)
+        bare_rate = loop_rate(load_aircraft(settings.aircraft, dt=dt, root=bare_root), engage=False)
+    engaged_rate = loop_rate(load_aircraft(settings.aircraft, dt=dt), engage=True)
     return {"scenario": scenario.name, "rate_hz": settings.rate_hz, "n_envs": n_envs, "episodes": episodes,
             "decision_steps": flown_steps, "aircraft_steps": aircraft_steps,
             "aircraft_steps_per_s": backend_rate, "bare_run_steps_per_s": bare_rate,
-            "ratio_vs_bare_run": backend_rate / bare_rate}
-
-
-def scenario_dt(scenario: Scenario) -> float:
-    from harness.scenario import resolve_params
-
-    return resolve_params(scenario).dt
+            "engaged_run_steps_per_s": engaged_rate, "ratio_vs_bare_run": backend_rate / bare_rate,
+            "engaged_ratio_vs_bare_run": engaged_rate / bare_rate}

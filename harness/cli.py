@@ -252,6 +252,8 @@ def bench_jsbsim_cmd(
     typer.echo(f"jsbsim ({report['scenario']}, {report['rate_hz']} Hz, {report['episodes']} episodes, one core)")
     typer.echo(f"  backend:  {report['aircraft_steps_per_s']:10.0f} aircraft-steps/s (autopilot, world, metrics)")
     typer.echo(f"  bare run: {report['bare_run_steps_per_s']:10.0f} steps/s (same airframe, no autopilot)")
+    typer.echo(f"  engaged:  {report['engaged_run_steps_per_s']:10.0f} steps/s (run() alone, autopilot engaged: "
+               f"{report['engaged_ratio_vs_bare_run']:.2f} of bare)")
     typer.echo(f"  ratio_vs_bare_run {report['ratio_vs_bare_run']:.2f}")
 
 

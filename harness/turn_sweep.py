@@ -56,12 +56,12 @@ def jsbsim_turn_sweep(settings, speeds: Sequence[float], lateral: Sequence[float
                       fit_s: float = 20.0, step_s: float = 10.0) -> list[dict[str, Any]]:
     """Fly every (speed, a_y) pair through one JSBSim aircraft and its autopilot.
 
-    Each point starts trimmed in level flight at ``speed``, then holds a_y (a_x = 0: the reference
-    speed is the point mass's |v + a dt| limited to [V_min, V_max] of the airframe, 18-35 m/s, so it
-    stays at ``speed`` only if ``hold_speed_ax`` says so; here the sweep asks for the speed to be
-    held). After ``hold_s`` seconds the last ``fit_s`` seconds are fitted with a circle and averaged.
-    The first ``step_s`` seconds give the a_y step response: 10-90 % rise time and overshoot of the
-    measured lateral acceleration (ground speed times heading rate, the autopilot's feedback).
+    Each point starts trimmed in level flight at ``speed`` and holds a_y with the airspeed reference
+    pinned at ``speed`` (the point mass would speed up in a turn with a_x = 0; the sweep asks for a
+    steady turn at the given speed). After ``hold_s`` seconds the last ``fit_s`` seconds are fitted
+    with a circle and averaged. The first ``step_s`` seconds give the a_y step response: 10-90 % rise
+    time and overshoot of the measured lateral acceleration (ground speed times heading rate, the
+    autopilot's feedback).
 
     Returns
     -------
@@ -93,7 +93,7 @@ def jsbsim_turn_sweep(settings, speeds: Sequence[float], lateral: Sequence[float
             for k in range(frames):
                 craft.advance(1)
                 if k < step_frames:
-                    ay_trace.append(craft.fdm["ap/ay-mps2"] * -1.0)
+                    ay_trace.append(abs(craft.fdm["ap/ay-mps2"]))
                 if k >= fit_from:
                     state = craft.read()
                     track.append((state["x"], state["y"]))
@@ -104,7 +104,7 @@ def jsbsim_turn_sweep(settings, speeds: Sequence[float], lateral: Sequence[float
                     for key in ("bank_deg", "roll_deg", "load_factor", "sideslip_deg", "airspeed", "alpha_deg")}
             altitude_error = max(abs(s["altitude"] - settings.home.altitude_m) for s in samples)
             theory = speed**2 / ay
-            trace = np.abs(np.array(ay_trace))
+            trace = np.array(ay_trace)
             final = abs(ay)
             t = np.arange(len(trace)) / rate
             rise = float(t[np.argmax(trace >= 0.9 * final)] - t[np.argmax(trace >= 0.1 * final)])

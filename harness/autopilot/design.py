@@ -5,9 +5,9 @@ fly: the innermost loop is designed first, with a bandwidth chosen well inside t
 outer loop 5-10 times slower. Gains come from pole placement on the loop's dominant low-order
 model (for roll: p' = -a1 p + a2 da, phi' = p), scheduled on airspeed because the surface authority
 a2 grows with dynamic pressure; each design is then checked on the full linearised lateral or
-longitudinal model with the servo lag and one sample of delay, by python-control's
-``stability_margins`` with the loop broken at the actuator input. A design that misses
-GM >= 6 dB or PM >= 45 deg is retried at a lower bandwidth.
+longitudinal model with the servo lag and one sample of delay, by ``margins`` below (read off
+python-control's frequency response) with the loop broken at the actuator input. A design that
+misses GM >= 6 dB or PM >= 45 deg is retried at a lower bandwidth.
 """
 
 from __future__ import annotations
@@ -64,12 +64,6 @@ def lateral_model(lin: Linearisation) -> control.StateSpace:
     return control.ss(lin.A[np.ix_(idx, idx)], lin.B[np.ix_(idx, inputs)], np.eye(4), np.zeros((4, 2)))
 
 
-def _margins(loop: control.LTI) -> tuple[float, float]:
-    gm, pm, *_ = control.stability_margins(loop)
-    gm_db = float(20 * np.log10(gm)) if np.isfinite(gm) and gm > 0 else float("inf")
-    return gm_db, float(pm)
-
-
 def design_roll(lin: Linearisation, speed: float, omega: float = 12.0, zeta: float = 0.8,
                 min_omega: float = 2.0) -> LoopDesign:
     """PD roll-attitude loop with rate feedback: da = kp (phi_c - phi) - kd p.
@@ -90,8 +84,8 @@ def design_roll(lin: Linearisation, speed: float, omega: float = 12.0, zeta: flo
         # Loop broken at the aileron command: L = K * act * G with K y = kp phi + kd p.
         feedback_gain = np.zeros((1, 4))
         feedback_gain[0, i_phi], feedback_gain[0, i_p] = kp, kd
-        loop = control.ss2tf(control.series(plant, control.ss([], [], [], feedback_gain)))
-        gm_db, pm = _margins(loop)
+        loop = control.series(plant, control.ss([], [], [], feedback_gain))
+        gm_db, pm, _ = margins(loop)
         if gm_db >= MIN_GAIN_MARGIN_DB and pm >= MIN_PHASE_MARGIN_DEG:
             break
         omega *= 0.9
@@ -138,8 +132,8 @@ def design_sideslip(lin: Linearisation, speed: float, roll: LoopDesign, beta_deg
         gain, _, _ = control.lqr(a_aug, b_aug, np.diag(weights), np.array([[rudder_cost]]))
         gain = np.asarray(gain)
         # Loop broken at the rudder command, with the actuator: L = K (sI - A)^-1 B * act.
-        loop = control.ss2tf(control.series(plant, control.ss([], [], [], gain)))
-        gm_db, pm = _margins(loop)
+        loop = control.series(plant, control.ss([], [], [], gain))
+        gm_db, pm, _ = margins(loop)
         if gm_db >= MIN_GAIN_MARGIN_DB and pm >= MIN_PHASE_MARGIN_DEG:
             break
         rudder_cost *= 1.4
@@ -286,7 +280,6 @@ def design_lateral_accel(lin: Linearisation, speed: float, roll: LoopDesign, sid
 # Longitudinal: speed and altitude by throttle and elevator together (a TECS-like coupled law)
 # --------------------------------------------------------------------------------------------------
 
-G_SI = G
 LONGITUDINAL_STATES = ("Vt", "Alpha", "Theta", "Q", "Alt")
 LONGITUDINAL_AUGMENTED = ("speed", "alpha", "theta", "q", "altitude", "speed_integral", "altitude_integral")
 

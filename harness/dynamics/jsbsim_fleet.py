@@ -26,6 +26,7 @@ from typing import Optional
 import numpy as np
 
 from harness.airframe import FT, STALL_ALPHA_DEG, TrimError, load_aircraft, trim
+from harness.dynamics.pointmass import next_speed
 from harness.scenario import JSBSimSettings, WorldParams
 
 EARTH_A = 6378137.0  # WGS-84 semi-major axis, m
@@ -98,12 +99,11 @@ class FlyingAircraft:
         self.settings = settings
         self.frame = frame
         self.dt = 1.0 / settings.rate_hz
-        self.fdm = load_aircraft(settings.aircraft, dt=self.dt)
+        self.fdm = None  # loaded afresh by each start()
         self.stall_alpha_deg = STALL_ALPHA_DEG.get(settings.aircraft, math.inf)
         self.v_min = params.v_min if params is not None else 18.0
         self.v_max = params.v_max if params is not None else 35.0
         self.speed_ref = 0.0
-        self._flown = False
 
     def start(self, x: float, y: float, heading_deg: float, speed: float, seed: int = 0) -> None:
         """Trim in level flight at ``speed`` and place the aircraft at arena (x, y), heading ``heading_deg``.
@@ -111,12 +111,10 @@ class FlyingAircraft:
         The aircraft is trimmed a few frames behind the point and flown there on the trim path while the
         servo lags settle; then the autopilot engages, and wind and turbulence are switched on.
         """
-        if self._flown:
-            # A fresh FDM per flight: a reused one carries filter and integrator history across
-            # run_ic (measured: returns differing in the 4th digit), which would make an episode
-            # depend on what its slot flew before.
-            self.fdm = load_aircraft(self.settings.aircraft, dt=self.dt)
-        self._flown = True
+        # A fresh FDM per flight: a reused one carries filter and integrator history across run_ic
+        # (measured: returns differing in the 4th digit), so an episode would depend on what its
+        # batch slot flew before. Loading costs ~4 ms.
+        self.fdm = load_aircraft(self.settings.aircraft, dt=self.dt)
         fdm, s = self.fdm, self.settings
         fdm["ap/engage"] = 0
         for name in ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps"):
@@ -152,7 +150,7 @@ class FlyingAircraft:
         """Arena-frame (a_x, a_y) for the next ``duration`` seconds, as the point mass reads them."""
         fdm = self.fdm
         v = self.speed_ref
-        target = min(max(math.hypot(v + ax * duration, ay * duration), self.v_min), self.v_max)
+        target = next_speed(v, ax, ay, duration, self.v_min, self.v_max)
         fdm["ap/speed-cmd-mps"] = v
         fdm["ap/speed-rate-cmd-mps2"] = (target - v) / duration
         fdm["ap/ramp-start-sec"] = fdm["simulation/sim-time-sec"]

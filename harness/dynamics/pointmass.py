@@ -26,6 +26,14 @@ def hold_speed_ax(speed, ay, dt: float):
     return (np.sqrt(np.maximum(np.square(speed) - np.square(np.multiply(ay, dt)), 0.0)) - speed) / dt
 
 
+def next_speed(speed: float, ax: float, ay: float, dt: float, v_min: float, v_max: float) -> float:
+    """The speed after one step of the point-mass update: sat[V_min, V_max](|v + (a_x t + a_y n) dt|).
+
+    The JSBSim fleet ramps its airspeed reference to this value, so both backends fly the same rule.
+    """
+    return min(max(float(np.hypot(speed + ax * dt, ay * dt)), v_min), v_max)
+
+
 def pointmass_step(pos: np.ndarray, vel: np.ndarray, accel: np.ndarray, params: WorldParams,
                    dt: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Advance point masses by one step.
