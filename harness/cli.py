@@ -291,7 +291,10 @@ def train(
     imitation_episodes: int = typer.Option(1000, "--imitation-episodes", min=0,
                                            help="Scripted demonstrations per level for the warm start; 0: none."),
     anchor_weight: float = typer.Option(0.5, "--anchor-weight", min=0.0,
-                                        help="Pull towards the warm-start actors (0: plain MADDPG actor loss)."),
+                                        help="Pursuers' pull towards the scripted teacher's actions on replayed "
+                                             "states (0: plain MADDPG actor loss)."),
+    target_anchor_weight: float = typer.Option(0.0, "--target-anchor-weight", min=0.0,
+                                               help="The same pull for the target (0: its own reward alone)."),
     noise_start: float = typer.Option(0.2, "--noise-start", min=0.0),
     shared_actor: bool = typer.Option(True, "--shared-actor/--independent-actors"),
     final_eval_episodes: int = typer.Option(1000, "--final-eval-episodes", min=0),
@@ -322,6 +325,7 @@ def train(
                              updates_per_env_step=updates_per_env_step, imitation_episodes=imitation_episodes,
                              final_eval_episodes=final_eval_episodes,
                              maddpg=MADDPGConfig(noise_start=noise_start, anchor_weight=anchor_weight,
+                                                 target_anchor_weight=target_anchor_weight,
                                                  shared_pursuer_actor=shared_actor))
     try:
         trainer = Trainer(config, out, command=command, resume=resume, log=lambda m: tqdm_write(m))

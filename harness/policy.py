@@ -55,22 +55,42 @@ class ScriptedPursuers:
 
     Guidance is a Lyapunov vector field onto the orbit (radius ``orbit_radius``, by default 1.05 times
     the tightest turn V_min^2 / a_y_max: the tighter the orbit, the better it follows a moving
-    target; with ``paper-table`` limits it lies outside the capture radius, as it must), plus
-    repulsion from short laser readings and from close teammates; the heading error is
-    turned into a lateral acceleration over ``turn_time``, and speed is held at V_min near the target
-    (a turn with a_x = 0 speeds the point mass up, so braking is commanded explicitly). Observations
-    only: the same law flies any backend.
+    target; with ``paper-table`` limits it lies outside the capture radius, as it must), plus four
+    repulsions, each answering a failure cause measured on the world:
+
+    - obstacles and walls: short readings of the forward-looking beams push back, and any forward
+      beam shorter than ``slow_range`` commands V_min (the tightest turn);
+    - walls, again: a target near a wall or in a corner cannot be circled inside the arena, so the
+      orbit centre moves up to ``max_shift`` inwards (no more: the orbit must still clear the target);
+    - the target: a learned evader rams UAVs to end an episode it is losing, so a heading whose
+      straight line passes within ``cone_miss`` of a target closer than ``cone_range`` is pushed
+      sideways (a collision cone), and a target closer than ``target_range`` pushes straight back;
+    - teammates closer than ``teammate_range``.
+
+    The heading error is turned into a lateral acceleration over ``turn_time``, and speed is held
+    at V_min within ``approach_distance`` of the target (a turn with a_x = 0 speeds the point mass
+    up, so braking is commanded explicitly). Observations only (the target's position is the UAV's
+    own plus the goal distance and bearing; arena size and limits come from the parameters): the
+    same law flies any backend, and a memoryless network can imitate it.
     """
 
     params: WorldParams
     orbit_radius: Optional[float] = None
     avoid_range: float = 90.0
     avoid_gain: float = 2.5
+    slow_range: float = 120.0
+    wall_margin: float = 25.0
+    max_shift: float = 15.0
+    target_range: float = 30.0
+    target_gain: float = 3.0
+    cone_range: float = 100.0
+    cone_miss: float = 25.0
+    cone_gain: float = 4.0
     teammate_range: float = 45.0
     teammate_gain: float = 2.0
     turn_time: float = 1.0
     cruise_speed: float = 22.0
-    approach_distance: float = 250.0
+    approach_distance: float = 180.0
 
     def __post_init__(self) -> None:
         if self.orbit_radius is None:
@@ -81,21 +101,31 @@ class ScriptedPursuers:
     def act(self, obs_uav: np.ndarray, world: Any = None) -> np.ndarray:
         p = self.params
         obs = np.asarray(obs_uav, dtype=float)
-        scale = np.array([p.arena_width, p.arena_height])
-        pos = obs[..., self._slice["own_position"]] * scale
+        arena = np.array([p.arena_width, p.arena_height])
+        pos = obs[..., self._slice["own_position"]] * arena
         vel = obs[..., self._slice["own_velocity"]] * p.v_max
         goal = obs[..., self._slice["goal_distance_bearing"]]
         distance = goal[..., 0] * p.diagonal
         bearing = goal[..., 1] * np.pi
         lasers = obs[..., self._slice["lasers"]] * p.laser_range
-        mates = obs[..., self._slice["teammate_positions"]].reshape(*obs.shape[:-1], 2, 2) * scale
+        mates = obs[..., self._slice["teammate_positions"]].reshape(*obs.shape[:-1], 2, 2) * arena
+        to_target = np.stack((np.cos(bearing), np.sin(bearing)), axis=-1)  # unit UAV -> target
+
+        # Orbit centre: the target, moved inwards when the orbit would cross a wall.
+        target_pos = pos + distance[..., None] * to_target
+        reach = self.orbit_radius + self.wall_margin
+        shift = np.maximum(reach - target_pos, 0.0) - np.maximum(target_pos - (arena - reach), 0.0)
+        length = np.maximum(np.linalg.norm(shift, axis=-1, keepdims=True), 1e-9)
+        centre = target_pos + shift * np.minimum(1.0, self.max_shift / length)
 
         # Vector field onto the orbit: inward far away, tangential (CCW) on the circle.
-        away = -np.stack((np.cos(bearing), np.sin(bearing)), axis=-1)  # unit target -> UAV
+        offset = pos - centre
+        radius = np.maximum(np.linalg.norm(offset, axis=-1), 1e-6)
+        away = offset / radius[..., None]
         tangent = np.stack((-away[..., 1], away[..., 0]), axis=-1)
-        d2, r2 = distance**2, self.orbit_radius**2
+        d2, r2 = radius**2, self.orbit_radius**2
         radial = -(d2 - r2) / (d2 + r2)
-        along = 2.0 * distance * self.orbit_radius / (d2 + r2)
+        along = 2.0 * radius * self.orbit_radius / (d2 + r2)
         desired = radial[..., None] * away + along[..., None] * tangent
 
         # Repulsion from obstacles and walls seen by the forward-looking beams.
@@ -104,6 +134,16 @@ class ScriptedPursuers:
         forward = (heading[..., 0:1] * self._beams[:, 0] + heading[..., 1:2] * self._beams[:, 1]) > -0.3
         closeness = np.clip((self.avoid_range - lasers) / self.avoid_range, 0.0, 1.0) ** 2 * forward
         desired -= self.avoid_gain * (closeness[..., None] * self._beams).sum(axis=-2)
+
+        # The target: a collision cone on the current heading, and a push straight back when close.
+        left = heading[..., 0] * to_target[..., 1] - heading[..., 1] * to_target[..., 0]  # > 0: target on the left
+        miss = distance * np.abs(left)
+        threat = ((heading * to_target).sum(axis=-1) > 0.0) & (distance < self.cone_range) & (miss < self.cone_miss)
+        right_of_heading = np.stack((heading[..., 1], -heading[..., 0]), axis=-1)
+        dodge = np.where((left > 0.0)[..., None], right_of_heading, -right_of_heading)
+        desired += (self.cone_gain * threat * (1.0 - miss / self.cone_miss))[..., None] * dodge
+        too_close = np.clip((self.target_range - distance) / self.target_range, 0.0, 1.0) ** 2
+        desired -= (self.target_gain * too_close)[..., None] * to_target
 
         # Repulsion from teammates that are too close.
         delta = pos[..., None, :] - mates  # (N, 3, 2, 2)
@@ -116,7 +156,8 @@ class ScriptedPursuers:
         dot = (heading * desired).sum(axis=-1)
         error = np.arctan2(cross, dot)
         a_y = np.clip(speed * error / self.turn_time, -p.ay_max, p.ay_max)
-        v_target = np.where(distance > self.approach_distance, self.cruise_speed, p.v_min)
+        obstacle_ahead = np.where(forward, lasers, np.inf).min(axis=-1) < self.slow_range
+        v_target = np.where((distance > self.approach_distance) & ~obstacle_ahead, self.cruise_speed, p.v_min)
         # Hold speed through the turn (a turn with a_x = 0 speeds the point mass up), then correct it.
         a_x = np.clip(hold_speed_ax(speed, a_y, p.dt) + (v_target - speed) / p.dt, -p.ax_max, p.ax_max)
         return np.stack((a_x / p.ax_max, a_y / p.ay_max), axis=-1)

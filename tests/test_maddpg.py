@@ -47,6 +47,22 @@ def test_target_padding_columns_stay_zero_in_effect():
     torch.testing.assert_close(learner.actors.weights[0][1, 23:], before)  # padding inputs are always zero
 
 
+def test_anchor_pulls_the_pursuers_to_the_teacher_and_a_frozen_target_stays():
+    config = MADDPGConfig(hidden=(16, 16), batch_size=64, actor_lr=1e-2, anchor_weight=10.0)
+    learner = MADDPG((26, 23), config, seed=0)
+    gen = torch.Generator().manual_seed(0)
+    batch = random_batch(learner, 64, gen)
+    batch["expert"] = torch.full((64, 4, 2), 0.5)
+    target_before = [w[1].clone() for w in learner.actors.weights]
+    gap = lambda: float((learner._act(learner.actors, batch["obs"])[:, :3] - 0.5).abs().mean())  # noqa: E731
+    start = gap()
+    for _ in range(60):
+        learner.update(batch, train_target_actor=False)
+    assert gap() < 0.3 * start  # the pursuers moved to the teacher's action
+    for before, w in zip(target_before, learner.actors.weights):
+        torch.testing.assert_close(w[1], before)  # the target's actor was left alone
+
+
 def test_replay_buffer_wraps_around():
     buffer = ReplayBuffer(5, 4, np.random.default_rng(0))
     for k in range(3):

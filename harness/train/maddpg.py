@@ -14,7 +14,6 @@ pursuers' size (26) so that the actors stack.
 
 from __future__ import annotations
 
-import copy
 import math
 from dataclasses import asdict, dataclass, field
 
@@ -41,9 +40,14 @@ class MADDPGConfig:
     shared_pursuer_actor: bool = True
     reward_scale: float = 0.1  # rewards times this in the critic's targets (the +80 / -60 terms dominate otherwise)
     grad_clip: float = 1.0
-    # Anchor to the imitation warm start (TD3+BC style, a departure from the paper; 0 turns it off):
-    # actor loss = -Q / mean|Q| + anchor_weight * |mu(s) - mu_warm(s)|^2 on the sampled states.
+    # Anchor to the scripted teacher (TD3+BC style, a departure from the paper; 0 turns it off):
+    # actor loss = -Q / mean|Q| + w_i * |mu_i(s) - teacher_i(s)|^2 on the sampled states, where the
+    # teacher's action at each stored state is kept in the replay buffer ("expert"). Sampled states
+    # are those the learning actors visit, so this goes on doing what DAgger does for the whole run.
+    # anchor_weight is w for the pursuers, target_anchor_weight for the target (0: the target is
+    # trained by its own reward alone after the warm start, as in the paper).
     anchor_weight: float = 0.0
+    target_anchor_weight: float = 0.0
 
     def to_dict(self) -> dict:
         data = asdict(self)
@@ -132,7 +136,8 @@ class MADDPG:
              {"params": list(self.critics.parameters()), "lr": config.critic_lr}],
             foreach=True)
         self.updates = 0
-        self.anchor: StackedMLP | None = None  # frozen warm-start actors, set by behaviour_clone
+        weights = [config.anchor_weight] * N_PURSUERS + [config.target_anchor_weight]
+        self._anchor_weights = torch.tensor(weights, dtype=dtype)  # per agent, for the actor loss
         # Per-agent selection of its own action slot, for the actor loss.
         self._own_slot = torch.eye(N_AGENTS, dtype=dtype).view(N_AGENTS, 1, N_AGENTS, 1)
 
@@ -179,12 +184,16 @@ class MADDPG:
         """(B, 4, pad) -> (B, J): the pursuers' 26 each, then the target's 23."""
         return torch.cat((obs[:, :N_PURSUERS].reshape(obs.shape[0], -1), obs[:, N_PURSUERS, : self.target_obs]), 1)
 
-    def update(self, batch: dict[str, torch.Tensor], train_actor: bool = True) -> dict[str, float]:
+    def update(self, batch: dict[str, torch.Tensor], train_actor: bool = True,
+               train_target_actor: bool = True) -> dict[str, float]:
         """One MADDPG update from a sampled batch.
 
         ``batch``: obs, next_obs (B, 4, pad); actions (B, 4, 2); rewards (B, 4); done (B,) (1 where
-        the episode terminated, not where it was truncated). With ``train_actor`` False only the
-        critics learn (the warm-up after imitation, so that the first actor steps follow a fitted critic).
+        the episode terminated, not where it was truncated); optionally expert (B, 4, 2), the
+        teacher's actions at ``obs``, for the anchor term. With ``train_actor`` False only the critics
+        learn (the warm-up after imitation, so that the first actor steps follow a fitted critic). With
+        ``train_target_actor`` False the target's actor is left as it is (at levels where the target
+        cannot move its actions change nothing, and its actor would drift on noise).
         """
         cfg = self.config
         obs, next_obs, actions = batch["obs"], batch["next_obs"], batch["actions"]
@@ -203,14 +212,13 @@ class MADDPG:
             for p in self.critics.parameters():
                 p.requires_grad_(False)
             q_own = self._q(self.critics, joint, mixed, obs_part.detach())
-            if cfg.anchor_weight > 0 and self.anchor is not None:
-                with torch.no_grad():
-                    anchor = self._act(self.anchor, obs)
-                scale = q_own.abs().mean(dim=1, keepdim=True).detach().clamp_min(1e-3)
-                actor_loss = (-(q_own / scale).mean(dim=1).sum()
-                              + cfg.anchor_weight * ((own - anchor) ** 2).mean(dim=(0, 2)).sum())
+            if "expert" in batch and bool((self._anchor_weights > 0).any()):
+                scale = q_own.abs().mean(dim=1).detach().clamp_min(1e-3)
+                imitation = ((own - batch["expert"]) ** 2).mean(dim=(0, 2))  # (4,)
+                per_agent = -q_own.mean(dim=1) / scale + self._anchor_weights * imitation
             else:
-                actor_loss = -q_own.mean(dim=1).sum()
+                per_agent = -q_own.mean(dim=1)
+            actor_loss = per_agent[:N_PURSUERS].sum() + (per_agent[N_PURSUERS] if train_target_actor else 0.0)
             for p in self.critics.parameters():
                 p.requires_grad_(True)
         else:
@@ -236,10 +244,14 @@ class MADDPG:
                         generator: torch.Generator, lr: float = 1e-3) -> float:
         """Fit the actors to demonstrations (obs (n, 4, pad), actions (n, 4, 2)) by mean squared error.
 
-        The imitation warm start (a named departure: the paper lists imitation as future work).
-        Returns the final epoch's loss; target actors are synced afterwards.
+        The imitation warm start (a named departure: the paper lists imitation as future work). The
+        learning rate follows a cosine from ``lr`` to zero over the epochs (the last steps refine the
+        fit instead of jittering around it). Returns the final epoch's loss; target actors are synced
+        afterwards.
         """
         optimizer = torch.optim.Adam(self.actors.parameters(), lr=lr)
+        steps = epochs * math.ceil(obs.shape[0] / batch_size)
+        schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer, max(steps, 1))
         loss_value = float("nan")
         for _ in range(epochs):
             order = torch.randperm(obs.shape[0], generator=generator)
@@ -250,12 +262,10 @@ class MADDPG:
                 optimizer.zero_grad(set_to_none=True)
                 loss.backward()
                 optimizer.step()
+                schedule.step()
                 total, count = total + float(loss.detach()) * len(idx), count + len(idx)
             loss_value = total / count
         self.actors_target.load_state_dict(self.actors.state_dict())
-        self.anchor = copy.deepcopy(self.actors)
-        for p in self.anchor.parameters():
-            p.requires_grad_(False)
         return loss_value
 
     # ---- state ----------------------------------------------------------------------------------
@@ -275,15 +285,10 @@ class MADDPG:
         return out
 
     def _modules(self) -> list[tuple[str, StackedMLP]]:
-        modules = [("actors", self.actors), ("critics", self.critics), ("actors_target", self.actors_target),
-                   ("critics_target", self.critics_target)]
-        return modules + ([("anchor", self.anchor)] if self.anchor is not None else [])
+        return [("actors", self.actors), ("critics", self.critics), ("actors_target", self.actors_target),
+                ("critics_target", self.critics_target)]
 
     def load_tensors(self, tensors: dict[str, torch.Tensor]) -> None:
-        if any(key.startswith("anchor.") for key in tensors):
-            self.anchor = copy.deepcopy(self.actors)
-            for p in self.anchor.parameters():
-                p.requires_grad_(False)
         for name, module in self._modules():
             module.load_state_dict({key[len(name) + 1:]: value for key, value in tensors.items()
                                     if key.startswith(name + ".")})
@@ -320,24 +325,27 @@ class ReplayBuffer:
         self.actions = np.zeros((c, N_AGENTS, 2), np.float32)
         self.rewards = np.zeros((c, N_AGENTS), np.float32)
         self.done = np.zeros(c, np.float32)
+        self.expert = np.zeros((c, N_AGENTS, 2), np.float32)  # the scripted teacher's actions at obs
         self.size = 0
         self.cursor = 0
 
-    def add(self, obs, actions, rewards, next_obs, done) -> None:
+    FIELDS = ("obs", "next_obs", "actions", "rewards", "done", "expert")
+
+    def add(self, obs, actions, rewards, next_obs, done, expert=None) -> None:
         n = len(obs)
         idx = (self.cursor + np.arange(n)) % self.capacity
         self.obs[idx], self.actions[idx], self.rewards[idx] = obs, actions, rewards
         self.next_obs[idx], self.done[idx] = next_obs, done
+        self.expert[idx] = 0.0 if expert is None else expert
         self.cursor = int((self.cursor + n) % self.capacity)
         self.size = int(min(self.size + n, self.capacity))
 
     def sample(self, batch_size: int, dtype: torch.dtype = torch.float32) -> dict[str, torch.Tensor]:
         idx = self.generator.integers(0, self.size, size=batch_size)
-        return {name: torch.as_tensor(getattr(self, name)[idx], dtype=dtype)
-                for name in ("obs", "next_obs", "actions", "rewards", "done")}
+        return {name: torch.as_tensor(getattr(self, name)[idx], dtype=dtype) for name in self.FIELDS}
 
     def arrays(self) -> dict[str, np.ndarray]:
-        return {name: getattr(self, name)[: self.size] for name in ("obs", "next_obs", "actions", "rewards", "done")}
+        return {name: getattr(self, name)[: self.size] for name in self.FIELDS}
 
     def load_arrays(self, arrays: dict[str, np.ndarray], cursor: int) -> None:
         n = len(arrays["done"])

@@ -52,7 +52,7 @@ class TrainConfig:
     max_minutes: float = 100.0
     noise_decay_env_steps: int = 4_000_000  # exploration decays geometrically to noise_end over this many
     imitation_episodes: int = 1000  # scripted demonstrations per level and round for the warm start (0: none)
-    imitation_epochs: int = 8
+    imitation_epochs: int = 16
     imitation_rounds: int = 3  # DAgger rounds (1: plain behaviour cloning)
     critic_warmup_updates: int = 4000  # critic-only updates after the warm start
     eval_every_episodes: int = 2000
@@ -114,6 +114,24 @@ def machine_description() -> str:
     return f"{model}, {os.cpu_count()} cores, {platform.system()}, torch {torch.__version__}"
 
 
+class Teacher:
+    """The scripted baselines as a labeller: their actions (N, 4, 2) at the given states.
+
+    Used for the imitation warm start and, stored beside every transition, for the anchor term of
+    the actor loss. The pursuers' law reads observations only; the evader also reads the world.
+    """
+
+    def __init__(self, params) -> None:
+        from harness.policy import ScriptedEvader, ScriptedPursuers
+
+        self.pursuers, self.evader = ScriptedPursuers(params), ScriptedEvader(params)
+
+    def __call__(self, obs_uav: np.ndarray, obs_target: np.ndarray, world: VecWorld) -> np.ndarray:
+        return np.concatenate((np.clip(self.pursuers.act(obs_uav, world), -1.0, 1.0),
+                               np.clip(self.evader.act(obs_target, world), -1.0, 1.0)[:, None]),
+                              axis=1).astype(np.float32)
+
+
 class Trainer:
     """One training run. ``run()`` trains until the time or step budget is spent."""
 
@@ -122,9 +140,9 @@ class Trainer:
         self.config, self.run_dir, self.command, self.log = config, Path(run_dir), command, log
         torch.set_num_threads(config.threads)
         self.params = resolve_params(level_scenario(config, 0))
-        uav_size = sum(s for _, s in uav_observation_layout(self.params))
-        target_size = sum(s for _, s in target_observation_layout(self.params))
-        self.learner = MADDPG((uav_size, target_size), config.maddpg, seed=config.seed)
+        self.uav_obs = sum(s for _, s in uav_observation_layout(self.params))
+        self.target_obs = sum(s for _, s in target_observation_layout(self.params))
+        self.learner = MADDPG((self.uav_obs, self.target_obs), config.maddpg, seed=config.seed)
         self.rng = np.random.default_rng([config.seed, 1])
         self.buffer = ReplayBuffer(config.maddpg.buffer_size, self.learner.obs_pad,
                                    generator=np.random.default_rng([config.seed, 2]))
@@ -156,7 +174,9 @@ class Trainer:
     def _make_world(self) -> VecWorld:
         level = self.curriculum.level
         seed = TRAIN_SEED_BASE * (self.config.seed + 1) + 1_000_000 * level
-        return VecWorld(level_scenario(self.config, level), self.config.n_envs, seed=seed)
+        scenario = level_scenario(self.config, level)
+        self.teacher = Teacher(resolve_params(scenario))
+        return VecWorld(scenario, self.config.n_envs, seed=seed)
 
     def _pad(self, obs_uav: np.ndarray, obs_target: np.ndarray) -> np.ndarray:
         out = np.zeros((len(obs_uav), N_AGENTS, self.learner.obs_pad), np.float32)
@@ -200,20 +220,17 @@ class Trainer:
     def _demonstrations(self, level: int, round_index: int, to_buffer: bool) -> tuple[np.ndarray, np.ndarray]:
         """Fly ``imitation_episodes`` at ``level``: the scripted policies in round 0, the clone after;
         return the states reached and the scripted actions there."""
-        from harness.policy import ScriptedEvader, ScriptedPursuers
-
         cfg = self.config
         scenario = level_scenario(cfg, level)
         params = resolve_params(scenario)
         seed = TRAIN_SEED_BASE * (cfg.seed + 1) + 900_000_000 + 10_000_000 * round_index + 1_000_000 * level
         world = VecWorld(scenario, min(256, cfg.imitation_episodes), seed=seed)
-        pursuers, evader = ScriptedPursuers(params), ScriptedEvader(params)
+        teacher = Teacher(params)
         obs_uav, obs_target = world.reset()
         started, finished = world.n_envs, 0
         states, labels = [], []
         while finished < cfg.imitation_episodes:
-            expert = np.concatenate((np.clip(pursuers.act(obs_uav, world), -1, 1),
-                                     np.clip(evader.act(obs_target, world), -1, 1)[:, None]), axis=1)
+            expert = teacher(obs_uav, obs_target, world)
             obs = self._pad(obs_uav, obs_target)
             flown = expert if round_index == 0 else np.clip(self.learner.act(obs), -1.0, 1.0)
             step = world.step(flown[:, :3], flown[:, 3])
@@ -222,7 +239,7 @@ class Trainer:
                 rewards = np.concatenate((step.reward_uav, step.reward_target[:, None]), axis=1)
                 self.buffer.add(obs[live], flown[live], rewards[live],
                                 self._pad(step.obs_uav, step.obs_target)[live],
-                                step.terminated[live].astype(np.float32))
+                                step.terminated[live].astype(np.float32), expert[live])
             states.append(obs[live])
             labels.append(expert[live].astype(np.float32))
             obs_uav, obs_target = step.obs_uav, step.obs_target
@@ -268,10 +285,11 @@ class Trainer:
         noise = cfg.noise(self.env_steps)
         actions = self.learner.act(self.obs)
         actions = np.clip(actions + noise * self.rng.standard_normal(actions.shape).astype(np.float32), -1.0, 1.0)
+        expert = self.teacher(self.obs[:, :3, :self.uav_obs], self.obs[:, 3, :self.target_obs], world)
         step = world.step(actions[:, :3], actions[:, 3])
         rewards = np.concatenate((step.reward_uav, step.reward_target[:, None]), axis=1).astype(np.float32)
         next_obs = self._pad(step.obs_uav, step.obs_target)
-        self.buffer.add(self.obs, actions, rewards, next_obs, step.terminated.astype(np.float32))
+        self.buffer.add(self.obs, actions, rewards, next_obs, step.terminated.astype(np.float32), expert)
         self.returns += rewards
         self.env_steps += world.n_envs
         self.obs = next_obs
@@ -294,8 +312,9 @@ class Trainer:
             self.returns[mask] = 0.0
         if self.env_steps >= cfg.warmup_env_steps:
             self.update_credit += cfg.updates_per_env_step * world.n_envs
+            target_moves = self.world.params.target_speed_max > 0 and self.world.params.target_accel_max > 0
             while self.update_credit >= 1.0:
-                self.learner.update(self.buffer.sample(cfg.maddpg.batch_size))
+                self.learner.update(self.buffer.sample(cfg.maddpg.batch_size), train_target_actor=target_moves)
                 self.update_credit -= 1.0
         if promoted:
             finished_level = self.curriculum.history[-1][0]
@@ -420,8 +439,7 @@ class Trainer:
         state = json.loads((ckpt / "state.json").read_text())
         self.learner.load_tensors(load_file(str(ckpt / "learner.safetensors")))
         self.learner.updates = state["updates"]
-        arrays = {name: np.load(ckpt / f"buffer_{name}.npy", allow_pickle=False)
-                  for name in ("obs", "next_obs", "actions", "rewards", "done")}
+        arrays = {name: np.load(ckpt / f"buffer_{name}.npy", allow_pickle=False) for name in ReplayBuffer.FIELDS}
         self.buffer.load_arrays(arrays, state["buffer_cursor"])
         self.curriculum.load_state(state["curriculum"])
         self.env_steps, self.episodes = state["env_steps"], state["episodes"]
