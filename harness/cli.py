@@ -26,6 +26,7 @@ autopilot_app = typer.Typer(no_args_is_help=True, help="Autopilot design from th
 app.add_typer(autopilot_app, name="autopilot")
 
 BACKENDS = ("pointmass", "jsbsim")
+TARGET_BEHAVIOURS = ("learned", "evader", "stationary")  # scenario.TargetSpec.behaviour
 
 
 def fail(message: str, code: int = 2) -> None:
@@ -84,6 +85,9 @@ def evaluate(
     batch: int = typer.Option(256, "--batch", min=1,
                               help="Environments stepped at once (scripted results do not depend on it)."),
     as_json: bool = typer.Option(False, "--json", help="Print summary.json to stdout."),
+    target: Optional[str] = typer.Option(None, "--target",
+                                         help="Override the scenario's target.behaviour: learned (the policy's "
+                                              "own target actor), evader (scripted) or stationary."),
 ) -> None:
     """Run episodes of a scenario and report success@1/5/10 with Wilson 95 % intervals."""
     from harness.metrics import summarise
@@ -93,6 +97,10 @@ def evaluate(
     loaded = _load_scenario(scenario)
     if backend not in BACKENDS:
         fail(f"--backend: unknown backend {backend!r}; available: {', '.join(BACKENDS)}")
+    if target is not None:
+        if target not in TARGET_BEHAVIOURS:
+            fail(f"--target: unknown behaviour {target!r}; available: {', '.join(TARGET_BEHAVIOURS)}")
+        loaded = loaded.model_copy(update={"target": loaded.target.model_copy(update={"behaviour": target})})
     try:
         bundle = load_policy(policy, loaded)
         target_policy(loaded, bundle)
@@ -105,7 +113,8 @@ def evaluate(
                                progress=bar.update)
     summary = summarise(results, time.perf_counter() - start)
     summary = {"scenario": loaded.name, "preset": loaded.preset, "level": loaded.level, "policy": bundle.name,
-               "backend": backend, "seed": base_seed, "capture_steps": loaded.capture_steps, **summary}
+               "target": loaded.target.behaviour, "backend": backend, "seed": base_seed,
+               "capture_steps": loaded.capture_steps, **summary}
     if out is not None:
         _write_atomically(out / "episodes.jsonl", "".join(json.dumps(r) + "\n" for r in results))
         _write_atomically(out / "summary.json", json.dumps(summary, indent=2) + "\n")

@@ -81,3 +81,10 @@ def test_bench_world_json():
 def test_console_script_entry_point():
     proc = subprocess.run([sys.executable, "-m", "harness.cli", "scenario", "list"], capture_output=True, text=True)
     assert proc.returncode == 0 and "level3-table" in proc.stdout
+
+
+def test_target_override_flies_the_scripted_evader_and_refuses_unknown_behaviours():
+    summary = json.loads(run("evaluate", "level2", "--episodes", "4", "--target", "evader", "--json").stdout)
+    assert summary["target"] == "evader"
+    result = run("evaluate", "level2", "--episodes", "4", "--target", "teleport")
+    assert result.exit_code == 2 and "--target" in result.stderr
