@@ -1,5 +1,6 @@
 name: level0
 format: harness-policy/1
+preset: paper-data
 preset_params:
   ay_max: 10.0
   ax_max: 2.4
@@ -55,15 +56,15 @@ networks:
 training:
   command: harness train --out runs/maddpg-cl --seed 0 --minutes 95 --export policies
   seed: 0
-  wall_time_s: 214.3
-  machine: x86_64, 2 cores, Linux (vm)
+  wall_time_s: 185.0
+  machine: Intel(R) Xeon(R) Processor, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 1027
+  episodes: 1034
   env_steps: 50048
   updates: 7760
   episodes_per_level:
   - level: 0
-    episodes: 1027
+    episodes: 1034
     env_steps: 50048
     forced: false
   - level: 1
@@ -81,7 +82,7 @@ training:
     max_minutes: 95.0
     noise_decay_env_steps: 4000000
     imitation_episodes: 1000
-    imitation_epochs: 8
+    imitation_epochs: 16
     imitation_rounds: 3
     critic_warmup_updates: 4000
     eval_every_episodes: 2000
@@ -105,6 +106,7 @@ training:
       reward_scale: 0.1
       grad_clip: 1.0
       anchor_weight: 0.5
+      target_anchor_weight: 0.0
     curriculum:
       levels:
       - 0
@@ -124,19 +126,19 @@ evaluation:
     level0:
       seed: 0
       success@1:
-        rate: 0.931
-        ci_low: 0.9136
-        ci_high: 0.9451
+        rate: 0.93
+        ci_low: 0.9125
+        ci_high: 0.9442
         n: 1000.0
       success@5:
-        rate: 0.92
-        ci_low: 0.9015
-        ci_high: 0.9353
+        rate: 0.922
+        ci_low: 0.9037
+        ci_high: 0.9371
         n: 1000.0
       success@10:
-        rate: 0.864
-        ci_low: 0.8414
-        ci_high: 0.8839
+        rate: 0.863
+        ci_low: 0.8403
+        ci_high: 0.8829
         n: 1000.0
       paper:
         success@1: 0.986
@@ -145,91 +147,91 @@ evaluation:
       failure_causes:
         obstacle: 0
         wall: 0
-        teammate: 120
-        target: 16
+        teammate: 123
+        target: 14
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
-        rate: 0.778
-        ci_low: 0.7512
-        ci_high: 0.8027
+        rate: 0.809
+        ci_low: 0.7835
+        ci_high: 0.8322
         n: 1000.0
       success@5:
-        rate: 0.759
-        ci_low: 0.7315
-        ci_high: 0.7845
+        rate: 0.781
+        ci_low: 0.7543
+        ci_high: 0.8055
         n: 1000.0
       success@10:
-        rate: 0.676
-        ci_low: 0.6464
-        ci_high: 0.7043
+        rate: 0.694
+        ci_low: 0.6647
+        ci_high: 0.7218
         n: 1000.0
       paper:
         success@1: 0.86
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 131
-        wall: 5
-        teammate: 142
-        target: 31
-        timeout: 15
+        obstacle: 111
+        wall: 4
+        teammate: 156
+        target: 24
+        timeout: 11
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.65
-        ci_low: 0.6199
-        ci_high: 0.6789
+        rate: 0.757
+        ci_low: 0.7295
+        ci_high: 0.7826
         n: 1000.0
       success@5:
-        rate: 0.597
-        ci_low: 0.5663
-        ci_high: 0.627
+        rate: 0.712
+        ci_low: 0.6832
+        ci_high: 0.7392
         n: 1000.0
       success@10:
-        rate: 0.534
-        ci_low: 0.503
-        ci_high: 0.5647
+        rate: 0.64
+        ci_low: 0.6098
+        ci_high: 0.6692
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 170
-        wall: 16
-        teammate: 191
-        target: 58
-        timeout: 31
+        obstacle: 130
+        wall: 11
+        teammate: 184
+        target: 24
+        timeout: 11
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.299
-        ci_low: 0.2714
-        ci_high: 0.3281
+        rate: 0.621
+        ci_low: 0.5905
+        ci_high: 0.6506
         n: 1000.0
       success@5:
-        rate: 0.247
-        ci_low: 0.2213
-        ci_high: 0.2747
+        rate: 0.596
+        ci_low: 0.5653
+        ci_high: 0.626
         n: 1000.0
       success@10:
-        rate: 0.154
-        ci_low: 0.133
-        ci_high: 0.1777
+        rate: 0.537
+        ci_low: 0.506
+        ci_high: 0.5677
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 187
-        wall: 173
-        teammate: 297
-        target: 90
-        timeout: 99
+        obstacle: 134
+        wall: 84
+        teammate: 178
+        target: 50
+        timeout: 17
         upset: 0

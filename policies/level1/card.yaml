@@ -1,5 +1,6 @@
 name: level1
 format: harness-policy/1
+preset: paper-data
 preset_params:
   ay_max: 10.0
   ax_max: 2.4
@@ -55,20 +56,20 @@ networks:
 training:
   command: harness train --out runs/maddpg-cl --seed 0 --minutes 95 --export policies
   seed: 0
-  wall_time_s: 601.9
-  machine: x86_64, 2 cores, Linux (vm)
+  wall_time_s: 546.9
+  machine: Intel(R) Xeon(R) Processor, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 7027
-  env_steps: 362496
-  updates: 46816
+  episodes: 7036
+  env_steps: 370560
+  updates: 47824
   episodes_per_level:
   - level: 0
-    episodes: 1027
+    episodes: 1034
     env_steps: 50048
     forced: false
   - level: 1
-    episodes: 6000
-    env_steps: 312448
+    episodes: 6002
+    env_steps: 320512
     forced: true
   - level: 2
     episodes: 0
@@ -85,7 +86,7 @@ training:
     max_minutes: 95.0
     noise_decay_env_steps: 4000000
     imitation_episodes: 1000
-    imitation_epochs: 8
+    imitation_epochs: 16
     imitation_rounds: 3
     critic_warmup_updates: 4000
     eval_every_episodes: 2000
@@ -109,6 +110,7 @@ training:
       reward_scale: 0.1
       grad_clip: 1.0
       anchor_weight: 0.5
+      target_anchor_weight: 0.0
     curriculum:
       levels:
       - 0
@@ -128,19 +130,19 @@ evaluation:
     level0:
       seed: 0
       success@1:
-        rate: 0.937
-        ci_low: 0.9202
-        ci_high: 0.9505
+        rate: 0.94
+        ci_low: 0.9235
+        ci_high: 0.9531
         n: 1000.0
       success@5:
-        rate: 0.922
-        ci_low: 0.9037
-        ci_high: 0.9371
+        rate: 0.923
+        ci_low: 0.9048
+        ci_high: 0.938
         n: 1000.0
       success@10:
-        rate: 0.879
-        ci_low: 0.8573
-        ci_high: 0.8978
+        rate: 0.884
+        ci_low: 0.8627
+        ci_high: 0.9024
         n: 1000.0
       paper:
         success@1: 0.986
@@ -149,91 +151,91 @@ evaluation:
       failure_causes:
         obstacle: 0
         wall: 0
-        teammate: 105
-        target: 16
+        teammate: 102
+        target: 14
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
-        rate: 0.793
-        ci_low: 0.7668
-        ci_high: 0.817
+        rate: 0.819
+        ci_low: 0.7939
+        ci_high: 0.8416
         n: 1000.0
       success@5:
-        rate: 0.774
-        ci_low: 0.7471
-        ci_high: 0.7988
+        rate: 0.794
+        ci_low: 0.7678
+        ci_high: 0.8179
         n: 1000.0
       success@10:
-        rate: 0.684
-        ci_low: 0.6545
-        ci_high: 0.7121
+        rate: 0.712
+        ci_low: 0.6832
+        ci_high: 0.7392
         n: 1000.0
       paper:
         success@1: 0.86
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 117
-        wall: 2
-        teammate: 144
-        target: 34
-        timeout: 19
+        obstacle: 106
+        wall: 1
+        teammate: 142
+        target: 25
+        timeout: 14
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.639
-        ci_low: 0.6088
-        ci_high: 0.6682
+        rate: 0.748
+        ci_low: 0.7202
+        ci_high: 0.7739
         n: 1000.0
       success@5:
-        rate: 0.586
-        ci_low: 0.5552
-        ci_high: 0.6161
+        rate: 0.699
+        ci_low: 0.6699
+        ci_high: 0.7266
         n: 1000.0
       success@10:
-        rate: 0.524
-        ci_low: 0.493
-        ci_high: 0.5548
+        rate: 0.638
+        ci_low: 0.6077
+        ci_high: 0.6672
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 154
-        wall: 14
-        teammate: 219
-        target: 60
-        timeout: 29
+        obstacle: 119
+        wall: 7
+        teammate: 196
+        target: 29
+        timeout: 11
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.32
-        ci_low: 0.2918
-        ci_high: 0.3496
+        rate: 0.645
+        ci_low: 0.6148
+        ci_high: 0.6741
         n: 1000.0
       success@5:
-        rate: 0.26
-        ci_low: 0.2338
-        ci_high: 0.2881
+        rate: 0.615
+        ci_low: 0.5845
+        ci_high: 0.6447
         n: 1000.0
       success@10:
-        rate: 0.18
-        ci_low: 0.1574
-        ci_high: 0.205
+        rate: 0.548
+        ci_low: 0.517
+        ci_high: 0.5786
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 155
-        wall: 115
-        teammate: 348
-        target: 87
-        timeout: 115
+        obstacle: 122
+        wall: 66
+        teammate: 178
+        target: 64
+        timeout: 22
         upset: 0

@@ -1,5 +1,6 @@
 name: level2
 format: harness-policy/1
+preset: paper-data
 preset_params:
   ay_max: 10.0
   ax_max: 2.4
@@ -55,24 +56,24 @@ networks:
 training:
   command: harness train --out runs/maddpg-cl --seed 0 --minutes 95 --export policies
   seed: 0
-  wall_time_s: 1129.6
-  machine: x86_64, 2 cores, Linux (vm)
+  wall_time_s: 1095.7
+  machine: Intel(R) Xeon(R) Processor, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 13029
-  env_steps: 767488
-  updates: 97440
+  episodes: 13036
+  env_steps: 779328
+  updates: 98920
   episodes_per_level:
   - level: 0
-    episodes: 1027
+    episodes: 1034
     env_steps: 50048
     forced: false
   - level: 1
-    episodes: 6000
-    env_steps: 312448
+    episodes: 6002
+    env_steps: 320512
     forced: true
   - level: 2
-    episodes: 6002
-    env_steps: 404992
+    episodes: 6000
+    env_steps: 408768
     forced: true
   - level: 3
     episodes: 0
@@ -89,7 +90,7 @@ training:
     max_minutes: 95.0
     noise_decay_env_steps: 4000000
     imitation_episodes: 1000
-    imitation_epochs: 8
+    imitation_epochs: 16
     imitation_rounds: 3
     critic_warmup_updates: 4000
     eval_every_episodes: 2000
@@ -113,6 +114,7 @@ training:
       reward_scale: 0.1
       grad_clip: 1.0
       anchor_weight: 0.5
+      target_anchor_weight: 0.0
     curriculum:
       levels:
       - 0
@@ -132,19 +134,19 @@ evaluation:
     level0:
       seed: 0
       success@1:
-        rate: 0.929
-        ci_low: 0.9114
-        ci_high: 0.9433
+        rate: 0.945
+        ci_low: 0.9291
+        ci_high: 0.9575
         n: 1000.0
       success@5:
-        rate: 0.913
-        ci_low: 0.8939
-        ci_high: 0.9289
+        rate: 0.928
+        ci_low: 0.9103
+        ci_high: 0.9424
         n: 1000.0
       success@10:
-        rate: 0.863
-        ci_low: 0.8403
-        ci_high: 0.8829
+        rate: 0.888
+        ci_low: 0.8669
+        ci_high: 0.9061
         n: 1000.0
       paper:
         success@1: 0.986
@@ -153,91 +155,91 @@ evaluation:
       failure_causes:
         obstacle: 0
         wall: 0
-        teammate: 119
-        target: 18
+        teammate: 100
+        target: 12
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
-        rate: 0.787
-        ci_low: 0.7606
-        ci_high: 0.8113
+        rate: 0.824
+        ci_low: 0.7992
+        ci_high: 0.8464
         n: 1000.0
       success@5:
-        rate: 0.764
-        ci_low: 0.7367
-        ci_high: 0.7893
+        rate: 0.795
+        ci_low: 0.7689
+        ci_high: 0.8189
         n: 1000.0
       success@10:
-        rate: 0.676
-        ci_low: 0.6464
-        ci_high: 0.7043
+        rate: 0.707
+        ci_low: 0.678
+        ci_high: 0.7344
         n: 1000.0
       paper:
         success@1: 0.86
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 121
-        wall: 3
-        teammate: 147
-        target: 35
+        obstacle: 103
+        wall: 2
+        teammate: 150
+        target: 20
         timeout: 18
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.655
-        ci_low: 0.625
-        ci_high: 0.6838
+        rate: 0.656
+        ci_low: 0.626
+        ci_high: 0.6848
         n: 1000.0
       success@5:
-        rate: 0.605
-        ci_low: 0.5744
-        ci_high: 0.6348
+        rate: 0.601
+        ci_low: 0.5703
+        ci_high: 0.6309
         n: 1000.0
       success@10:
-        rate: 0.547
-        ci_low: 0.516
-        ci_high: 0.5776
+        rate: 0.507
+        ci_low: 0.476
+        ci_high: 0.5379
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 166
-        wall: 26
-        teammate: 159
-        target: 78
-        timeout: 24
+        obstacle: 115
+        wall: 18
+        teammate: 196
+        target: 116
+        timeout: 48
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.374
-        ci_low: 0.3445
-        ci_high: 0.4044
+        rate: 0.405
+        ci_low: 0.375
+        ci_high: 0.4357
         n: 1000.0
       success@5:
-        rate: 0.312
-        ci_low: 0.284
-        ci_high: 0.3414
+        rate: 0.332
+        ci_low: 0.3035
+        ci_high: 0.3618
         n: 1000.0
       success@10:
-        rate: 0.242
-        ci_low: 0.2165
-        ci_high: 0.2695
+        rate: 0.249
+        ci_low: 0.2232
+        ci_high: 0.2767
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 169
-        wall: 167
-        teammate: 237
-        target: 125
-        timeout: 60
+        obstacle: 174
+        wall: 123
+        teammate: 253
+        target: 103
+        timeout: 98
         upset: 0

@@ -1,5 +1,6 @@
 name: maddpg-cl
 format: harness-policy/1
+preset: paper-data
 preset_params:
   ay_max: 10.0
   ax_max: 2.4
@@ -55,28 +56,28 @@ networks:
 training:
   command: harness train --out runs/maddpg-cl --seed 0 --minutes 95 --export policies
   seed: 0
-  wall_time_s: 2119.8
-  machine: x86_64, 2 cores, Linux (vm)
+  wall_time_s: 3604.5
+  machine: Intel(R) Xeon(R) Processor, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 22000
-  env_steps: 1413248
-  updates: 178160
+  episodes: 32000
+  env_steps: 2649216
+  updates: 332656
   episodes_per_level:
   - level: 0
-    episodes: 1027
+    episodes: 1034
     env_steps: 50048
     forced: false
   - level: 1
-    episodes: 6000
-    env_steps: 312448
+    episodes: 6002
+    env_steps: 320512
     forced: true
   - level: 2
-    episodes: 6002
-    env_steps: 404992
+    episodes: 6000
+    env_steps: 408768
     forced: true
   - level: 3
-    episodes: 8971
-    env_steps: 645760
+    episodes: 18964
+    env_steps: 1869888
     current: true
   config:
     preset: paper-data
@@ -89,7 +90,7 @@ training:
     max_minutes: 95.0
     noise_decay_env_steps: 4000000
     imitation_episodes: 1000
-    imitation_epochs: 8
+    imitation_epochs: 16
     imitation_rounds: 3
     critic_warmup_updates: 4000
     eval_every_episodes: 2000
@@ -113,6 +114,7 @@ training:
       reward_scale: 0.1
       grad_clip: 1.0
       anchor_weight: 0.5
+      target_anchor_weight: 0.0
     curriculum:
       levels:
       - 0
@@ -132,19 +134,19 @@ evaluation:
     level0:
       seed: 0
       success@1:
-        rate: 0.935
-        ci_low: 0.918
-        ci_high: 0.9487
+        rate: 0.941
+        ci_low: 0.9246
+        ci_high: 0.954
         n: 1000.0
       success@5:
-        rate: 0.922
-        ci_low: 0.9037
-        ci_high: 0.9371
+        rate: 0.928
+        ci_low: 0.9103
+        ci_high: 0.9424
         n: 1000.0
       success@10:
-        rate: 0.88
-        ci_low: 0.8584
-        ci_high: 0.8987
+        rate: 0.869
+        ci_low: 0.8467
+        ci_high: 0.8885
         n: 1000.0
       paper:
         success@1: 0.986
@@ -153,91 +155,91 @@ evaluation:
       failure_causes:
         obstacle: 0
         wall: 0
-        teammate: 105
-        target: 15
+        teammate: 117
+        target: 14
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
-        rate: 0.819
-        ci_low: 0.7939
-        ci_high: 0.8416
+        rate: 0.842
+        ci_low: 0.8181
+        ci_high: 0.8633
         n: 1000.0
       success@5:
-        rate: 0.792
-        ci_low: 0.7657
-        ci_high: 0.816
+        rate: 0.82
+        ci_low: 0.795
+        ci_high: 0.8426
         n: 1000.0
       success@10:
-        rate: 0.7
-        ci_low: 0.6709
-        ci_high: 0.7276
+        rate: 0.721
+        ci_low: 0.6924
+        ci_high: 0.7479
         n: 1000.0
       paper:
         success@1: 0.86
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 90
-        wall: 1
-        teammate: 143
-        target: 39
-        timeout: 27
+        obstacle: 75
+        wall: 0
+        teammate: 160
+        target: 29
+        timeout: 15
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.7
-        ci_low: 0.6709
-        ci_high: 0.7276
+        rate: 0.775
+        ci_low: 0.7481
+        ci_high: 0.7998
         n: 1000.0
       success@5:
-        rate: 0.65
-        ci_low: 0.6199
-        ci_high: 0.6789
+        rate: 0.726
+        ci_low: 0.6975
+        ci_high: 0.7527
         n: 1000.0
       success@10:
-        rate: 0.598
-        ci_low: 0.5673
-        ci_high: 0.628
+        rate: 0.645
+        ci_low: 0.6148
+        ci_high: 0.6741
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 105
-        wall: 15
-        teammate: 185
-        target: 83
-        timeout: 14
+        obstacle: 78
+        wall: 4
+        teammate: 204
+        target: 26
+        timeout: 43
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.513
-        ci_low: 0.482
-        ci_high: 0.5439
+        rate: 0.481
+        ci_low: 0.4502
+        ci_high: 0.512
         n: 1000.0
       success@5:
-        rate: 0.462
-        ci_low: 0.4313
-        ci_high: 0.493
+        rate: 0.384
+        ci_low: 0.3544
+        ci_high: 0.4145
         n: 1000.0
       success@10:
-        rate: 0.407
-        ci_low: 0.377
-        ci_high: 0.4377
+        rate: 0.264
+        ci_low: 0.2376
+        ci_high: 0.2922
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 119
-        wall: 74
-        teammate: 186
-        target: 184
-        timeout: 30
+        obstacle: 130
+        wall: 34
+        teammate: 326
+        target: 36
+        timeout: 210
         upset: 0
