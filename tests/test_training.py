@@ -58,6 +58,9 @@ def test_finish_run_plots_evaluates_and_exports(tmp_path):
     trainer.run()
     finish_run(trainer, export=tmp_path / "shipped", log=lambda m: None)
     assert (tmp_path / "run" / "training.png").stat().st_size > 10_000
+    assert (tmp_path / "shipped" / "maddpg-cl" / "training.png").read_bytes() == \
+        (tmp_path / "run" / "training.png").read_bytes()
+    assert (tmp_path / "shipped" / "maddpg-cl" / "evaluations.csv").is_file()
     card = yaml.safe_load((tmp_path / "shipped" / "maddpg-cl" / "card.yaml").read_text())
     assert card["training"]["seed"] == 0 and card["training"]["episodes_per_level"]
     assert set(card["evaluation"]["levels"]) == {"level0", "level1", "level2", "level3"}

@@ -498,6 +498,9 @@ def finish_run(trainer: Trainer, export: Optional[Path] = None, log: Callable[[s
         # Never evaluated in the last level: ship the current actors, the card says how far they got.
         trainer.export(policies / "maddpg-cl")
     for folder in sorted(p for p in policies.iterdir() if p.is_dir() and not p.name.startswith(".")):
+        if folder.name == "maddpg-cl":  # the final policy ships with the run's curves (Figure 9) and evaluations
+            for name in ("training.png", "evaluations.csv"):
+                shutil.copy2(run_dir / name, folder / name)
         if config.final_eval_episodes > 0:
             evaluation = evaluate_policy_folder(folder, config, config.final_eval_episodes)
             card_path = folder / "card.yaml"
