@@ -26,7 +26,6 @@ autopilot_app = typer.Typer(no_args_is_help=True, help="Autopilot design from th
 app.add_typer(autopilot_app, name="autopilot")
 
 BACKENDS = ("pointmass", "jsbsim")
-TARGET_BEHAVIOURS = ("learned", "evader", "stationary")  # scenario.TargetSpec.behaviour
 
 
 def fail(message: str, code: int = 2) -> None:
@@ -98,8 +97,13 @@ def evaluate(
     if backend not in BACKENDS:
         fail(f"--backend: unknown backend {backend!r}; available: {', '.join(BACKENDS)}")
     if target is not None:
-        if target not in TARGET_BEHAVIOURS:
-            fail(f"--target: unknown behaviour {target!r}; available: {', '.join(TARGET_BEHAVIOURS)}")
+        from typing import get_args
+
+        from harness.scenario import TargetSpec
+
+        behaviours = get_args(TargetSpec.model_fields["behaviour"].annotation)
+        if target not in behaviours:
+            fail(f"--target: unknown behaviour {target!r}; available: {', '.join(behaviours)}")
         loaded = loaded.model_copy(update={"target": loaded.target.model_copy(update={"behaviour": target})})
     try:
         bundle = load_policy(policy, loaded)

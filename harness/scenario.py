@@ -221,6 +221,15 @@ class JSBSimSettings(BaseModel):
     bank_limit_deg: float = Field(50.0, gt=0, lt=75, description="autopilot bank command limit")
 
 
+def frames_per_step(rate_hz: int, dt: float) -> int:
+    """JSBSim frames in one decision step; a rate that does not fit a whole number of them is refused."""
+    frames = rate_hz * dt
+    if abs(frames - round(frames)) > 1e-9:
+        raise ValueError(f"jsbsim.rate_hz: {rate_hz} Hz does not fit a whole number of frames in the {dt} s "
+                         "decision step")
+    return int(round(frames))
+
+
 class Scenario(BaseModel):
     """One scenario file."""
 
@@ -246,10 +255,7 @@ class Scenario(BaseModel):
         except ValidationError as error:
             raise ValueError(_one_line(error, prefix="params.")) from None
         width, height = params.arena_width, params.arena_height
-        frames = self.jsbsim.rate_hz * params.dt
-        if abs(frames - round(frames)) > 1e-9:
-            raise ValueError(f"jsbsim.rate_hz: {self.jsbsim.rate_hz} Hz does not fit a whole number of frames "
-                             f"in the {params.dt} s decision step")
+        frames_per_step(self.jsbsim.rate_hz, params.dt)
         if self.initial_state is not None:
             for name in AGENT_NAMES:
                 state: VehicleState = getattr(self.initial_state, name)

@@ -432,7 +432,8 @@ class VecWorld:
         if len(episode_ids) != len(index):
             raise ValueError(f"{len(index)} environments to reset but {len(episode_ids)} episode ids")
         if len(index):
-            geometry = self.sampler.draw([np.random.default_rng(self.episode_seed(int(e))) for e in episode_ids])
+            seeds = [self.episode_seed(int(e)) for e in episode_ids]
+            geometry = self.sampler.draw([np.random.default_rng(seed) for seed in seeds])
             self.uav_pos[index] = geometry.uav_pos
             self.uav_vel[index] = geometry.uav_vel
             self.target_pos[index] = geometry.target_pos
@@ -447,8 +448,7 @@ class VecWorld:
             self.done[index] = False
             self.cause[index] = 0
             self.prev_distance[index] = self._target_distances()[index]
-            self.backend.reset(index, self.uav_pos[index], self.uav_vel[index],
-                               seeds=[self.episode_seed(int(e)) for e in episode_ids])
+            self.backend.reset(index, self.uav_pos[index], self.uav_vel[index], seeds=seeds)
         return self.observe(index)
 
     def restart(self, envs: np.ndarray, obs_uav: np.ndarray, obs_target: np.ndarray,

@@ -67,9 +67,10 @@ def test_replay_buffer_wraps_around():
     buffer = ReplayBuffer(5, 4, np.random.default_rng(0))
     for k in range(3):
         obs = np.full((2, 4, 4), k, np.float32)
-        buffer.add(obs, np.zeros((2, 4, 2)), np.full((2, 4), k), obs + 1, np.zeros(2))
+        buffer.add(obs, np.zeros((2, 4, 2)), np.full((2, 4), k), obs + 1, np.zeros(2), np.full((2, 4, 2), k))
     assert buffer.size == 5 and buffer.cursor == 1
     assert buffer.rewards[0, 0] == 2 and buffer.rewards[1, 0] == 0
+    assert buffer.expert[0, 0, 0] == 2 and buffer.expert[1, 0, 0] == 0  # labels travel with their states
     sample = buffer.sample(7)
     assert sample["obs"].shape == (7, 4, 4)
 

@@ -27,7 +27,7 @@ import numpy as np
 
 from harness.airframe import FT, STALL_ALPHA_DEG, TrimError, load_aircraft, trim
 from harness.dynamics.pointmass import next_speed
-from harness.scenario import JSBSimSettings, WorldParams
+from harness.scenario import JSBSimSettings, WorldParams, frames_per_step
 
 EARTH_A = 6378137.0  # WGS-84 semi-major axis, m
 EARTH_E2 = 6.69437999014e-3  # WGS-84 first eccentricity squared
@@ -202,13 +202,10 @@ class JSBSimFleet:
     name = "jsbsim"
 
     def __init__(self, params: WorldParams, n_envs: int, settings: JSBSimSettings, n_uavs: int = 3):
-        frames = settings.rate_hz * params.dt
-        if abs(frames - round(frames)) > 1e-9:
-            raise ValueError(f"jsbsim.rate_hz: {settings.rate_hz} Hz does not divide the {params.dt} s decision step")
         self.params = params
         self.settings = settings
         self.n_envs = n_envs
-        self.frames = int(round(frames))
+        self.frames = frames_per_step(settings.rate_hz, params.dt)
         frame = ArenaFrame(settings.home.lat_deg, settings.home.lon_deg)
         self.aircraft = [[FlyingAircraft(settings, frame, params) for _ in range(n_uavs)] for _ in range(n_envs)]
         self.upset = np.zeros((n_envs, n_uavs), dtype=bool)

@@ -331,12 +331,13 @@ class ReplayBuffer:
 
     FIELDS = ("obs", "next_obs", "actions", "rewards", "done", "expert")
 
-    def add(self, obs, actions, rewards, next_obs, done, expert=None) -> None:
+    def add(self, obs, actions, rewards, next_obs, done, expert) -> None:
+        """Append transitions; ``expert`` holds the teacher's actions at ``obs`` (the anchor's labels)."""
         n = len(obs)
         idx = (self.cursor + np.arange(n)) % self.capacity
         self.obs[idx], self.actions[idx], self.rewards[idx] = obs, actions, rewards
         self.next_obs[idx], self.done[idx] = next_obs, done
-        self.expert[idx] = 0.0 if expert is None else expert
+        self.expert[idx] = expert
         self.cursor = int((self.cursor + n) % self.capacity)
         self.size = int(min(self.size + n, self.capacity))
 

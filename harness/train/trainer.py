@@ -312,7 +312,7 @@ class Trainer:
             self.returns[mask] = 0.0
         if self.env_steps >= cfg.warmup_env_steps:
             self.update_credit += cfg.updates_per_env_step * world.n_envs
-            target_moves = self.world.params.target_speed_max > 0 and self.world.params.target_accel_max > 0
+            target_moves = world.params.target_speed_max > 0 and world.params.target_accel_max > 0
             while self.update_credit >= 1.0:
                 self.learner.update(self.buffer.sample(cfg.maddpg.batch_size), train_target_actor=target_moves)
                 self.update_credit -= 1.0
