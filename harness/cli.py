@@ -310,6 +310,9 @@ def train(
                                                help="The same pull for the target (0: its own reward alone)."),
     noise_start: float = typer.Option(0.2, "--noise-start", min=0.0),
     shared_actor: bool = typer.Option(True, "--shared-actor/--independent-actors"),
+    actor_hidden: str = typer.Option("128,128", "--actor-hidden",
+                                     help="Actor hidden layer sizes, comma-separated (Table 2: 128,128; "
+                                          "the critics keep 128,128)."),
     final_eval_episodes: int = typer.Option(1000, "--final-eval-episodes", min=0),
     export: Optional[Path] = typer.Option(None, "--export", help="Copy the final policies here (e.g. policies/)."),
 ) -> None:
@@ -321,6 +324,12 @@ def train(
 
     if preset not in ("paper-data", "paper-table"):
         fail(f"--preset: unknown preset {preset!r}")
+    try:
+        actor_layers = tuple(int(size) for size in actor_hidden.split(","))
+    except ValueError:
+        actor_layers = ()
+    if not actor_layers or min(actor_layers) < 1:
+        fail(f"--actor-hidden: expected positive layer sizes separated by commas, got {actor_hidden!r}")
     command = "harness " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     if resume:
         config_path = out / "config.json"
@@ -339,7 +348,8 @@ def train(
                              final_eval_episodes=final_eval_episodes,
                              maddpg=MADDPGConfig(noise_start=noise_start, anchor_weight=anchor_weight,
                                                  target_anchor_weight=target_anchor_weight,
-                                                 shared_pursuer_actor=shared_actor))
+                                                 shared_pursuer_actor=shared_actor,
+                                                 actor_hidden=None if actor_layers == (128, 128) else actor_layers))
     try:
         trainer = Trainer(config, out, command=command, resume=resume, log=lambda m: tqdm_write(m))
     except (FileExistsError, FileNotFoundError) as error:

@@ -13,7 +13,7 @@ No pickle is ever loaded: safetensors holds plain tensors.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, Optional, Protocol
 
@@ -78,9 +78,9 @@ class ScriptedPursuers:
     orbit_radius: Optional[float] = None
     avoid_range: float = 90.0
     avoid_gain: float = 2.5
-    slow_range: float = 120.0
-    wall_margin: float = 25.0
-    max_shift: float = 15.0
+    slow_range: float = 150.0
+    wall_margin: float = 35.0
+    max_shift: float = 25.0
     target_range: float = 30.0
     target_gain: float = 3.0
     cone_range: float = 100.0
@@ -88,8 +88,8 @@ class ScriptedPursuers:
     cone_gain: float = 4.0
     teammate_range: float = 45.0
     teammate_gain: float = 2.0
-    turn_time: float = 1.0
-    cruise_speed: float = 22.0
+    turn_time: float = 0.5
+    cruise_speed: float = 28.0
     approach_distance: float = 180.0
 
     def __post_init__(self) -> None:
@@ -161,6 +161,11 @@ class ScriptedPursuers:
         # Hold speed through the turn (a turn with a_x = 0 speeds the point mass up), then correct it.
         a_x = np.clip(hold_speed_ax(speed, a_y, p.dt) + (v_target - speed) / p.dt, -p.ax_max, p.ax_max)
         return np.stack((a_x / p.ax_max, a_y / p.ay_max), axis=-1)
+
+
+def scripted_pursuer_settings() -> dict:
+    """The tunables of :class:`ScriptedPursuers` and their defaults (a training config records them)."""
+    return {f.name: f.default for f in fields(ScriptedPursuers) if f.name != "params"}
 
 
 @dataclass

@@ -53,7 +53,8 @@ def test_a_new_run_refuses_an_existing_folder(tmp_path):
 
 
 def test_finish_run_plots_evaluates_and_exports(tmp_path):
-    config = tiny_config(final_eval_episodes=8)
+    config = tiny_config(final_eval_episodes=8, maddpg=MADDPGConfig(hidden=(16, 16), actor_hidden=(24, 20),
+                                                                    batch_size=32, buffer_size=4000))
     trainer = Trainer(config, tmp_path / "run")
     trainer.run()
     finish_run(trainer, export=tmp_path / "shipped", log=lambda m: None)
@@ -65,6 +66,7 @@ def test_finish_run_plots_evaluates_and_exports(tmp_path):
     assert card["training"]["seed"] == 0 and card["training"]["episodes_per_level"]
     assert set(card["evaluation"]["levels"]) == {"level0", "level1", "level2", "level3"}
     assert card["evaluation"]["levels"]["level3"]["success@10"]["n"] == 8
+    assert card["networks"]["pursuer"]["layers"] == [26, 24, 20, 2]  # actor_hidden, not the critics' 16x16
     result = CliRunner().invoke(app, ["policy", "info", str(tmp_path / "shipped" / "maddpg-cl")])
     assert result.exit_code == 0 and "episodes_per_level" in result.stdout
     result = CliRunner().invoke(app, ["policy", "export-onnx", str(tmp_path / "shipped" / "maddpg-cl"),
@@ -99,6 +101,21 @@ def test_short_training_beats_the_untrained_policy(tmp_path):
     rate_before = before["levels"]["level0"]["success@10"]["rate"]
     rate_after = after["levels"]["level0"]["success@10"]["rate"]
     assert rate_after > rate_before + 0.3, (rate_before, rate_after)
+
+
+def test_config_round_trips_through_json():
+    import json
+
+    config = tiny_config(teacher={"turn_time": 0.7}, maddpg=MADDPGConfig(hidden=(16, 16), actor_hidden=(32, 32, 8)))
+    again = TrainConfig.from_dict(json.loads(json.dumps(config.to_dict())))
+    assert again == config and again.maddpg.actor_hidden == (32, 32, 8)
+
+
+@pytest.mark.parametrize("sizes", ["", "256,x", "0,128", "-4"])
+def test_train_cli_refuses_bad_actor_sizes(tmp_path, sizes):
+    result = CliRunner().invoke(app, ["train", "--out", str(tmp_path / "r"), "--actor-hidden", sizes])
+    assert result.exit_code == 2 and "--actor-hidden" in result.stderr
+    assert not (tmp_path / "r").exists()
 
 
 def test_train_cli_refuses_to_resume_nothing(tmp_path):

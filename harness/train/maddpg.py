@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field
+from typing import Optional
 
 import numpy as np
 import torch
@@ -29,6 +30,8 @@ class MADDPGConfig:
     """Hyperparameters (Table 2 where the paper gives them)."""
 
     hidden: tuple[int, int] = (128, 128)
+    # Actor hidden layers when they differ from the critics' (None: ``hidden``, as in Table 2).
+    actor_hidden: Optional[tuple[int, ...]] = None
     batch_size: int = 256
     buffer_size: int = 1_000_000
     gamma: float = 0.99
@@ -52,6 +55,7 @@ class MADDPGConfig:
     def to_dict(self) -> dict:
         data = asdict(self)
         data["hidden"] = list(self.hidden)
+        data["actor_hidden"] = None if self.actor_hidden is None else list(self.actor_hidden)
         return data
 
 
@@ -120,12 +124,13 @@ class MADDPG:
         self.joint_obs = N_PURSUERS * self.uav_obs + self.target_obs
         gen = torch.Generator().manual_seed(seed)
         h = list(config.hidden)
+        ha = list(config.actor_hidden) if config.actor_hidden is not None else h
         self.n_actors = 2 if config.shared_pursuer_actor else N_AGENTS
         # actor k for agent i: pursuers -> 0 (shared) or i; target -> last
         self.actor_of = [0, 0, 0, 1] if config.shared_pursuer_actor else [0, 1, 2, 3]
-        self.actors = StackedMLP(self.n_actors, [self.obs_pad, *h, 2], "tanh", gen, dtype)
+        self.actors = StackedMLP(self.n_actors, [self.obs_pad, *ha, 2], "tanh", gen, dtype)
         self.critics = StackedMLP(N_AGENTS, [self.joint_obs + 2 * N_AGENTS, *h, 1], "linear", gen, dtype)
-        self.actors_target = StackedMLP(self.n_actors, [self.obs_pad, *h, 2], "tanh", gen, dtype)
+        self.actors_target = StackedMLP(self.n_actors, [self.obs_pad, *ha, 2], "tanh", gen, dtype)
         self.critics_target = StackedMLP(N_AGENTS, [self.joint_obs + 2 * N_AGENTS, *h, 1], "linear", gen, dtype)
         self.actors_target.load_state_dict(self.actors.state_dict())
         self.critics_target.load_state_dict(self.critics.state_dict())

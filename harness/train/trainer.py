@@ -29,6 +29,7 @@ from typing import Callable, Optional
 import numpy as np
 import torch
 
+from harness.policy import ScriptedEvader, ScriptedPursuers, scripted_pursuer_settings
 from harness.scenario import Scenario, resolve_params
 from harness.train.curriculum import Curriculum, CurriculumConfig
 from harness.train.maddpg import MADDPG, N_AGENTS, MADDPGConfig, ReplayBuffer
@@ -60,6 +61,9 @@ class TrainConfig:
     checkpoint_minutes: float = 5.0
     final_eval_episodes: int = 1000
     threads: int = 2
+    # The scripted pursuers' settings (the teacher of the warm start and the anchor), recorded in full
+    # so that a run's config.json still describes its teacher after the defaults change.
+    teacher: dict = field(default_factory=scripted_pursuer_settings)
     maddpg: MADDPGConfig = field(default_factory=MADDPGConfig)
     curriculum: CurriculumConfig = field(default_factory=CurriculumConfig)
 
@@ -74,6 +78,8 @@ class TrainConfig:
         data = dict(data)
         maddpg = dict(data.pop("maddpg"))
         maddpg["hidden"] = tuple(maddpg["hidden"])
+        if maddpg.get("actor_hidden") is not None:
+            maddpg["actor_hidden"] = tuple(maddpg["actor_hidden"])
         curriculum = dict(data.pop("curriculum"))
         curriculum["levels"] = tuple(curriculum["levels"])
         return cls(**data, maddpg=MADDPGConfig(**maddpg), curriculum=CurriculumConfig(**curriculum))
@@ -121,10 +127,8 @@ class Teacher:
     the actor loss. The pursuers' law reads observations only; the evader also reads the world.
     """
 
-    def __init__(self, params) -> None:
-        from harness.policy import ScriptedEvader, ScriptedPursuers
-
-        self.pursuers, self.evader = ScriptedPursuers(params), ScriptedEvader(params)
+    def __init__(self, params, settings: Optional[dict] = None) -> None:
+        self.pursuers, self.evader = ScriptedPursuers(params, **(settings or {})), ScriptedEvader(params)
 
     def __call__(self, obs_uav: np.ndarray, obs_target: np.ndarray, world: VecWorld) -> np.ndarray:
         return np.concatenate((np.clip(self.pursuers.act(obs_uav, world), -1.0, 1.0),
@@ -175,7 +179,7 @@ class Trainer:
         level = self.curriculum.level
         seed = TRAIN_SEED_BASE * (self.config.seed + 1) + 1_000_000 * level
         scenario = level_scenario(self.config, level)
-        self.teacher = Teacher(resolve_params(scenario))
+        self.teacher = Teacher(resolve_params(scenario), self.config.teacher)
         return VecWorld(scenario, self.config.n_envs, seed=seed)
 
     def _pad(self, obs_uav: np.ndarray, obs_target: np.ndarray) -> np.ndarray:
@@ -225,7 +229,7 @@ class Trainer:
         params = resolve_params(scenario)
         seed = TRAIN_SEED_BASE * (cfg.seed + 1) + 900_000_000 + 10_000_000 * round_index + 1_000_000 * level
         world = VecWorld(scenario, min(256, cfg.imitation_episodes), seed=seed)
-        teacher = Teacher(params)
+        teacher = Teacher(params, cfg.teacher)
         obs_uav, obs_target = world.reset()
         started, finished = world.n_envs, 0
         states, labels = [], []
