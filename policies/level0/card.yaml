@@ -40,31 +40,31 @@ networks:
   pursuer:
     layers:
     - 26
-    - 128
-    - 128
+    - 256
+    - 256
     - 2
     hidden_activation: relu
     output_activation: tanh
   target:
     layers:
     - 23
-    - 128
-    - 128
+    - 256
+    - 256
     - 2
     hidden_activation: relu
     output_activation: tanh
 training:
-  command: harness train --out runs/maddpg-cl --seed 0 --minutes 95 --export policies
+  command: harness train --out runs/maddpg-cl --seed 0 --minutes 90 --actor-hidden 256,256 --export policies
   seed: 0
-  wall_time_s: 185.0
-  machine: Intel(R) Xeon(R) Processor, 2 cores, Linux, torch 2.13.0+cpu
+  wall_time_s: 1044.5
+  machine: Intel(R) Xeon(R) Processor @ 2.00GHz, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 1034
+  episodes: 1147
   env_steps: 50048
   updates: 7760
   episodes_per_level:
   - level: 0
-    episodes: 1034
+    episodes: 1147
     env_steps: 50048
     forced: false
   - level: 1
@@ -79,7 +79,7 @@ training:
     updates_per_env_step: 0.125
     warmup_env_steps: 20000
     max_env_steps: 50000000
-    max_minutes: 95.0
+    max_minutes: 90.0
     noise_decay_env_steps: 4000000
     imitation_episodes: 1000
     imitation_epochs: 16
@@ -90,10 +90,30 @@ training:
     checkpoint_minutes: 5.0
     final_eval_episodes: 1000
     threads: 2
+    teacher:
+      orbit_radius: null
+      avoid_range: 90.0
+      avoid_gain: 2.5
+      slow_range: 150.0
+      wall_margin: 35.0
+      max_shift: 25.0
+      target_range: 30.0
+      target_gain: 3.0
+      cone_range: 100.0
+      cone_miss: 25.0
+      cone_gain: 4.0
+      teammate_range: 45.0
+      teammate_gain: 2.0
+      turn_time: 0.5
+      cruise_speed: 28.0
+      approach_distance: 180.0
     maddpg:
       hidden:
       - 128
       - 128
+      actor_hidden:
+      - 256
+      - 256
       batch_size: 256
       buffer_size: 1000000
       gamma: 0.99
@@ -126,19 +146,19 @@ evaluation:
     level0:
       seed: 0
       success@1:
-        rate: 0.93
-        ci_low: 0.9125
-        ci_high: 0.9442
+        rate: 0.943
+        ci_low: 0.9269
+        ci_high: 0.9557
         n: 1000.0
       success@5:
-        rate: 0.922
-        ci_low: 0.9037
-        ci_high: 0.9371
+        rate: 0.926
+        ci_low: 0.9081
+        ci_high: 0.9406
         n: 1000.0
       success@10:
-        rate: 0.863
-        ci_low: 0.8403
-        ci_high: 0.8829
+        rate: 0.895
+        ci_low: 0.8745
+        ci_high: 0.9125
         n: 1000.0
       paper:
         success@1: 0.986
@@ -147,72 +167,72 @@ evaluation:
       failure_causes:
         obstacle: 0
         wall: 0
-        teammate: 123
-        target: 14
+        teammate: 99
+        target: 6
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
-        rate: 0.809
-        ci_low: 0.7835
-        ci_high: 0.8322
+        rate: 0.834
+        ci_low: 0.8097
+        ci_high: 0.8558
         n: 1000.0
       success@5:
-        rate: 0.781
-        ci_low: 0.7543
-        ci_high: 0.8055
+        rate: 0.81
+        ci_low: 0.7845
+        ci_high: 0.8331
         n: 1000.0
       success@10:
-        rate: 0.694
-        ci_low: 0.6647
-        ci_high: 0.7218
+        rate: 0.761
+        ci_low: 0.7336
+        ci_high: 0.7864
         n: 1000.0
       paper:
         success@1: 0.86
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 111
-        wall: 4
-        teammate: 156
+        obstacle: 93
+        wall: 3
+        teammate: 106
         target: 24
-        timeout: 11
+        timeout: 13
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.757
-        ci_low: 0.7295
-        ci_high: 0.7826
+        rate: 0.778
+        ci_low: 0.7512
+        ci_high: 0.8027
         n: 1000.0
       success@5:
-        rate: 0.712
-        ci_low: 0.6832
-        ci_high: 0.7392
+        rate: 0.74
+        ci_low: 0.7119
+        ci_high: 0.7662
         n: 1000.0
       success@10:
-        rate: 0.64
-        ci_low: 0.6098
-        ci_high: 0.6692
+        rate: 0.655
+        ci_low: 0.625
+        ci_high: 0.6838
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 130
-        wall: 11
-        teammate: 184
-        target: 24
-        timeout: 11
+        obstacle: 105
+        wall: 14
+        teammate: 192
+        target: 25
+        timeout: 9
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.621
-        ci_low: 0.5905
-        ci_high: 0.6506
+        rate: 0.647
+        ci_low: 0.6169
+        ci_high: 0.676
         n: 1000.0
       success@5:
         rate: 0.596
@@ -220,18 +240,18 @@ evaluation:
         ci_high: 0.626
         n: 1000.0
       success@10:
-        rate: 0.537
-        ci_low: 0.506
-        ci_high: 0.5677
+        rate: 0.544
+        ci_low: 0.513
+        ci_high: 0.5746
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 134
-        wall: 84
-        teammate: 178
-        target: 50
-        timeout: 17
+        obstacle: 104
+        wall: 93
+        teammate: 199
+        target: 52
+        timeout: 8
         upset: 0

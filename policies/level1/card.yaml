@@ -40,36 +40,36 @@ networks:
   pursuer:
     layers:
     - 26
-    - 128
-    - 128
+    - 256
+    - 256
     - 2
     hidden_activation: relu
     output_activation: tanh
   target:
     layers:
     - 23
-    - 128
-    - 128
+    - 256
+    - 256
     - 2
     hidden_activation: relu
     output_activation: tanh
 training:
-  command: harness train --out runs/maddpg-cl --seed 0 --minutes 95 --export policies
+  command: harness train --out runs/maddpg-cl --seed 0 --minutes 90 --actor-hidden 256,256 --export policies
   seed: 0
-  wall_time_s: 546.9
-  machine: Intel(R) Xeon(R) Processor, 2 cores, Linux, torch 2.13.0+cpu
+  wall_time_s: 2111.1
+  machine: Intel(R) Xeon(R) Processor @ 2.00GHz, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 7036
-  env_steps: 370560
-  updates: 47824
+  episodes: 7148
+  env_steps: 357440
+  updates: 46184
   episodes_per_level:
   - level: 0
-    episodes: 1034
+    episodes: 1147
     env_steps: 50048
     forced: false
   - level: 1
-    episodes: 6002
-    env_steps: 320512
+    episodes: 6001
+    env_steps: 307392
     forced: true
   - level: 2
     episodes: 0
@@ -83,7 +83,7 @@ training:
     updates_per_env_step: 0.125
     warmup_env_steps: 20000
     max_env_steps: 50000000
-    max_minutes: 95.0
+    max_minutes: 90.0
     noise_decay_env_steps: 4000000
     imitation_episodes: 1000
     imitation_epochs: 16
@@ -94,10 +94,30 @@ training:
     checkpoint_minutes: 5.0
     final_eval_episodes: 1000
     threads: 2
+    teacher:
+      orbit_radius: null
+      avoid_range: 90.0
+      avoid_gain: 2.5
+      slow_range: 150.0
+      wall_margin: 35.0
+      max_shift: 25.0
+      target_range: 30.0
+      target_gain: 3.0
+      cone_range: 100.0
+      cone_miss: 25.0
+      cone_gain: 4.0
+      teammate_range: 45.0
+      teammate_gain: 2.0
+      turn_time: 0.5
+      cruise_speed: 28.0
+      approach_distance: 180.0
     maddpg:
       hidden:
       - 128
       - 128
+      actor_hidden:
+      - 256
+      - 256
       batch_size: 256
       buffer_size: 1000000
       gamma: 0.99
@@ -130,19 +150,19 @@ evaluation:
     level0:
       seed: 0
       success@1:
-        rate: 0.94
-        ci_low: 0.9235
-        ci_high: 0.9531
+        rate: 0.942
+        ci_low: 0.9258
+        ci_high: 0.9549
         n: 1000.0
       success@5:
-        rate: 0.923
-        ci_low: 0.9048
-        ci_high: 0.938
+        rate: 0.927
+        ci_low: 0.9092
+        ci_high: 0.9415
         n: 1000.0
       success@10:
-        rate: 0.884
-        ci_low: 0.8627
-        ci_high: 0.9024
+        rate: 0.896
+        ci_low: 0.8755
+        ci_high: 0.9134
         n: 1000.0
       paper:
         success@1: 0.986
@@ -151,91 +171,91 @@ evaluation:
       failure_causes:
         obstacle: 0
         wall: 0
-        teammate: 102
-        target: 14
+        teammate: 94
+        target: 10
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
-        rate: 0.819
-        ci_low: 0.7939
-        ci_high: 0.8416
+        rate: 0.852
+        ci_low: 0.8286
+        ci_high: 0.8727
         n: 1000.0
       success@5:
-        rate: 0.794
-        ci_low: 0.7678
-        ci_high: 0.8179
+        rate: 0.831
+        ci_low: 0.8065
+        ci_high: 0.853
         n: 1000.0
       success@10:
-        rate: 0.712
-        ci_low: 0.6832
-        ci_high: 0.7392
+        rate: 0.785
+        ci_low: 0.7585
+        ci_high: 0.8093
         n: 1000.0
       paper:
         success@1: 0.86
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 106
+        obstacle: 85
         wall: 1
-        teammate: 142
-        target: 25
-        timeout: 14
+        teammate: 103
+        target: 15
+        timeout: 11
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.748
-        ci_low: 0.7202
-        ci_high: 0.7739
+        rate: 0.796
+        ci_low: 0.7699
+        ci_high: 0.8198
         n: 1000.0
       success@5:
-        rate: 0.699
-        ci_low: 0.6699
-        ci_high: 0.7266
+        rate: 0.758
+        ci_low: 0.7305
+        ci_high: 0.7835
         n: 1000.0
       success@10:
-        rate: 0.638
-        ci_low: 0.6077
-        ci_high: 0.6672
+        rate: 0.68
+        ci_low: 0.6504
+        ci_high: 0.7082
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 119
-        wall: 7
-        teammate: 196
-        target: 29
-        timeout: 11
+        obstacle: 105
+        wall: 10
+        teammate: 184
+        target: 16
+        timeout: 5
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.645
-        ci_low: 0.6148
-        ci_high: 0.6741
+        rate: 0.664
+        ci_low: 0.6341
+        ci_high: 0.6926
         n: 1000.0
       success@5:
-        rate: 0.615
-        ci_low: 0.5845
-        ci_high: 0.6447
+        rate: 0.61
+        ci_low: 0.5794
+        ci_high: 0.6398
         n: 1000.0
       success@10:
-        rate: 0.548
-        ci_low: 0.517
-        ci_high: 0.5786
+        rate: 0.549
+        ci_low: 0.518
+        ci_high: 0.5796
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 122
-        wall: 66
-        teammate: 178
-        target: 64
-        timeout: 22
+        obstacle: 95
+        wall: 83
+        teammate: 209
+        target: 60
+        timeout: 4
         upset: 0

@@ -40,40 +40,40 @@ networks:
   pursuer:
     layers:
     - 26
-    - 128
-    - 128
+    - 256
+    - 256
     - 2
     hidden_activation: relu
     output_activation: tanh
   target:
     layers:
     - 23
-    - 128
-    - 128
+    - 256
+    - 256
     - 2
     hidden_activation: relu
     output_activation: tanh
 training:
-  command: harness train --out runs/maddpg-cl --seed 0 --minutes 95 --export policies
+  command: harness train --out runs/maddpg-cl --seed 0 --minutes 90 --actor-hidden 256,256 --export policies
   seed: 0
-  wall_time_s: 1095.7
-  machine: Intel(R) Xeon(R) Processor, 2 cores, Linux, torch 2.13.0+cpu
+  wall_time_s: 3538.3
+  machine: Intel(R) Xeon(R) Processor @ 2.00GHz, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 13036
-  env_steps: 779328
-  updates: 98920
+  episodes: 13148
+  env_steps: 749440
+  updates: 95184
   episodes_per_level:
   - level: 0
-    episodes: 1034
+    episodes: 1147
     env_steps: 50048
     forced: false
   - level: 1
-    episodes: 6002
-    env_steps: 320512
+    episodes: 6001
+    env_steps: 307392
     forced: true
   - level: 2
     episodes: 6000
-    env_steps: 408768
+    env_steps: 392000
     forced: true
   - level: 3
     episodes: 0
@@ -87,7 +87,7 @@ training:
     updates_per_env_step: 0.125
     warmup_env_steps: 20000
     max_env_steps: 50000000
-    max_minutes: 95.0
+    max_minutes: 90.0
     noise_decay_env_steps: 4000000
     imitation_episodes: 1000
     imitation_epochs: 16
@@ -98,10 +98,30 @@ training:
     checkpoint_minutes: 5.0
     final_eval_episodes: 1000
     threads: 2
+    teacher:
+      orbit_radius: null
+      avoid_range: 90.0
+      avoid_gain: 2.5
+      slow_range: 150.0
+      wall_margin: 35.0
+      max_shift: 25.0
+      target_range: 30.0
+      target_gain: 3.0
+      cone_range: 100.0
+      cone_miss: 25.0
+      cone_gain: 4.0
+      teammate_range: 45.0
+      teammate_gain: 2.0
+      turn_time: 0.5
+      cruise_speed: 28.0
+      approach_distance: 180.0
     maddpg:
       hidden:
       - 128
       - 128
+      actor_hidden:
+      - 256
+      - 256
       batch_size: 256
       buffer_size: 1000000
       gamma: 0.99
@@ -134,19 +154,19 @@ evaluation:
     level0:
       seed: 0
       success@1:
-        rate: 0.945
-        ci_low: 0.9291
-        ci_high: 0.9575
+        rate: 0.943
+        ci_low: 0.9269
+        ci_high: 0.9557
         n: 1000.0
       success@5:
-        rate: 0.928
-        ci_low: 0.9103
-        ci_high: 0.9424
+        rate: 0.929
+        ci_low: 0.9114
+        ci_high: 0.9433
         n: 1000.0
       success@10:
-        rate: 0.888
-        ci_low: 0.8669
-        ci_high: 0.9061
+        rate: 0.891
+        ci_low: 0.8702
+        ci_high: 0.9088
         n: 1000.0
       paper:
         success@1: 0.986
@@ -155,91 +175,91 @@ evaluation:
       failure_causes:
         obstacle: 0
         wall: 0
-        teammate: 100
-        target: 12
+        teammate: 104
+        target: 5
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
-        rate: 0.824
-        ci_low: 0.7992
-        ci_high: 0.8464
+        rate: 0.846
+        ci_low: 0.8223
+        ci_high: 0.867
         n: 1000.0
       success@5:
-        rate: 0.795
-        ci_low: 0.7689
-        ci_high: 0.8189
+        rate: 0.828
+        ci_low: 0.8034
+        ci_high: 0.8501
         n: 1000.0
       success@10:
-        rate: 0.707
-        ci_low: 0.678
-        ci_high: 0.7344
+        rate: 0.78
+        ci_low: 0.7533
+        ci_high: 0.8046
         n: 1000.0
       paper:
         success@1: 0.86
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 103
-        wall: 2
-        teammate: 150
-        target: 20
-        timeout: 18
+        obstacle: 87
+        wall: 3
+        teammate: 99
+        target: 15
+        timeout: 16
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.656
-        ci_low: 0.626
-        ci_high: 0.6848
+        rate: 0.696
+        ci_low: 0.6668
+        ci_high: 0.7237
         n: 1000.0
       success@5:
-        rate: 0.601
-        ci_low: 0.5703
-        ci_high: 0.6309
+        rate: 0.634
+        ci_low: 0.6037
+        ci_high: 0.6633
         n: 1000.0
       success@10:
-        rate: 0.507
-        ci_low: 0.476
-        ci_high: 0.5379
+        rate: 0.529
+        ci_low: 0.498
+        ci_high: 0.5598
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 115
-        wall: 18
-        teammate: 196
+        obstacle: 80
+        wall: 20
+        teammate: 225
         target: 116
-        timeout: 48
+        timeout: 30
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.405
-        ci_low: 0.375
-        ci_high: 0.4357
+        rate: 0.404
+        ci_low: 0.374
+        ci_high: 0.4347
         n: 1000.0
       success@5:
-        rate: 0.332
-        ci_low: 0.3035
-        ci_high: 0.3618
+        rate: 0.33
+        ci_low: 0.3016
+        ci_high: 0.3597
         n: 1000.0
       success@10:
-        rate: 0.249
-        ci_low: 0.2232
-        ci_high: 0.2767
+        rate: 0.236
+        ci_low: 0.2107
+        ci_high: 0.2633
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 174
-        wall: 123
-        teammate: 253
-        target: 103
-        timeout: 98
+        obstacle: 111
+        wall: 135
+        teammate: 286
+        target: 141
+        timeout: 91
         upset: 0

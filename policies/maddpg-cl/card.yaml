@@ -40,44 +40,44 @@ networks:
   pursuer:
     layers:
     - 26
-    - 128
-    - 128
+    - 256
+    - 256
     - 2
     hidden_activation: relu
     output_activation: tanh
   target:
     layers:
     - 23
-    - 128
-    - 128
+    - 256
+    - 256
     - 2
     hidden_activation: relu
     output_activation: tanh
 training:
-  command: harness train --out runs/maddpg-cl --seed 0 --minutes 95 --export policies
+  command: harness train --out runs/maddpg-cl --seed 0 --minutes 90 --actor-hidden 256,256 --export policies
   seed: 0
-  wall_time_s: 3604.5
-  machine: Intel(R) Xeon(R) Processor, 2 cores, Linux, torch 2.13.0+cpu
+  wall_time_s: 3806.6
+  machine: Intel(R) Xeon(R) Processor @ 2.00GHz, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 32000
-  env_steps: 2649216
-  updates: 332656
+  episodes: 14000
+  env_steps: 820096
+  updates: 104016
   episodes_per_level:
   - level: 0
-    episodes: 1034
+    episodes: 1147
     env_steps: 50048
     forced: false
   - level: 1
-    episodes: 6002
-    env_steps: 320512
+    episodes: 6001
+    env_steps: 307392
     forced: true
   - level: 2
     episodes: 6000
-    env_steps: 408768
+    env_steps: 392000
     forced: true
   - level: 3
-    episodes: 18964
-    env_steps: 1869888
+    episodes: 852
+    env_steps: 70656
     current: true
   config:
     preset: paper-data
@@ -87,7 +87,7 @@ training:
     updates_per_env_step: 0.125
     warmup_env_steps: 20000
     max_env_steps: 50000000
-    max_minutes: 95.0
+    max_minutes: 90.0
     noise_decay_env_steps: 4000000
     imitation_episodes: 1000
     imitation_epochs: 16
@@ -98,10 +98,30 @@ training:
     checkpoint_minutes: 5.0
     final_eval_episodes: 1000
     threads: 2
+    teacher:
+      orbit_radius: null
+      avoid_range: 90.0
+      avoid_gain: 2.5
+      slow_range: 150.0
+      wall_margin: 35.0
+      max_shift: 25.0
+      target_range: 30.0
+      target_gain: 3.0
+      cone_range: 100.0
+      cone_miss: 25.0
+      cone_gain: 4.0
+      teammate_range: 45.0
+      teammate_gain: 2.0
+      turn_time: 0.5
+      cruise_speed: 28.0
+      approach_distance: 180.0
     maddpg:
       hidden:
       - 128
       - 128
+      actor_hidden:
+      - 256
+      - 256
       batch_size: 256
       buffer_size: 1000000
       gamma: 0.99
@@ -134,19 +154,19 @@ evaluation:
     level0:
       seed: 0
       success@1:
-        rate: 0.941
-        ci_low: 0.9246
-        ci_high: 0.954
+        rate: 0.942
+        ci_low: 0.9258
+        ci_high: 0.9549
         n: 1000.0
       success@5:
-        rate: 0.928
-        ci_low: 0.9103
-        ci_high: 0.9424
+        rate: 0.925
+        ci_low: 0.907
+        ci_high: 0.9397
         n: 1000.0
       success@10:
-        rate: 0.869
-        ci_low: 0.8467
-        ci_high: 0.8885
+        rate: 0.891
+        ci_low: 0.8702
+        ci_high: 0.9088
         n: 1000.0
       paper:
         success@1: 0.986
@@ -155,91 +175,91 @@ evaluation:
       failure_causes:
         obstacle: 0
         wall: 0
-        teammate: 117
-        target: 14
+        teammate: 106
+        target: 3
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
-        rate: 0.842
-        ci_low: 0.8181
-        ci_high: 0.8633
+        rate: 0.849
+        ci_low: 0.8255
+        ci_high: 0.8699
         n: 1000.0
       success@5:
-        rate: 0.82
-        ci_low: 0.795
-        ci_high: 0.8426
+        rate: 0.831
+        ci_low: 0.8065
+        ci_high: 0.853
         n: 1000.0
       success@10:
-        rate: 0.721
-        ci_low: 0.6924
-        ci_high: 0.7479
+        rate: 0.777
+        ci_low: 0.7502
+        ci_high: 0.8017
         n: 1000.0
       paper:
         success@1: 0.86
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 75
-        wall: 0
-        teammate: 160
-        target: 29
-        timeout: 15
+        obstacle: 80
+        wall: 3
+        teammate: 108
+        target: 18
+        timeout: 14
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.775
-        ci_low: 0.7481
-        ci_high: 0.7998
+        rate: 0.776
+        ci_low: 0.7491
+        ci_high: 0.8008
         n: 1000.0
       success@5:
-        rate: 0.726
-        ci_low: 0.6975
-        ci_high: 0.7527
+        rate: 0.734
+        ci_low: 0.7058
+        ci_high: 0.7605
         n: 1000.0
       success@10:
-        rate: 0.645
-        ci_low: 0.6148
-        ci_high: 0.6741
+        rate: 0.665
+        ci_low: 0.6352
+        ci_high: 0.6936
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 78
-        wall: 4
-        teammate: 204
-        target: 26
-        timeout: 43
+        obstacle: 81
+        wall: 6
+        teammate: 191
+        target: 41
+        timeout: 16
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.481
-        ci_low: 0.4502
-        ci_high: 0.512
+        rate: 0.512
+        ci_low: 0.481
+        ci_high: 0.5429
         n: 1000.0
       success@5:
-        rate: 0.384
-        ci_low: 0.3544
-        ci_high: 0.4145
+        rate: 0.423
+        ci_low: 0.3927
+        ci_high: 0.4539
         n: 1000.0
       success@10:
-        rate: 0.264
-        ci_low: 0.2376
-        ci_high: 0.2922
+        rate: 0.314
+        ci_low: 0.286
+        ci_high: 0.3434
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 130
-        wall: 34
-        teammate: 326
-        target: 36
-        timeout: 210
+        obstacle: 109
+        wall: 46
+        teammate: 299
+        target: 104
+        timeout: 128
         upset: 0
