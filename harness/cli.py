@@ -330,6 +330,7 @@ def train(
         actor_layers = ()
     if not actor_layers or min(actor_layers) < 1:
         fail(f"--actor-hidden: expected positive layer sizes separated by commas, got {actor_hidden!r}")
+    actor_sizes = None if actor_layers == MADDPGConfig.hidden else actor_layers  # None: same as the critics'
     command = "harness " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     if resume:
         config_path = out / "config.json"
@@ -349,7 +350,7 @@ def train(
                              maddpg=MADDPGConfig(noise_start=noise_start, anchor_weight=anchor_weight,
                                                  target_anchor_weight=target_anchor_weight,
                                                  shared_pursuer_actor=shared_actor,
-                                                 actor_hidden=None if actor_layers == (128, 128) else actor_layers))
+                                                 actor_hidden=actor_sizes))
     try:
         trainer = Trainer(config, out, command=command, resume=resume, log=lambda m: tqdm_write(m))
     except (FileExistsError, FileNotFoundError) as error:
