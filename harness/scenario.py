@@ -44,7 +44,8 @@ class RewardParams(BaseModel):
     gamma: float = Field(0.99, gt=0.0, lt=1.0, description="discount used by the terminal reward R_final")
     target_mu_cap: float = Field(1.0, description="target penalty per capture step")
     target_mu_cen: float = Field(1.0, description="target reward for distance from the pursuers' centroid")
-    target_mu_c: float = Field(5.0, description="target collision penalty (obstacle or wall)")
+    target_mu_c: float = Field(5.0, description="target collision penalty: a refused obstacle or wall move, "
+                                                "or a UAV within r_safe")
 
 
 class WorldParams(BaseModel):

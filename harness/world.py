@@ -546,9 +546,16 @@ class VecWorld:
         return discount * self.params.rewards.mu_comp + (1.0 - discount) / (1.0 - gamma) * dense
 
     def target_reward(self, distance: np.ndarray, capture: np.ndarray, blocked: np.ndarray) -> np.ndarray:
+        """Per-step target reward (N,): spread from the pursuers, minus capture and collision penalties.
+
+        The target's collision is a refused move (``blocked``) or a UAV within r_safe of it: a
+        multirotor struck by a fixed wing is lost too, so ramming a pursuer to end a losing episode
+        costs it ``target_mu_c`` (README, "Resolved ambiguities").
+        """
         r, p = self.params.rewards, self.params
         spread = np.minimum(distance.mean(axis=1) / (2.0 * p.capture_radius), 1.0)
-        return r.target_mu_cen * spread - r.target_mu_cap * capture - r.target_mu_c * blocked
+        collided = blocked | (distance < p.safe_radius).any(axis=1)
+        return r.target_mu_cen * spread - r.target_mu_cap * capture - r.target_mu_c * collided
 
     # ---- step -----------------------------------------------------------------------------------
 

@@ -162,6 +162,27 @@ def test_target_reward_terms():
     got = w.target_reward(distance, np.array([True]), np.array([True]))[0]
     spread = min(np.mean([100.0, 150.0, 500.0]) / (2 * p.capture_radius), 1.0)
     assert got == pytest.approx(rw.target_mu_cen * spread - rw.target_mu_cap - rw.target_mu_c)
+    free = w.target_reward(distance, np.array([False]), np.array([False]))[0]
+    assert free == pytest.approx(rw.target_mu_cen * spread)
+    rammed = np.array([[p.safe_radius - 1.0, 150.0, 500.0]])  # a UAV inside r_safe: the target collides too
+    got = w.target_reward(rammed, np.array([False]), np.array([False]))[0]
+    spread = min(np.mean(rammed) / (2 * p.capture_radius), 1.0)
+    assert got == pytest.approx(rw.target_mu_cen * spread - rw.target_mu_c)
+    both = w.target_reward(rammed, np.array([False]), np.array([True]))[0]
+    assert both == pytest.approx(got)  # one collision penalty a step, whatever it hit
+
+
+def test_a_uav_striking_the_target_costs_both():
+    # uav_0 flies east into the stationary target 15 m ahead; the others orbit far away.
+    uavs = [(485.0, 500.0, 0.0, 20.0), (200.0, 200.0, 0.0, 20.0), (800.0, 800.0, 180.0, 20.0)]
+    w = VecWorld(fixed_scenario(uavs, (500.0, 500.0), [], level=2), 1)
+    w.reset()
+    r = w.step(HOLD, STILL)
+    rw, p = w.params.rewards, w.params
+    assert r.done[0] and r.cause[0] == CAUSE["target"]
+    spread = min(w._target_distances()[0].mean() / (2 * p.capture_radius), 1.0)
+    assert r.reward_target[0] == pytest.approx(rw.target_mu_cen * spread - rw.target_mu_c)
+    assert r.reward_uav[0, 0] < -rw.mu_c / 2
 
 
 def test_target_is_stopped_by_obstacles_and_speed_limited():
