@@ -336,11 +336,16 @@ def train(
         config_path = out / "config.json"
         if not config_path.is_file():
             fail(f"{out}: no run to resume (config.json missing)")
-        saved = json.loads(config_path.read_text())
-        config = TrainConfig.from_dict(saved["config"])
+        try:
+            saved = json.loads(config_path.read_text())
+            config = TrainConfig.from_dict(saved["config"])
+            command = saved["command"]
+        except KeyError as error:
+            fail(f"{config_path}: cannot resume: field {error} missing")
+        except (ValueError, TypeError) as error:  # JSONDecodeError is a ValueError
+            fail(f"{config_path}: cannot resume: {error}")
         config.max_minutes = minutes
         config.max_env_steps = max_env_steps if max_env_steps != 50_000_000 else config.max_env_steps
-        command = saved["command"]
     else:
         if (out / "checkpoint").exists():
             fail(f"{out}: holds a run already; pass --resume or choose another --out")

@@ -1,6 +1,7 @@
 """Training loop contracts: resume is exact, logs and plots are written, a short run learns."""
 
 import csv
+import json
 
 import numpy as np
 import pytest
@@ -121,3 +122,17 @@ def test_train_cli_refuses_bad_actor_sizes(tmp_path, sizes):
 def test_train_cli_refuses_to_resume_nothing(tmp_path):
     result = CliRunner().invoke(app, ["train", "--out", str(tmp_path / "none"), "--resume"])
     assert result.exit_code == 2 and "no run to resume" in result.stderr
+
+
+def test_train_cli_refuses_to_resume_a_config_without_its_teacher(tmp_path):
+    # A run written before the teacher's settings were recorded must not resume on today's defaults.
+    config = TrainConfig().to_dict()
+    del config["teacher"]
+    (tmp_path / "config.json").write_text(json.dumps({"config": config, "command": "harness train"}))
+    result = CliRunner().invoke(app, ["train", "--out", str(tmp_path), "--resume"])
+    assert result.exit_code == 2
+    assert "config.json" in result.stderr and "'teacher' missing" in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
+    (tmp_path / "config.json").write_text("{not json")
+    result = CliRunner().invoke(app, ["train", "--out", str(tmp_path), "--resume"])
+    assert result.exit_code == 2 and "cannot resume" in result.stderr

@@ -22,7 +22,7 @@ import platform
 import shutil
 import sys
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Callable, Optional
 
@@ -75,7 +75,16 @@ class TrainConfig:
 
     @classmethod
     def from_dict(cls, data: dict) -> "TrainConfig":
+        """The inverse of ``to_dict``. Raises ``ValueError`` naming the first missing or unknown field."""
         data = dict(data)
+        missing = sorted(f.name for f in fields(cls) if f.name not in data)
+        unknown = sorted(set(data) - {f.name for f in fields(cls)})
+        if missing:
+            # A run written before a field was recorded (e.g. `teacher`) would resume with today's
+            # defaults, not the settings it trained with.
+            raise ValueError(f"config field {missing[0]!r} missing (written by an older harness?)")
+        if unknown:
+            raise ValueError(f"config field {unknown[0]!r} unknown")
         maddpg = dict(data.pop("maddpg"))
         maddpg["hidden"] = tuple(maddpg["hidden"])
         if maddpg.get("actor_hidden") is not None:
@@ -167,9 +176,9 @@ class Trainer:
                 raise FileExistsError(f"{self.run_dir}: holds a run already; pass --resume or another --out")
             self.run_dir.mkdir(parents=True, exist_ok=True)
             _atomic_json(self.run_dir / "config.json", {"config": config.to_dict(), "command": command})
-            for name, fields in (("episodes.csv", EPISODE_FIELDS), ("evaluations.csv", EVAL_FIELDS)):
+            for name, header in (("episodes.csv", EPISODE_FIELDS), ("evaluations.csv", EVAL_FIELDS)):
                 with open(self.run_dir / name, "w", newline="") as handle:
-                    csv.writer(handle).writerow(fields)
+                    csv.writer(handle).writerow(header)
             obs_uav, obs_target = self.world.reset()
             self.obs = self._pad(obs_uav, obs_target)
 
