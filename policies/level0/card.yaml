@@ -56,15 +56,15 @@ networks:
 training:
   command: harness train --out runs/maddpg-cl --seed 0 --minutes 90 --actor-hidden 256,256 --export policies
   seed: 0
-  wall_time_s: 1044.5
+  wall_time_s: 821.4
   machine: Intel(R) Xeon(R) Processor @ 2.00GHz, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 1147
+  episodes: 1150
   env_steps: 50048
   updates: 7760
   episodes_per_level:
   - level: 0
-    episodes: 1147
+    episodes: 1150
     env_steps: 50048
     forced: false
   - level: 1
@@ -146,14 +146,14 @@ evaluation:
     level0:
       seed: 0
       success@1:
-        rate: 0.943
-        ci_low: 0.9269
-        ci_high: 0.9557
+        rate: 0.945
+        ci_low: 0.9291
+        ci_high: 0.9575
         n: 1000.0
       success@5:
-        rate: 0.926
-        ci_low: 0.9081
-        ci_high: 0.9406
+        rate: 0.927
+        ci_low: 0.9092
+        ci_high: 0.9415
         n: 1000.0
       success@10:
         rate: 0.895
@@ -167,91 +167,91 @@ evaluation:
       failure_causes:
         obstacle: 0
         wall: 0
-        teammate: 99
-        target: 6
+        teammate: 102
+        target: 3
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
-        rate: 0.834
-        ci_low: 0.8097
-        ci_high: 0.8558
+        rate: 0.843
+        ci_low: 0.8191
+        ci_high: 0.8642
         n: 1000.0
       success@5:
-        rate: 0.81
-        ci_low: 0.7845
-        ci_high: 0.8331
+        rate: 0.82
+        ci_low: 0.795
+        ci_high: 0.8426
         n: 1000.0
       success@10:
-        rate: 0.761
-        ci_low: 0.7336
-        ci_high: 0.7864
+        rate: 0.76
+        ci_low: 0.7326
+        ci_high: 0.7854
         n: 1000.0
       paper:
         success@1: 0.86
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 93
-        wall: 3
-        teammate: 106
-        target: 24
-        timeout: 13
+        obstacle: 88
+        wall: 2
+        teammate: 111
+        target: 23
+        timeout: 16
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.778
-        ci_low: 0.7512
-        ci_high: 0.8027
+        rate: 0.78
+        ci_low: 0.7533
+        ci_high: 0.8046
         n: 1000.0
       success@5:
-        rate: 0.74
-        ci_low: 0.7119
-        ci_high: 0.7662
+        rate: 0.737
+        ci_low: 0.7088
+        ci_high: 0.7633
         n: 1000.0
       success@10:
-        rate: 0.655
-        ci_low: 0.625
-        ci_high: 0.6838
+        rate: 0.661
+        ci_low: 0.6311
+        ci_high: 0.6897
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 105
-        wall: 14
-        teammate: 192
-        target: 25
-        timeout: 9
+        obstacle: 107
+        wall: 13
+        teammate: 191
+        target: 22
+        timeout: 6
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.647
-        ci_low: 0.6169
-        ci_high: 0.676
+        rate: 0.645
+        ci_low: 0.6148
+        ci_high: 0.6741
         n: 1000.0
       success@5:
-        rate: 0.596
-        ci_low: 0.5653
-        ci_high: 0.626
+        rate: 0.595
+        ci_low: 0.5643
+        ci_high: 0.625
         n: 1000.0
       success@10:
-        rate: 0.544
-        ci_low: 0.513
-        ci_high: 0.5746
+        rate: 0.542
+        ci_low: 0.511
+        ci_high: 0.5727
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 104
-        wall: 93
-        teammate: 199
+        obstacle: 100
+        wall: 97
+        teammate: 198
         target: 52
-        timeout: 8
+        timeout: 11
         upset: 0

@@ -56,20 +56,20 @@ networks:
 training:
   command: harness train --out runs/maddpg-cl --seed 0 --minutes 90 --actor-hidden 256,256 --export policies
   seed: 0
-  wall_time_s: 2111.1
+  wall_time_s: 1886.1
   machine: Intel(R) Xeon(R) Processor @ 2.00GHz, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 7148
-  env_steps: 357440
-  updates: 46184
+  episodes: 7152
+  env_steps: 358016
+  updates: 46256
   episodes_per_level:
   - level: 0
-    episodes: 1147
+    episodes: 1150
     env_steps: 50048
     forced: false
   - level: 1
-    episodes: 6001
-    env_steps: 307392
+    episodes: 6002
+    env_steps: 307968
     forced: true
   - level: 2
     episodes: 0
@@ -155,14 +155,14 @@ evaluation:
         ci_high: 0.9549
         n: 1000.0
       success@5:
-        rate: 0.927
-        ci_low: 0.9092
-        ci_high: 0.9415
+        rate: 0.922
+        ci_low: 0.9037
+        ci_high: 0.9371
         n: 1000.0
       success@10:
-        rate: 0.896
-        ci_low: 0.8755
-        ci_high: 0.9134
+        rate: 0.893
+        ci_low: 0.8723
+        ci_high: 0.9107
         n: 1000.0
       paper:
         success@1: 0.986
@@ -171,91 +171,91 @@ evaluation:
       failure_causes:
         obstacle: 0
         wall: 0
-        teammate: 94
-        target: 10
+        teammate: 95
+        target: 12
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
-        rate: 0.852
-        ci_low: 0.8286
-        ci_high: 0.8727
+        rate: 0.841
+        ci_low: 0.817
+        ci_high: 0.8624
         n: 1000.0
       success@5:
-        rate: 0.831
-        ci_low: 0.8065
-        ci_high: 0.853
+        rate: 0.819
+        ci_low: 0.7939
+        ci_high: 0.8416
         n: 1000.0
       success@10:
-        rate: 0.785
-        ci_low: 0.7585
-        ci_high: 0.8093
+        rate: 0.764
+        ci_low: 0.7367
+        ci_high: 0.7893
         n: 1000.0
       paper:
         success@1: 0.86
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 85
-        wall: 1
-        teammate: 103
-        target: 15
-        timeout: 11
+        obstacle: 89
+        wall: 3
+        teammate: 102
+        target: 24
+        timeout: 18
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.796
-        ci_low: 0.7699
-        ci_high: 0.8198
+        rate: 0.81
+        ci_low: 0.7845
+        ci_high: 0.8331
         n: 1000.0
       success@5:
-        rate: 0.758
-        ci_low: 0.7305
-        ci_high: 0.7835
+        rate: 0.765
+        ci_low: 0.7377
+        ci_high: 0.7902
         n: 1000.0
       success@10:
-        rate: 0.68
-        ci_low: 0.6504
-        ci_high: 0.7082
+        rate: 0.694
+        ci_low: 0.6647
+        ci_high: 0.7218
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 105
-        wall: 10
-        teammate: 184
-        target: 16
+        obstacle: 90
+        wall: 8
+        teammate: 181
+        target: 22
         timeout: 5
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.664
-        ci_low: 0.6341
-        ci_high: 0.6926
+        rate: 0.662
+        ci_low: 0.6321
+        ci_high: 0.6906
         n: 1000.0
       success@5:
-        rate: 0.61
-        ci_low: 0.5794
-        ci_high: 0.6398
+        rate: 0.615
+        ci_low: 0.5845
+        ci_high: 0.6447
         n: 1000.0
       success@10:
-        rate: 0.549
-        ci_low: 0.518
-        ci_high: 0.5796
+        rate: 0.551
+        ci_low: 0.52
+        ci_high: 0.5816
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 95
-        wall: 83
-        teammate: 209
+        obstacle: 93
+        wall: 76
+        teammate: 211
         target: 60
-        timeout: 4
+        timeout: 9
         upset: 0

@@ -56,24 +56,24 @@ networks:
 training:
   command: harness train --out runs/maddpg-cl --seed 0 --minutes 90 --actor-hidden 256,256 --export policies
   seed: 0
-  wall_time_s: 3538.3
+  wall_time_s: 3378.4
   machine: Intel(R) Xeon(R) Processor @ 2.00GHz, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 13148
-  env_steps: 749440
-  updates: 95184
+  episodes: 13153
+  env_steps: 750208
+  updates: 95280
   episodes_per_level:
   - level: 0
-    episodes: 1147
+    episodes: 1150
     env_steps: 50048
     forced: false
   - level: 1
-    episodes: 6001
-    env_steps: 307392
+    episodes: 6002
+    env_steps: 307968
     forced: true
   - level: 2
-    episodes: 6000
-    env_steps: 392000
+    episodes: 6001
+    env_steps: 392192
     forced: true
   - level: 3
     episodes: 0
@@ -154,19 +154,19 @@ evaluation:
     level0:
       seed: 0
       success@1:
-        rate: 0.943
-        ci_low: 0.9269
-        ci_high: 0.9557
+        rate: 0.945
+        ci_low: 0.9291
+        ci_high: 0.9575
         n: 1000.0
       success@5:
-        rate: 0.929
-        ci_low: 0.9114
-        ci_high: 0.9433
+        rate: 0.925
+        ci_low: 0.907
+        ci_high: 0.9397
         n: 1000.0
       success@10:
-        rate: 0.891
-        ci_low: 0.8702
-        ci_high: 0.9088
+        rate: 0.892
+        ci_low: 0.8712
+        ci_high: 0.9098
         n: 1000.0
       paper:
         success@1: 0.986
@@ -175,91 +175,91 @@ evaluation:
       failure_causes:
         obstacle: 0
         wall: 0
-        teammate: 104
-        target: 5
+        teammate: 99
+        target: 9
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
-        rate: 0.846
-        ci_low: 0.8223
-        ci_high: 0.867
+        rate: 0.859
+        ci_low: 0.8361
+        ci_high: 0.8792
         n: 1000.0
       success@5:
-        rate: 0.828
-        ci_low: 0.8034
-        ci_high: 0.8501
+        rate: 0.839
+        ci_low: 0.8149
+        ci_high: 0.8605
         n: 1000.0
       success@10:
-        rate: 0.78
-        ci_low: 0.7533
-        ci_high: 0.8046
+        rate: 0.781
+        ci_low: 0.7543
+        ci_high: 0.8055
         n: 1000.0
       paper:
         success@1: 0.86
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 87
-        wall: 3
-        teammate: 99
-        target: 15
-        timeout: 16
+        obstacle: 79
+        wall: 1
+        teammate: 106
+        target: 16
+        timeout: 17
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.696
-        ci_low: 0.6668
-        ci_high: 0.7237
+        rate: 0.833
+        ci_low: 0.8086
+        ci_high: 0.8548
         n: 1000.0
       success@5:
-        rate: 0.634
-        ci_low: 0.6037
-        ci_high: 0.6633
+        rate: 0.794
+        ci_low: 0.7678
+        ci_high: 0.8179
         n: 1000.0
       success@10:
-        rate: 0.529
-        ci_low: 0.498
-        ci_high: 0.5598
+        rate: 0.708
+        ci_low: 0.6791
+        ci_high: 0.7353
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 80
-        wall: 20
-        teammate: 225
-        target: 116
-        timeout: 30
+        obstacle: 64
+        wall: 2
+        teammate: 197
+        target: 13
+        timeout: 16
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.404
-        ci_low: 0.374
-        ci_high: 0.4347
+        rate: 0.475
+        ci_low: 0.4442
+        ci_high: 0.506
         n: 1000.0
       success@5:
-        rate: 0.33
-        ci_low: 0.3016
-        ci_high: 0.3597
+        rate: 0.4
+        ci_low: 0.3701
+        ci_high: 0.4307
         n: 1000.0
       success@10:
-        rate: 0.236
-        ci_low: 0.2107
-        ci_high: 0.2633
+        rate: 0.296
+        ci_low: 0.2685
+        ci_high: 0.325
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 111
-        wall: 135
-        teammate: 286
-        target: 141
-        timeout: 91
+        obstacle: 99
+        wall: 56
+        teammate: 383
+        target: 74
+        timeout: 92
         upset: 0

@@ -56,28 +56,28 @@ networks:
 training:
   command: harness train --out runs/maddpg-cl --seed 0 --minutes 90 --actor-hidden 256,256 --export policies
   seed: 0
-  wall_time_s: 3806.6
+  wall_time_s: 3645.6
   machine: Intel(R) Xeon(R) Processor @ 2.00GHz, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
   episodes: 14000
-  env_steps: 820096
-  updates: 104016
+  env_steps: 819328
+  updates: 103920
   episodes_per_level:
   - level: 0
-    episodes: 1147
+    episodes: 1150
     env_steps: 50048
     forced: false
   - level: 1
-    episodes: 6001
-    env_steps: 307392
+    episodes: 6002
+    env_steps: 307968
     forced: true
   - level: 2
-    episodes: 6000
-    env_steps: 392000
+    episodes: 6001
+    env_steps: 392192
     forced: true
   - level: 3
-    episodes: 852
-    env_steps: 70656
+    episodes: 847
+    env_steps: 69120
     current: true
   config:
     preset: paper-data
@@ -154,19 +154,19 @@ evaluation:
     level0:
       seed: 0
       success@1:
-        rate: 0.942
-        ci_low: 0.9258
-        ci_high: 0.9549
+        rate: 0.939
+        ci_low: 0.9224
+        ci_high: 0.9522
         n: 1000.0
       success@5:
-        rate: 0.925
-        ci_low: 0.907
-        ci_high: 0.9397
+        rate: 0.923
+        ci_low: 0.9048
+        ci_high: 0.938
         n: 1000.0
       success@10:
-        rate: 0.891
-        ci_low: 0.8702
-        ci_high: 0.9088
+        rate: 0.888
+        ci_low: 0.8669
+        ci_high: 0.9061
         n: 1000.0
       paper:
         success@1: 0.986
@@ -175,91 +175,91 @@ evaluation:
       failure_causes:
         obstacle: 0
         wall: 0
-        teammate: 106
-        target: 3
+        teammate: 108
+        target: 4
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
-        rate: 0.849
-        ci_low: 0.8255
-        ci_high: 0.8699
+        rate: 0.86
+        ci_low: 0.8371
+        ci_high: 0.8801
         n: 1000.0
       success@5:
-        rate: 0.831
-        ci_low: 0.8065
-        ci_high: 0.853
+        rate: 0.847
+        ci_low: 0.8234
+        ci_high: 0.868
         n: 1000.0
       success@10:
-        rate: 0.777
-        ci_low: 0.7502
-        ci_high: 0.8017
+        rate: 0.787
+        ci_low: 0.7606
+        ci_high: 0.8113
         n: 1000.0
       paper:
         success@1: 0.86
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 80
-        wall: 3
-        teammate: 108
-        target: 18
-        timeout: 14
+        obstacle: 83
+        wall: 1
+        teammate: 105
+        target: 12
+        timeout: 12
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.776
-        ci_low: 0.7491
-        ci_high: 0.8008
+        rate: 0.811
+        ci_low: 0.7856
+        ci_high: 0.8341
         n: 1000.0
       success@5:
-        rate: 0.734
-        ci_low: 0.7058
-        ci_high: 0.7605
+        rate: 0.762
+        ci_low: 0.7346
+        ci_high: 0.7874
         n: 1000.0
       success@10:
-        rate: 0.665
-        ci_low: 0.6352
-        ci_high: 0.6936
+        rate: 0.692
+        ci_low: 0.6627
+        ci_high: 0.7198
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 81
-        wall: 6
-        teammate: 191
-        target: 41
-        timeout: 16
+        obstacle: 59
+        wall: 8
+        teammate: 209
+        target: 20
+        timeout: 12
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.512
-        ci_low: 0.481
-        ci_high: 0.5429
+        rate: 0.473
+        ci_low: 0.4422
+        ci_high: 0.504
         n: 1000.0
       success@5:
-        rate: 0.423
-        ci_low: 0.3927
-        ci_high: 0.4539
+        rate: 0.403
+        ci_low: 0.373
+        ci_high: 0.4337
         n: 1000.0
       success@10:
-        rate: 0.314
-        ci_low: 0.286
-        ci_high: 0.3434
+        rate: 0.292
+        ci_low: 0.2647
+        ci_high: 0.3209
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 109
-        wall: 46
-        teammate: 299
-        target: 104
-        timeout: 128
+        obstacle: 101
+        wall: 70
+        teammate: 295
+        target: 141
+        timeout: 101
         upset: 0
