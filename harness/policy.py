@@ -69,9 +69,13 @@ class ScriptedPursuers:
 
     The heading error is turned into a lateral acceleration over ``turn_time``, and speed is held
     at V_min within ``approach_distance`` of the target (a turn with a_x = 0 speeds the point mass
-    up, so braking is commanded explicitly). Observations only (the target's position is the UAV's
-    own plus the goal distance and bearing; arena size and limits come from the parameters): the
-    same law flies any backend, and a memoryless network can imitate it.
+    up, so braking is commanded explicitly). ``chase_speed`` (off by default) flies that speed
+    instead from ``approach_distance`` in to 1.5 orbit radii when nothing is ahead: a 15 m/s target
+    outruns a pursuer braked to V_min (20 m/s) 180 m out, which is why level 3 times out.
+
+    Observations only (the target's position is the UAV's own plus the goal distance and bearing;
+    arena size and limits come from the parameters): the same law flies any backend, and a
+    memoryless network can imitate it.
     """
 
     params: WorldParams
@@ -91,6 +95,7 @@ class ScriptedPursuers:
     turn_time: float = 0.5
     cruise_speed: float = 28.0
     approach_distance: float = 180.0
+    chase_speed: Optional[float] = None
 
     def __post_init__(self) -> None:
         if self.orbit_radius is None:
@@ -158,6 +163,9 @@ class ScriptedPursuers:
         a_y = np.clip(speed * error / self.turn_time, -p.ay_max, p.ay_max)
         obstacle_ahead = np.where(forward, lasers, np.inf).min(axis=-1) < self.slow_range
         v_target = np.where((distance > self.approach_distance) & ~obstacle_ahead, self.cruise_speed, p.v_min)
+        if self.chase_speed is not None:
+            chasing = (distance > 1.5 * self.orbit_radius) & (distance <= self.approach_distance) & ~obstacle_ahead
+            v_target = np.where(chasing, self.chase_speed, v_target)
         # Hold speed through the turn (a turn with a_x = 0 speeds the point mass up), then correct it.
         a_x = np.clip(hold_speed_ax(speed, a_y, p.dt) + (v_target - speed) / p.dt, -p.ax_max, p.ax_max)
         return np.stack((a_x / p.ax_max, a_y / p.ay_max), axis=-1)

@@ -3,7 +3,7 @@ import pytest
 import yaml
 from safetensors.numpy import save_file
 
-from harness.policy import PolicyError, ScriptedEvader, expected_layouts, load_policy, target_policy
+from harness.policy import PolicyError, ScriptedEvader, ScriptedPursuers, expected_layouts, load_policy, target_policy
 from harness.rollout import run_episodes
 from harness.scenario import load_scenario, resolve_params
 
@@ -63,3 +63,21 @@ def test_folder_without_card_is_refused(tmp_path):
     (tmp_path / "empty").mkdir()
     with pytest.raises(PolicyError, match="no card.yaml"):
         load_policy(tmp_path / "empty", load_scenario("level0"))
+
+
+def test_chase_speed_keeps_the_pursuers_fast_between_approach_and_orbit():
+    # Three UAVs flying straight at a target 120 m ahead, nothing else in sight (open lasers).
+    params = resolve_params(load_scenario({"preset": "paper-data", "level": 3}))
+    obs = np.zeros((1, 3, 26))
+    obs[..., 0:2] = 0.5
+    obs[..., 2:4] = [20.0 / params.v_max, 0.0]  # heading east at V_min
+    obs[..., 4:8] = [0.1, 0.1, 0.9, 0.9]  # teammates far away
+    obs[..., 8] = 120.0 / params.diagonal  # target 120 m east: inside approach_distance, outside the orbit
+    obs[..., 10:] = 1.0
+    braked = ScriptedPursuers(params).act(obs)
+    chasing = ScriptedPursuers(params, chase_speed=29.0).act(obs)
+    assert (braked[..., 0] <= 0.05).all()  # held at V_min
+    assert (chasing[..., 0] > 0.5).all()  # speeding up towards 29 m/s
+    np.testing.assert_allclose(chasing[..., 1], braked[..., 1])  # steering unchanged
+    obs[..., 8] = 40.0 / params.diagonal  # on the orbit: both brake
+    np.testing.assert_allclose(ScriptedPursuers(params, chase_speed=29.0).act(obs), ScriptedPursuers(params).act(obs))
