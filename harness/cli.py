@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import sys
 import tempfile
@@ -313,6 +314,9 @@ def train(
     actor_hidden: str = typer.Option("128,128", "--actor-hidden",
                                      help="Actor hidden layer sizes, comma-separated (Table 2: 128,128; "
                                           "the critics keep 128,128)."),
+    teacher: list[str] = typer.Option([], "--teacher", metavar="KEY=VALUE",
+                                      help="A scripted teacher setting (repeatable), e.g. chase_speed=29; the "
+                                           "keys are ScriptedPursuers' tunables, 'none' switches an optional one off."),
     final_eval_episodes: int = typer.Option(1000, "--final-eval-episodes", min=0),
     export: Optional[Path] = typer.Option(None, "--export", help="Copy the final policies here (e.g. policies/)."),
 ) -> None:
@@ -331,8 +335,11 @@ def train(
     if not actor_layers or min(actor_layers) < 1:
         fail(f"--actor-hidden: expected positive layer sizes separated by commas, got {actor_hidden!r}")
     actor_sizes = None if actor_layers == MADDPGConfig.hidden else actor_layers  # None: same as the critics'
+    teacher_settings = parse_teacher_settings(teacher)
     command = "harness " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     if resume:
+        if teacher:
+            fail("--teacher: a resumed run keeps the teacher recorded in its config.json")
         config_path = out / "config.json"
         if not config_path.is_file():
             fail(f"{out}: no run to resume (config.json missing)")
@@ -351,7 +358,7 @@ def train(
             fail(f"{out}: holds a run already; pass --resume or choose another --out")
         config = TrainConfig(preset=preset, seed=seed, n_envs=n_envs, max_minutes=minutes, max_env_steps=max_env_steps,
                              updates_per_env_step=updates_per_env_step, imitation_episodes=imitation_episodes,
-                             final_eval_episodes=final_eval_episodes,
+                             final_eval_episodes=final_eval_episodes, teacher=teacher_settings,
                              maddpg=MADDPGConfig(noise_start=noise_start, anchor_weight=anchor_weight,
                                                  target_anchor_weight=target_anchor_weight,
                                                  shared_pursuer_actor=shared_actor,
@@ -378,6 +385,30 @@ def train(
             typer.echo(f"interrupted; checkpoint saved. Continue with: harness train --out {out} --resume", err=True)
             raise typer.Exit(130) from None
     finish_run(trainer, export=export, log=tqdm_write)
+
+
+def parse_teacher_settings(assignments: list[str]) -> dict:
+    """The scripted teacher's settings: the defaults, with each ``KEY=VALUE`` applied (one-line errors)."""
+    from harness.policy import scripted_pursuer_settings
+
+    settings = scripted_pursuer_settings()
+    defaults = dict(settings)
+    for assignment in assignments:
+        key, sep, text = assignment.partition("=")
+        if not sep or key not in settings:
+            fail(f"--teacher: expected KEY=VALUE with KEY one of {', '.join(settings)}; got {assignment!r}")
+        optional = defaults[key] is None  # None means "derived" (orbit_radius) or "off" (chase_speed)
+        if optional and text.strip().lower() == "none":
+            settings[key] = None
+            continue
+        try:
+            value = float(text)
+        except ValueError:
+            value = float("nan")
+        if not math.isfinite(value) or value <= 0.0:
+            fail(f"--teacher: {key} must be a positive number{' or none' if optional else ''}; got {text!r}")
+        settings[key] = value
+    return settings
 
 
 def tqdm_write(message: str) -> None:

@@ -136,3 +136,21 @@ def test_train_cli_refuses_to_resume_a_config_without_its_teacher(tmp_path):
     (tmp_path / "config.json").write_text("{not json")
     result = CliRunner().invoke(app, ["train", "--out", str(tmp_path), "--resume"])
     assert result.exit_code == 2 and "cannot resume" in result.stderr
+
+
+def test_train_cli_teacher_settings_reach_the_config_and_bad_ones_are_refused(tmp_path):
+    from harness.cli import parse_teacher_settings
+    from harness.policy import scripted_pursuer_settings
+
+    settings = parse_teacher_settings(["chase_speed=29", "turn_time=0.75"])
+    assert settings == {**scripted_pursuer_settings(), "chase_speed": 29.0, "turn_time": 0.75}
+    assert parse_teacher_settings(["chase_speed=none"])["chase_speed"] is None
+    for bad, message in ((["chase"], "KEY=VALUE"), (["warp_speed=3"], "KEY=VALUE"),
+                         (["turn_time=-1"], "positive number"), (["cruise_speed=none"], "positive number"),
+                         (["chase_speed=fast"], "positive number or none")):
+        result = CliRunner().invoke(app, ["train", "--out", str(tmp_path / "run"), "--teacher", *bad])
+        assert result.exit_code == 2 and message in result.stderr and "--teacher" in result.stderr, bad
+        assert len(result.stderr.strip().splitlines()) == 1
+        assert not (tmp_path / "run").exists()
+    result = CliRunner().invoke(app, ["train", "--out", str(tmp_path / "run"), "--resume", "--teacher", "chase_speed=29"])
+    assert result.exit_code == 2 and "keeps the teacher" in result.stderr
