@@ -70,8 +70,9 @@ class ScriptedPursuers:
     The heading error is turned into a lateral acceleration over ``turn_time``, and speed is held
     at V_min within ``approach_distance`` of the target (a turn with a_x = 0 speeds the point mass
     up, so braking is commanded explicitly). ``chase_speed`` (off by default) flies that speed
-    instead from ``approach_distance`` in to 1.5 orbit radii when nothing is ahead: a 15 m/s target
-    outruns a pursuer braked to V_min (20 m/s) 180 m out, which is why level 3 times out.
+    instead from ``approach_distance`` in to 1.5 orbit radii when nothing is ahead: braked to V_min
+    (20 m/s) 180 m out, a pursuer closes on a fleeing 15 m/s target at 5 m/s at best, which is why
+    level 3 times out.
 
     Observations only (the target's position is the UAV's own plus the goal distance and bearing;
     arena size and limits come from the parameters): the same law flies any backend, and a

@@ -499,7 +499,7 @@ class VecWorld:
         r_safe = p.safe_radius
         pos = self.uav_pos
         codes = np.zeros(pos.shape[:2], dtype=np.int64)
-        hit_target = self._target_distances() < r_safe
+        hit_target = self.target_contact(self._target_distances())
         delta = pos[:, :, None, :] - pos[:, None, :, :]
         pair = np.sqrt((delta ** 2).sum(-1)) + np.eye(N_UAVS) * 1e9
         hit_teammate = (pair < r_safe).any(axis=2)
@@ -517,6 +517,10 @@ class VecWorld:
         codes[hit_wall] = CAUSE["wall"]
         codes[hit_obstacle] = CAUSE["obstacle"]
         return codes
+
+    def target_contact(self, distance: np.ndarray) -> np.ndarray:
+        """UAVs within r_safe of the target (N, 3): a collision for the UAV and for the target."""
+        return distance < self.params.safe_radius
 
     def capture_condition(self, distance: np.ndarray) -> np.ndarray:
         """A capture step: all three UAVs within r_cap (and, if asked, the target inside their triangle)."""
@@ -554,7 +558,7 @@ class VecWorld:
         """
         r, p = self.params.rewards, self.params
         spread = np.minimum(distance.mean(axis=1) / (2.0 * p.capture_radius), 1.0)
-        collided = blocked | (distance < p.safe_radius).any(axis=1)
+        collided = blocked | self.target_contact(distance).any(axis=1)
         return r.target_mu_cen * spread - r.target_mu_cap * capture - r.target_mu_c * collided
 
     # ---- step -----------------------------------------------------------------------------------

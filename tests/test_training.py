@@ -138,7 +138,7 @@ def test_train_cli_refuses_to_resume_a_config_without_its_teacher(tmp_path):
     assert result.exit_code == 2 and "cannot resume" in result.stderr
 
 
-def test_train_cli_teacher_settings_reach_the_config_and_bad_ones_are_refused(tmp_path):
+def test_train_cli_teacher_settings_are_the_full_set_and_bad_ones_are_refused(tmp_path):
     from harness.cli import parse_teacher_settings
     from harness.policy import scripted_pursuer_settings
 
