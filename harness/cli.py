@@ -134,7 +134,8 @@ def evaluate(
         rates = "  ".join(rate(k) for k in (1, 5, 10))
         causes = ", ".join(f"{c} {n}" for c, n in summary["failure_causes"].items() if n) or "none"
         typer.echo(f"{loaded.name}: {episodes} episodes, {rates}")
-        typer.echo(f"failures: {causes}; {summary['episodes_per_s']:.0f} episodes/s"
+        typer.echo(f"failures: {causes}; target mean speed {summary['mean_target_speed']:.1f} m/s; "
+                   f"{summary['episodes_per_s']:.0f} episodes/s"
                    + (f"; wrote {out}/summary.json" if out is not None else ""))
 
 

@@ -35,6 +35,7 @@ def run_episodes(scenario: Scenario, bundle: PolicyBundle, episodes: int, seed: 
     next_episode = world.n_envs
     returns_uav = np.zeros((world.n_envs, 3))
     returns_target = np.zeros(world.n_envs)
+    target_distance = np.zeros(world.n_envs)  # metres flown by the target: how hard it ran
     results: dict[int, dict] = {}
     while len(results) < episodes:
         uav_action = bundle.pursuers.act(obs_uav, world)
@@ -42,11 +43,13 @@ def run_episodes(scenario: Scenario, bundle: PolicyBundle, episodes: int, seed: 
         step = world.step(uav_action, target_action)
         returns_uav += step.reward_uav
         returns_target += step.reward_target
+        target_distance += np.linalg.norm(world.target_vel, axis=-1) * world.params.dt
         obs_uav, obs_target = step.obs_uav, step.obs_target
         finished = np.flatnonzero(step.done)
         for env in finished:
             episode = int(world.episode_id[env])
-            results[episode] = _episode_record(world, env, episode, returns_uav[env], returns_target[env])
+            results[episode] = _episode_record(world, env, episode, returns_uav[env], returns_target[env],
+                                               target_distance[env])
         if progress is not None and len(finished):
             progress(len(finished))
         restart = finished[: max(episodes - next_episode, 0)]
@@ -56,10 +59,12 @@ def run_episodes(scenario: Scenario, bundle: PolicyBundle, episodes: int, seed: 
             obs_uav, obs_target = world.restart(restart, obs_uav, obs_target, ids)
             returns_uav[restart] = 0.0
             returns_target[restart] = 0.0
+            target_distance[restart] = 0.0
     return [results[j] for j in range(episodes)]
 
 
-def _episode_record(world: VecWorld, env: int, episode: int, return_uav: np.ndarray, return_target: float) -> dict:
+def _episode_record(world: VecWorld, env: int, episode: int, return_uav: np.ndarray, return_target: float,
+                    target_distance: float) -> dict:
     success = bool(world.success[env])
     end_cause = CAUSES[int(world.cause[env])]
     record = {
@@ -75,4 +80,5 @@ def _episode_record(world: VecWorld, env: int, episode: int, return_uav: np.ndar
         record[f"success@{k}"] = bool(world.best_run[env] >= k)
     record["return_pursuers"] = [float(r) for r in return_uav]
     record["return_target"] = float(return_target)
+    record["target_mean_speed"] = float(target_distance / (world.steps[env] * world.params.dt))
     return record

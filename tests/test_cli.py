@@ -35,6 +35,8 @@ def test_evaluate_writes_episodes_and_summary(tmp_path):
                 "success@1", "success@5", "success@10"} <= set(line)
         assert line["success@10"] <= line["success@5"] <= line["success@1"]
         assert (line["outcome"] == "success") == (line["failure_cause"] is None)
+        assert line["target_mean_speed"] == 0.0  # level 0: the target cannot move
+    assert summary["mean_target_speed"] == 0.0
     rate = sum(line["success@10"] for line in lines) / 12
     assert summary["success@10"]["rate"] == pytest.approx(rate)
 
@@ -86,5 +88,6 @@ def test_console_script_entry_point():
 def test_target_override_flies_the_scripted_evader_and_refuses_unknown_behaviours():
     summary = json.loads(run("evaluate", "level2", "--episodes", "4", "--target", "evader", "--json").stdout)
     assert summary["target"] == "evader"
+    assert 0.0 < summary["mean_target_speed"] <= 10.0 + 1e-9  # it flees, within level 2's speed limit
     result = run("evaluate", "level2", "--episodes", "4", "--target", "teleport")
     assert result.exit_code == 2 and "--target" in result.stderr

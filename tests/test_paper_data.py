@@ -70,3 +70,22 @@ def test_point_mass_reproduces_a_logged_step():
             np.testing.assert_allclose(new_pos, pos[2], atol=1e-5)
             return
     pytest.fail("no logged step inside the limits without saturation")
+
+
+def logged_target_speeds(level):
+    """The multirotor's speed at each logged step of a level's trajectory, the first (initial) row left out."""
+    openpyxl = pytest.importorskip("openpyxl")
+    book = openpyxl.load_workbook(RESULT, read_only=True, data_only=True)
+    rows = list(book[f"Level{level}"].iter_rows(values_only=True))
+    header = list(rows[0])
+    vx, vy = header.index("vx_agent3"), header.index("vy_agent3")
+    return np.array([np.hypot(r[vx], r[vy]) for r in rows[2:] if r[vx] is not None], float)
+
+
+@pytest.mark.parametrize("level, limit", [(2, 10.0), (3, 15.0)])
+def test_logged_target_runs_well_below_its_speed_limit(level, limit):
+    """The paper's target does not flee flat out (README, "Shipped policies": ours runs at its limit)."""
+    speeds = logged_target_speeds(level)
+    assert len(speeds) > 50
+    assert speeds.max() <= limit + 1e-6
+    assert np.median(speeds) < 0.6 * limit
