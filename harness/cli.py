@@ -305,6 +305,9 @@ def train(
     updates_per_env_step: float = typer.Option(0.125, "--updates-per-env-step", min=0.0),
     imitation_episodes: int = typer.Option(1000, "--imitation-episodes", min=0,
                                            help="Scripted demonstrations per level for the warm start; 0: none."),
+    target_imitation: bool = typer.Option(True, "--target-imitation/--no-target-imitation",
+                                          help="Warm-start the target's actor on the scripted evader too "
+                                               "(--no-target-imitation: it starts untrained, as in the paper)."),
     anchor_weight: float = typer.Option(0.5, "--anchor-weight", min=0.0,
                                         help="Pursuers' pull towards the scripted teacher's actions on replayed "
                                              "states (0: plain MADDPG actor loss)."),
@@ -341,6 +344,8 @@ def train(
     if resume:
         if teacher:
             fail("--teacher: a resumed run keeps the teacher recorded in its config.json")
+        if not target_imitation:
+            fail("--no-target-imitation: a resumed run keeps the warm start recorded in its config.json")
         config_path = out / "config.json"
         if not config_path.is_file():
             fail(f"{out}: no run to resume (config.json missing)")
@@ -359,6 +364,7 @@ def train(
             fail(f"{out}: holds a run already; pass --resume or choose another --out")
         config = TrainConfig(preset=preset, seed=seed, n_envs=n_envs, max_minutes=minutes, max_env_steps=max_env_steps,
                              updates_per_env_step=updates_per_env_step, imitation_episodes=imitation_episodes,
+                             target_imitation=target_imitation,
                              final_eval_episodes=final_eval_episodes, teacher=teacher_settings,
                              maddpg=MADDPGConfig(noise_start=noise_start, anchor_weight=anchor_weight,
                                                  target_anchor_weight=target_anchor_weight,

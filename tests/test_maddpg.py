@@ -63,6 +63,24 @@ def test_anchor_pulls_the_pursuers_to_the_teacher_and_a_frozen_target_stays():
         torch.testing.assert_close(w[1], before)  # the target's actor was left alone
 
 
+@pytest.mark.parametrize("clone_target", [True, False])
+def test_behaviour_clone_fits_the_target_only_when_asked(clone_target):
+    learner = MADDPG((26, 23), MADDPGConfig(hidden=(16, 16)), seed=0)
+    gen = torch.Generator().manual_seed(0)
+    obs = random_batch(learner, 256, gen)["obs"]
+    actions = torch.full((256, 4, 2), 0.5)
+    target_before = [w[1].clone() for w in learner.actors.weights]
+    gap = lambda: (learner._act(learner.actors, obs) - 0.5).abs().mean(dim=(0, 2))  # noqa: E731
+    start = gap()
+    learner.behaviour_clone(obs, actions, epochs=60, batch_size=64, generator=gen, clone_target=clone_target)
+    assert (gap()[:3] < 0.5 * start[:3]).all()  # the pursuers learned the demonstration
+    if clone_target:
+        assert gap()[3] < 0.5 * start[3]
+    else:
+        for before, w in zip(target_before, learner.actors.weights):
+            assert torch.equal(w[1], before)  # the target's actor kept its initial weights exactly
+
+
 def test_replay_buffer_wraps_around():
     buffer = ReplayBuffer(5, 4, np.random.default_rng(0))
     for k in range(3):

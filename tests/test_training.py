@@ -5,6 +5,7 @@ import json
 
 import numpy as np
 import pytest
+import torch
 import yaml
 from typer.testing import CliRunner
 
@@ -117,6 +118,18 @@ def test_train_cli_refuses_bad_actor_sizes(tmp_path, sizes):
     result = CliRunner().invoke(app, ["train", "--out", str(tmp_path / "r"), "--actor-hidden", sizes])
     assert result.exit_code == 2 and "--actor-hidden" in result.stderr
     assert not (tmp_path / "r").exists()
+
+
+def test_no_target_imitation_leaves_the_target_actor_untrained(tmp_path):
+    fresh = Trainer(tiny_config(target_imitation=False), tmp_path / "fresh").learner.actors.weights
+    trainer = Trainer(tiny_config(target_imitation=False), tmp_path / "run")
+    trainer.warm_start()
+    for before, after in zip(fresh, trainer.learner.actors.weights):
+        assert torch.equal(after[-1], before[-1])  # the target: as initialised
+        assert not torch.equal(after[0], before[0])  # the pursuers: cloned
+    assert json.loads((tmp_path / "run" / "config.json").read_text())["config"]["target_imitation"] is False
+    result = CliRunner().invoke(app, ["train", "--out", str(tmp_path / "run"), "--resume", "--no-target-imitation"])
+    assert result.exit_code == 2 and "keeps the warm start" in result.stderr
 
 
 def test_train_cli_refuses_to_resume_nothing(tmp_path):

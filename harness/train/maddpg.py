@@ -246,14 +246,17 @@ class MADDPG:
             torch._foreach_lerp_(list(target.parameters()), list(net.parameters()), tau)
 
     def behaviour_clone(self, obs: torch.Tensor, actions: torch.Tensor, epochs: int, batch_size: int,
-                        generator: torch.Generator, lr: float = 1e-3) -> float:
+                        generator: torch.Generator, lr: float = 1e-3, clone_target: bool = True) -> float:
         """Fit the actors to demonstrations (obs (n, 4, pad), actions (n, 4, 2)) by mean squared error.
 
         The imitation warm start (a named departure: the paper lists imitation as future work). The
         learning rate follows a cosine from ``lr`` to zero over the epochs (the last steps refine the
-        fit instead of jittering around it). Returns the final epoch's loss; target actors are synced
+        fit instead of jittering around it). With ``clone_target`` False only the pursuers are fitted
+        and the target's actor keeps its initial weights (its loss term is left out, so Adam never
+        moves it). Returns the final epoch's loss over the fitted agents; target actors are synced
         afterwards.
         """
+        fitted = slice(None) if clone_target else slice(0, N_PURSUERS)
         optimizer = torch.optim.Adam(self.actors.parameters(), lr=lr)
         steps = epochs * math.ceil(obs.shape[0] / batch_size)
         schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer, max(steps, 1))
@@ -263,7 +266,7 @@ class MADDPG:
             total, count = 0.0, 0
             for start in range(0, obs.shape[0], batch_size):
                 idx = order[start:start + batch_size]
-                loss = ((self._act(self.actors, obs[idx]) - actions[idx]) ** 2).mean()
+                loss = ((self._act(self.actors, obs[idx])[:, fitted] - actions[idx][:, fitted]) ** 2).mean()
                 optimizer.zero_grad(set_to_none=True)
                 loss.backward()
                 optimizer.step()

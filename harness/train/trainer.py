@@ -56,6 +56,10 @@ class TrainConfig:
     imitation_epochs: int = 16
     imitation_rounds: int = 3  # DAgger rounds (1: plain behaviour cloning)
     critic_warmup_updates: int = 4000  # critic-only updates after the warm start
+    # The warm start also clones the scripted evader into the target's actor. False: the target's
+    # actor starts from its random initialisation, as in the paper, and learns from its own reward
+    # alone (the DAgger rounds still fly the evader, so the pursuers learn on a fleeing target).
+    target_imitation: bool = True
     eval_every_episodes: int = 2000
     eval_episodes: int = 200
     checkpoint_minutes: float = 5.0
@@ -224,7 +228,8 @@ class Trainer:
                 act_all.append(act)
             obs_t = torch.as_tensor(np.concatenate(obs_all))
             act_t = torch.as_tensor(np.concatenate(act_all))
-            loss = self.learner.behaviour_clone(obs_t, act_t, cfg.imitation_epochs, 1024, gen)
+            loss = self.learner.behaviour_clone(obs_t, act_t, cfg.imitation_epochs, 1024, gen,
+                                                clone_target=cfg.target_imitation)
             self.log(f"imitation round {round_index}: {len(obs_t)} labelled states, loss {loss:.4f}")
         for _ in range(cfg.critic_warmup_updates):
             self.learner.update(self.buffer.sample(cfg.maddpg.batch_size), train_actor=False)
@@ -246,6 +251,8 @@ class Trainer:
             expert = teacher(obs_uav, obs_target, world)
             obs = self._pad(obs_uav, obs_target)
             flown = expert if round_index == 0 else np.clip(self.learner.act(obs), -1.0, 1.0)
+            if not cfg.target_imitation:
+                flown[:, 3] = expert[:, 3]  # the uncloned target actor would fly at random
             step = world.step(flown[:, :3], flown[:, 3])
             live = step.active
             if to_buffer:
