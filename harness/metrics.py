@@ -37,9 +37,8 @@ def summarise(episodes: Sequence[dict], wall_time_s: float) -> dict:
     summary["outcome"] = {"success": sum(e["outcome"] == "success" for e in episodes),
                           "failure": sum(e["outcome"] == "failure" for e in episodes)}
     summary["mean_steps"] = float(np.mean([e["steps"] for e in episodes])) if n else 0.0
-    # How hard the target ran (m/s, mean over episodes); a record without it (older file) is skipped.
-    speeds = [e["target_mean_speed"] for e in episodes if "target_mean_speed" in e]
-    summary["mean_target_speed"] = float(np.mean(speeds)) if speeds else None
+    # How hard the target ran (m/s, mean over episodes).
+    summary["mean_target_speed"] = float(np.mean([e["target_mean_speed"] for e in episodes])) if n else 0.0
     summary["wall_time_s"] = float(wall_time_s)
     summary["episodes_per_s"] = float(n / wall_time_s) if wall_time_s > 0 else float("inf")
     return summary

@@ -82,10 +82,11 @@ def logged_target_speeds(level):
     return np.array([np.hypot(r[vx], r[vy]) for r in rows[2:] if r[vx] is not None], float)
 
 
-@pytest.mark.parametrize("level, limit", [(2, 10.0), (3, 15.0)])
-def test_logged_target_runs_well_below_its_speed_limit(level, limit):
-    """The paper's target does not flee flat out (README, "Shipped policies": ours runs at its limit)."""
+@pytest.mark.parametrize("level, limit, median", [(2, 10.0, 5.3), (3, 15.0, 5.6)])
+def test_logged_target_runs_well_below_its_speed_limit(level, limit, median):
+    """The paper's target does not flee flat out: the medians the README quotes ("How hard the target runs")."""
     speeds = logged_target_speeds(level)
     assert len(speeds) > 50
     assert speeds.max() <= limit + 1e-6
+    assert np.median(speeds) == pytest.approx(median, abs=0.05)
     assert np.median(speeds) < 0.6 * limit
