@@ -88,6 +88,9 @@ def evaluate(
     target: Optional[str] = typer.Option(None, "--target",
                                          help="Override the scenario's target.behaviour: learned (the policy's "
                                               "own target actor), evader (scripted) or stationary."),
+    scripted: list[str] = typer.Option([], "--scripted", metavar="KEY=VALUE",
+                                       help="A setting of the scripted pursuers (repeatable, with --policy "
+                                            "scripted), e.g. orbit_exponent=3; the keys are --teacher's."),
 ) -> None:
     """Run episodes of a scenario and report success@1/5/10 with Wilson 95 % intervals."""
     from harness.metrics import summarise
@@ -106,11 +109,19 @@ def evaluate(
         if target not in behaviours:
             fail(f"--target: unknown behaviour {target!r}; available: {', '.join(behaviours)}")
         loaded = loaded.model_copy(update={"target": loaded.target.model_copy(update={"behaviour": target})})
+    if scripted and policy != "scripted":
+        fail("--scripted: sets the scripted pursuers; use it with --policy scripted")
+    settings = parse_teacher_settings(scripted, option="--scripted")
     try:
         bundle = load_policy(policy, loaded)
         target_policy(loaded, bundle)
     except PolicyError as error:
         fail(str(error))
+    if policy == "scripted":  # the defaults, or what --scripted changed
+        from harness.policy import ScriptedPursuers
+        from harness.scenario import resolve_params
+
+        bundle.pursuers = ScriptedPursuers(resolve_params(loaded), **settings)
     base_seed = loaded.seed if seed is None else seed
     start = time.perf_counter()
     with _progress(episodes, f"{loaded.name or 'scenario'} [{backend}]") as bar:
@@ -120,6 +131,8 @@ def evaluate(
     summary = {"scenario": loaded.name, "preset": loaded.preset, "level": loaded.level, "policy": bundle.name,
                "target": loaded.target.behaviour, "backend": backend, "seed": base_seed,
                "capture_steps": loaded.capture_steps, **summary}
+    if policy == "scripted":
+        summary["scripted_settings"] = settings
     if out is not None:
         _write_atomically(out / "episodes.jsonl", "".join(json.dumps(r) + "\n" for r in results))
         _write_atomically(out / "summary.json", json.dumps(summary, indent=2) + "\n")
@@ -394,8 +407,9 @@ def train(
     finish_run(trainer, export=export, log=tqdm_write)
 
 
-def parse_teacher_settings(assignments: list[str]) -> dict:
-    """The scripted teacher's settings: the defaults, with each ``KEY=VALUE`` applied (one-line errors)."""
+def parse_teacher_settings(assignments: list[str], option: str = "--teacher") -> dict:
+    """The scripted pursuers' settings: the defaults, with each ``KEY=VALUE`` applied (one-line errors
+    naming ``option``)."""
     from harness.policy import scripted_pursuer_settings
 
     settings = scripted_pursuer_settings()
@@ -403,7 +417,7 @@ def parse_teacher_settings(assignments: list[str]) -> dict:
     for assignment in assignments:
         key, sep, text = assignment.partition("=")
         if not sep or key not in settings:
-            fail(f"--teacher: expected KEY=VALUE with KEY one of {', '.join(settings)}; got {assignment!r}")
+            fail(f"{option}: expected KEY=VALUE with KEY one of {', '.join(settings)}; got {assignment!r}")
         optional = defaults[key] is None  # None means "derived" (orbit_radius) or "off" (chase_speed)
         if optional and text.strip().lower() == "none":
             settings[key] = None
@@ -413,7 +427,7 @@ def parse_teacher_settings(assignments: list[str]) -> dict:
         except ValueError:
             value = float("nan")
         if not math.isfinite(value) or value <= 0.0:
-            fail(f"--teacher: {key} must be a positive number{' or none' if optional else ''}; got {text!r}")
+            fail(f"{option}: {key} must be a positive number{' or none' if optional else ''}; got {text!r}")
         settings[key] = value
     return settings
 

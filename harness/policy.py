@@ -56,7 +56,13 @@ class ScriptedPursuers:
     Guidance is a Lyapunov vector field onto the orbit (radius ``orbit_radius``, by default 1.05 times
     the tightest turn V_min^2 / a_y_max: the tighter the orbit, the better it follows a moving
     target; with ``paper-table`` limits it lies outside the capture radius, as it must), plus four
-    repulsions, each answering a failure cause measured on the world:
+    repulsions, each answering a failure cause measured on the world. ``orbit_exponent`` n shapes the
+    field: with x = (d / r)^n the unit vector is ``-(x - 1)/(x + 1)`` inwards and ``2 sqrt(x)/(x + 1)``
+    along the orbit. n = 2 is the classic field; a larger n points more inwards outside the orbit
+    (at 100 m from the target, 46 deg off the line of sight for n = 2, 31 deg for n = 3), which
+    matters against a fleeing target: the UAV sees only where the target is, not how fast it goes,
+    and a pursuer at V_min stops closing on a target fleeing at 15 m/s where 20 cos(angle) = 15:
+    about 110 m behind it for n = 2 (outside the capture radius), 80 m for n = 3.
 
     - obstacles and walls: short readings of the forward-looking beams push back, and any forward
       beam shorter than ``slow_range`` commands V_min (the tightest turn);
@@ -97,6 +103,7 @@ class ScriptedPursuers:
     cruise_speed: float = 28.0
     approach_distance: float = 180.0
     chase_speed: Optional[float] = None
+    orbit_exponent: float = 2.0
 
     def __post_init__(self) -> None:
         if self.orbit_radius is None:
@@ -129,9 +136,9 @@ class ScriptedPursuers:
         radius = np.maximum(np.linalg.norm(offset, axis=-1), 1e-6)
         away = offset / radius[..., None]
         tangent = np.stack((-away[..., 1], away[..., 0]), axis=-1)
-        d2, r2 = radius**2, self.orbit_radius**2
-        radial = -(d2 - r2) / (d2 + r2)
-        along = 2.0 * radius * self.orbit_radius / (d2 + r2)
+        x = (radius / self.orbit_radius) ** self.orbit_exponent
+        radial = -(x - 1.0) / (x + 1.0)
+        along = 2.0 * np.sqrt(x) / (x + 1.0)
         desired = radial[..., None] * away + along[..., None] * tangent
 
         # Repulsion from obstacles and walls seen by the forward-looking beams.

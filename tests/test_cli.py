@@ -91,3 +91,17 @@ def test_target_override_flies_the_scripted_evader_and_refuses_unknown_behaviour
     assert 0.0 < summary["mean_target_speed"] <= 10.0 + 1e-9  # it flees, within level 2's speed limit
     result = run("evaluate", "level2", "--episodes", "4", "--target", "teleport")
     assert result.exit_code == 2 and "--target" in result.stderr
+
+
+def test_scripted_settings_change_the_flown_law_and_are_recorded():
+    default = json.loads(run("evaluate", "level0", "--episodes", "20", "--json").stdout)
+    wide = json.loads(run("evaluate", "level0", "--episodes", "20", "--json",
+                          "--scripted", "orbit_radius=150", "--scripted", "orbit_exponent=3").stdout)
+    assert default["scripted_settings"]["orbit_radius"] is None  # derived from R_min
+    assert wide["scripted_settings"]["orbit_radius"] == 150.0 and wide["scripted_settings"]["orbit_exponent"] == 3.0
+    assert default["success@10"]["rate"] >= 0.9
+    assert wide["success@10"]["rate"] == 0.0  # an orbit of 150 m lies outside r_cap (120 m)
+    for args in (["--scripted", "warp=1"], ["--policy", "maddpg-cl", "--scripted", "turn_time=1"]):
+        result = run("evaluate", "level0", "--episodes", "2", *args)
+        assert result.exit_code == 2 and "--scripted" in result.stderr, args
+        assert len(result.stderr.strip().splitlines()) == 1

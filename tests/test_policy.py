@@ -81,3 +81,22 @@ def test_chase_speed_keeps_the_pursuers_fast_between_approach_and_orbit():
     np.testing.assert_allclose(chasing[..., 1], braked[..., 1])  # steering unchanged
     obs[..., 8] = 40.0 / params.diagonal  # on the orbit: both brake
     np.testing.assert_allclose(ScriptedPursuers(params, chase_speed=29.0).act(obs), ScriptedPursuers(params).act(obs))
+
+
+def test_a_steeper_orbit_field_points_the_pursuer_closer_to_the_target():
+    # One UAV 110 m west of the target, flying the classic (n = 2) field's direction there.
+    params = resolve_params(load_scenario({"preset": "paper-data", "level": 3}))
+    radius = 1.05 * params.turn_radius_min
+    x = (110.0 / radius) ** 2
+    classic = np.array([(x - 1) / (x + 1), -2 * np.sqrt(x) / (x + 1)])  # inwards (east), then CCW (south)
+    np.testing.assert_allclose(np.linalg.norm(classic), 1.0)
+    obs = np.zeros((1, 3, 26))
+    obs[..., 0:2] = 0.5
+    obs[..., 2:4] = 20.0 * classic / params.v_max
+    obs[..., 4:8] = [0.1, 0.1, 0.9, 0.9]  # teammates far away
+    obs[..., 8] = 110.0 / params.diagonal  # target due east (bearing 0)
+    obs[..., 10:] = 1.0
+    on_field = ScriptedPursuers(params).act(obs)
+    steeper = ScriptedPursuers(params, orbit_exponent=3.0).act(obs)
+    np.testing.assert_allclose(on_field[..., 1], 0.0, atol=1e-9)  # already on its own field: no turn
+    assert (steeper[..., 1] > 0.5).all()  # n = 3 turns left, towards the line of sight
