@@ -62,7 +62,10 @@ class ScriptedPursuers:
     (at 100 m from the target, 46 deg off the line of sight for n = 2, 31 deg for n = 3), which
     matters against a fleeing target: the UAV sees only where the target is, not how fast it goes,
     and a pursuer at V_min stops closing on a target fleeing at 15 m/s where 20 cos(angle) = 15:
-    about 110 m behind it for n = 2 (outside the capture radius), 80 m for n = 3.
+    about 110 m behind it for n = 2 (outside the capture radius), 80 m for n = 3. With
+    ``orbit_steep_from`` s (m) the field is the classic one within s of the orbit centre and steepens
+    with exponent n beyond it, x = (d / r)^2 (d / s)^(n - 2): the approach changes, the flight on and
+    near the orbit does not.
 
     - obstacles and walls: short readings of the forward-looking beams push back, and any forward
       beam shorter than ``slow_range`` commands V_min (the tightest turn);
@@ -104,6 +107,7 @@ class ScriptedPursuers:
     approach_distance: float = 180.0
     chase_speed: Optional[float] = None
     orbit_exponent: float = 2.0
+    orbit_steep_from: Optional[float] = None
 
     def __post_init__(self) -> None:
         if self.orbit_radius is None:
@@ -136,7 +140,11 @@ class ScriptedPursuers:
         radius = np.maximum(np.linalg.norm(offset, axis=-1), 1e-6)
         away = offset / radius[..., None]
         tangent = np.stack((-away[..., 1], away[..., 0]), axis=-1)
-        x = (radius / self.orbit_radius) ** self.orbit_exponent
+        if self.orbit_steep_from is None:
+            x = (radius / self.orbit_radius) ** self.orbit_exponent
+        else:
+            steep = np.maximum(radius, self.orbit_steep_from) / self.orbit_steep_from
+            x = (radius / self.orbit_radius) ** 2 * steep ** (self.orbit_exponent - 2.0)
         radial = -(x - 1.0) / (x + 1.0)
         along = 2.0 * np.sqrt(x) / (x + 1.0)
         desired = radial[..., None] * away + along[..., None] * tangent

@@ -100,3 +100,27 @@ def test_a_steeper_orbit_field_points_the_pursuer_closer_to_the_target():
     steeper = ScriptedPursuers(params, orbit_exponent=3.0).act(obs)
     np.testing.assert_allclose(on_field[..., 1], 0.0, atol=1e-9)  # already on its own field: no turn
     assert (steeper[..., 1] > 0.5).all()  # n = 3 turns left, towards the line of sight
+
+
+def test_orbit_steep_from_keeps_the_classic_field_near_the_orbit():
+    params = resolve_params(load_scenario({"preset": "paper-data", "level": 3}))
+    radius = 1.05 * params.turn_radius_min
+    classic = ScriptedPursuers(params)
+    blended = ScriptedPursuers(params, orbit_exponent=5.0, orbit_steep_from=70.0)
+    steep = ScriptedPursuers(params, orbit_exponent=5.0)
+
+    def on_classic_field(distance):  # a UAV flying the classic field's direction, target due east
+        x = (distance / radius) ** 2
+        obs = np.zeros((1, 3, 26))
+        obs[..., 0:2] = 0.5
+        obs[..., 2:4] = 20.0 * np.array([(x - 1) / (x + 1), -2 * np.sqrt(x) / (x + 1)]) / params.v_max
+        obs[..., 4:8] = [0.1, 0.1, 0.9, 0.9]
+        obs[..., 8] = distance / params.diagonal
+        obs[..., 10:] = 1.0
+        return obs
+
+    near, far = on_classic_field(60.0), on_classic_field(150.0)
+    np.testing.assert_allclose(classic.act(near)[..., 1], 0.0, atol=1e-9)
+    np.testing.assert_array_equal(blended.act(near), classic.act(near))  # inside 70 m: the classic field
+    assert (steep.act(near)[..., 1] > 0.5).all()  # the plain n = 5 field differs there
+    assert (blended.act(far)[..., 1] > 0.5).all()  # 150 m out: steeper, turning towards the target
