@@ -140,13 +140,20 @@ class ScriptedPursuers:
         radius = np.maximum(np.linalg.norm(offset, axis=-1), 1e-6)
         away = offset / radius[..., None]
         tangent = np.stack((-away[..., 1], away[..., 0]), axis=-1)
-        if self.orbit_steep_from is None:
-            x = (radius / self.orbit_radius) ** self.orbit_exponent
+        if self.orbit_exponent == 2.0 and self.orbit_steep_from is None:
+            # The classic field in the arithmetic it always had: the same labels to the last bit, so
+            # that a run trained with it still reproduces bitwise.
+            d2, r2 = radius**2, self.orbit_radius**2
+            radial = -(d2 - r2) / (d2 + r2)
+            along = 2.0 * radius * self.orbit_radius / (d2 + r2)
         else:
-            steep = np.maximum(radius, self.orbit_steep_from) / self.orbit_steep_from
-            x = (radius / self.orbit_radius) ** 2 * steep ** (self.orbit_exponent - 2.0)
-        radial = -(x - 1.0) / (x + 1.0)
-        along = 2.0 * np.sqrt(x) / (x + 1.0)
+            if self.orbit_steep_from is None:
+                x = (radius / self.orbit_radius) ** self.orbit_exponent
+            else:
+                steep = np.maximum(radius, self.orbit_steep_from) / self.orbit_steep_from
+                x = (radius / self.orbit_radius) ** 2 * steep ** (self.orbit_exponent - 2.0)
+            radial = -(x - 1.0) / (x + 1.0)
+            along = 2.0 * np.sqrt(x) / (x + 1.0)
         desired = radial[..., None] * away + along[..., None] * tangent
 
         # Repulsion from obstacles and walls seen by the forward-looking beams.

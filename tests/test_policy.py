@@ -121,6 +121,6 @@ def test_orbit_steep_from_keeps_the_classic_field_near_the_orbit():
 
     near, far = on_classic_field(60.0), on_classic_field(150.0)
     np.testing.assert_allclose(classic.act(near)[..., 1], 0.0, atol=1e-9)
-    np.testing.assert_array_equal(blended.act(near), classic.act(near))  # inside 70 m: the classic field
+    np.testing.assert_allclose(blended.act(near), classic.act(near), atol=1e-12)  # inside 70 m: the classic field
     assert (steep.act(near)[..., 1] > 0.5).all()  # the plain n = 5 field differs there
     assert (blended.act(far)[..., 1] > 0.5).all()  # 150 m out: steeper, turning towards the target
