@@ -59,7 +59,7 @@ class ScriptedPursuers:
     repulsions, each answering a failure cause measured on the world. ``orbit_exponent`` n shapes the
     field: with x = (d / r)^n the unit vector is ``-(x - 1)/(x + 1)`` inwards and ``2 sqrt(x)/(x + 1)``
     along the orbit. n = 2 is the classic field; a larger n points more inwards outside the orbit
-    (at 100 m from the target, 46 deg off the line of sight for n = 2, 31 deg for n = 3), which
+    (at 100 m from the target, 46 deg off the line of sight for n = 2, 30 deg for n = 3), which
     matters against a fleeing target: the UAV sees only where the target is, not how fast it goes,
     and a pursuer at V_min stops closing on a target fleeing at 15 m/s where 20 cos(angle) = 15:
     about 110 m behind it for n = 2 (outside the capture radius), 80 m for n = 3. With
@@ -140,20 +140,7 @@ class ScriptedPursuers:
         radius = np.maximum(np.linalg.norm(offset, axis=-1), 1e-6)
         away = offset / radius[..., None]
         tangent = np.stack((-away[..., 1], away[..., 0]), axis=-1)
-        if self.orbit_exponent == 2.0 and self.orbit_steep_from is None:
-            # The classic field in the arithmetic it always had: the same labels to the last bit, so
-            # that a run trained with it still reproduces bitwise.
-            d2, r2 = radius**2, self.orbit_radius**2
-            radial = -(d2 - r2) / (d2 + r2)
-            along = 2.0 * radius * self.orbit_radius / (d2 + r2)
-        else:
-            if self.orbit_steep_from is None:
-                x = (radius / self.orbit_radius) ** self.orbit_exponent
-            else:
-                steep = np.maximum(radius, self.orbit_steep_from) / self.orbit_steep_from
-                x = (radius / self.orbit_radius) ** 2 * steep ** (self.orbit_exponent - 2.0)
-            radial = -(x - 1.0) / (x + 1.0)
-            along = 2.0 * np.sqrt(x) / (x + 1.0)
+        radial, along = orbit_field(radius, self.orbit_radius, self.orbit_exponent, self.orbit_steep_from)
         desired = radial[..., None] * away + along[..., None] * tangent
 
         # Repulsion from obstacles and walls seen by the forward-looking beams.
@@ -192,6 +179,39 @@ class ScriptedPursuers:
         # Hold speed through the turn (a turn with a_x = 0 speeds the point mass up), then correct it.
         a_x = np.clip(hold_speed_ax(speed, a_y, p.dt) + (v_target - speed) / p.dt, -p.ax_max, p.ax_max)
         return np.stack((a_x / p.ax_max, a_y / p.ay_max), axis=-1)
+
+
+def orbit_field(distance: np.ndarray, orbit_radius: float, exponent: float = 2.0,
+                steep_from: Optional[float] = None) -> tuple[np.ndarray, np.ndarray]:
+    """The unit guidance vector onto a counter-clockwise orbit, as (inward, along-orbit) components.
+
+    Parameters
+    ----------
+    distance : array
+        Distances from the orbit centre (m).
+    orbit_radius : float
+        r (m): on it the field is purely tangential.
+    exponent : float
+        n, with x = (d / r)^n: inward -(x - 1)/(x + 1), along 2 sqrt(x)/(x + 1) (n = 2: the classic
+        Lyapunov field).
+    steep_from : float, optional
+        s (m): the classic field within s, x = (d / r)^2 (d / s)^(n - 2) beyond it.
+
+    Returns
+    -------
+    radial, along : arrays
+        Components along the outward radius (negative: inwards) and along the CCW tangent.
+    """
+    if exponent == 2.0 and steep_from is None:
+        # The classic field in the arithmetic it always had: the same labels to the last bit, so
+        # that a run trained with it still reproduces bitwise.
+        d2, r2 = distance**2, orbit_radius**2
+        return -(d2 - r2) / (d2 + r2), 2.0 * distance * orbit_radius / (d2 + r2)
+    if steep_from is None:
+        x = (distance / orbit_radius) ** exponent
+    else:
+        x = (distance / orbit_radius) ** 2 * (np.maximum(distance, steep_from) / steep_from) ** (exponent - 2.0)
+    return -(x - 1.0) / (x + 1.0), 2.0 * np.sqrt(x) / (x + 1.0)
 
 
 def scripted_pursuer_settings() -> dict:

@@ -3,7 +3,15 @@ import pytest
 import yaml
 from safetensors.numpy import save_file
 
-from harness.policy import PolicyError, ScriptedEvader, ScriptedPursuers, expected_layouts, load_policy, target_policy
+from harness.policy import (
+    PolicyError,
+    ScriptedEvader,
+    ScriptedPursuers,
+    expected_layouts,
+    load_policy,
+    orbit_field,
+    target_policy,
+)
 from harness.rollout import run_episodes
 from harness.scenario import load_scenario, resolve_params
 
@@ -83,19 +91,42 @@ def test_chase_speed_keeps_the_pursuers_fast_between_approach_and_orbit():
     np.testing.assert_allclose(ScriptedPursuers(params, chase_speed=29.0).act(obs), ScriptedPursuers(params).act(obs))
 
 
-def test_a_steeper_orbit_field_points_the_pursuer_closer_to_the_target():
-    # One UAV 110 m west of the target, flying the classic (n = 2) field's direction there.
-    params = resolve_params(load_scenario({"preset": "paper-data", "level": 3}))
-    radius = 1.05 * params.turn_radius_min
-    x = (110.0 / radius) ** 2
-    classic = np.array([(x - 1) / (x + 1), -2 * np.sqrt(x) / (x + 1)])  # inwards (east), then CCW (south)
-    np.testing.assert_allclose(np.linalg.norm(classic), 1.0)
+def _flying_the_classic_field(params, distance):
+    """One UAV (teammates far, lasers open) flying the classic field's direction, the target due east."""
+    radial, along = orbit_field(np.array(distance), 1.05 * params.turn_radius_min)
     obs = np.zeros((1, 3, 26))
     obs[..., 0:2] = 0.5
-    obs[..., 2:4] = 20.0 * classic / params.v_max
-    obs[..., 4:8] = [0.1, 0.1, 0.9, 0.9]  # teammates far away
-    obs[..., 8] = 110.0 / params.diagonal  # target due east (bearing 0)
+    obs[..., 2:4] = 20.0 * np.array([-radial, -along]) / params.v_max  # the UAV is west: away = -x, CCW = -y
+    obs[..., 4:8] = [0.1, 0.1, 0.9, 0.9]
+    obs[..., 8] = distance / params.diagonal
     obs[..., 10:] = 1.0
+    return obs
+
+
+def test_orbit_field_is_unit_and_the_closing_distances_the_docs_quote():
+    params = resolve_params(load_scenario({"preset": "paper-data", "level": 3}))
+    radius = 1.05 * params.turn_radius_min
+    d = np.linspace(1.0, 400.0, 4000)
+    for exponent, steep_from in ((2.0, None), (3.0, None), (5.0, 70.0)):
+        radial, along = orbit_field(d, radius, exponent, steep_from)
+        np.testing.assert_allclose(radial**2 + along**2, 1.0)
+    np.testing.assert_allclose(orbit_field(np.array(radius), radius), (0.0, 1.0), atol=1e-12)
+
+    def off_sight_deg(distance, exponent):
+        radial, along = orbit_field(np.array(distance), radius, exponent)
+        return np.degrees(np.arctan2(along, -radial))
+
+    assert round(float(off_sight_deg(100.0, 2.0))) == 46 and round(float(off_sight_deg(100.0, 3.0))) == 30
+    for exponent, low, high in ((2.0, 100.0, 120.0), (3.0, 70.0, 90.0)):
+        # where a pursuer at V_min (20 m/s) stops closing on a target fleeing at 15 m/s
+        closing = 20.0 * np.cos(np.radians(off_sight_deg(d, exponent))) - 15.0
+        stop = d[np.flatnonzero(closing > 0)[0]]
+        assert low < stop < high, (exponent, stop)
+
+
+def test_a_steeper_orbit_field_points_the_pursuer_closer_to_the_target():
+    params = resolve_params(load_scenario({"preset": "paper-data", "level": 3}))
+    obs = _flying_the_classic_field(params, 110.0)
     on_field = ScriptedPursuers(params).act(obs)
     steeper = ScriptedPursuers(params, orbit_exponent=3.0).act(obs)
     np.testing.assert_allclose(on_field[..., 1], 0.0, atol=1e-9)  # already on its own field: no turn
@@ -104,22 +135,10 @@ def test_a_steeper_orbit_field_points_the_pursuer_closer_to_the_target():
 
 def test_orbit_steep_from_keeps_the_classic_field_near_the_orbit():
     params = resolve_params(load_scenario({"preset": "paper-data", "level": 3}))
-    radius = 1.05 * params.turn_radius_min
     classic = ScriptedPursuers(params)
     blended = ScriptedPursuers(params, orbit_exponent=5.0, orbit_steep_from=70.0)
     steep = ScriptedPursuers(params, orbit_exponent=5.0)
-
-    def on_classic_field(distance):  # a UAV flying the classic field's direction, target due east
-        x = (distance / radius) ** 2
-        obs = np.zeros((1, 3, 26))
-        obs[..., 0:2] = 0.5
-        obs[..., 2:4] = 20.0 * np.array([(x - 1) / (x + 1), -2 * np.sqrt(x) / (x + 1)]) / params.v_max
-        obs[..., 4:8] = [0.1, 0.1, 0.9, 0.9]
-        obs[..., 8] = distance / params.diagonal
-        obs[..., 10:] = 1.0
-        return obs
-
-    near, far = on_classic_field(60.0), on_classic_field(150.0)
+    near, far = _flying_the_classic_field(params, 60.0), _flying_the_classic_field(params, 150.0)
     np.testing.assert_allclose(classic.act(near)[..., 1], 0.0, atol=1e-9)
     np.testing.assert_allclose(blended.act(near), classic.act(near), atol=1e-12)  # inside 70 m: the classic field
     assert (steep.act(near)[..., 1] > 0.5).all()  # the plain n = 5 field differs there
