@@ -91,6 +91,10 @@ def evaluate(
     scripted: list[str] = typer.Option([], "--scripted", metavar="KEY=VALUE",
                                        help="A setting of the scripted pursuers (repeatable, with --policy "
                                             "scripted), e.g. orbit_exponent=3; the keys are --teacher's."),
+    target_from: Optional[str] = typer.Option(None, "--target-policy", metavar="DIR",
+                                              help="Fly the target with this policy folder's learned target actor "
+                                                   "(implies --target learned), e.g. scripted pursuers against "
+                                                   "policies/maddpg-cl's target."),
 ) -> None:
     """Run episodes of a scenario and report success@1/5/10 with Wilson 95 % intervals."""
     from harness.metrics import summarise
@@ -100,6 +104,11 @@ def evaluate(
     loaded = _load_scenario(scenario)
     if backend not in BACKENDS:
         fail(f"--backend: unknown backend {backend!r}; available: {', '.join(BACKENDS)}")
+    if target_from is not None:
+        if target not in (None, "learned"):
+            fail(f"--target-policy: flies the learned target of {target_from}; it cannot be combined with "
+                 f"--target {target}")
+        target = "learned"
     if target is not None:
         from typing import get_args
 
@@ -114,6 +123,16 @@ def evaluate(
     settings = parse_teacher_settings(scripted, option="--scripted")
     try:
         bundle = load_policy(policy, loaded)
+        if target_from is not None:
+            if target_from == "scripted":
+                raise PolicyError("--target-policy: 'scripted' has no learned target; use --target evader")
+            try:
+                donor = load_policy(target_from, loaded)
+            except PolicyError as error:
+                raise PolicyError(f"--target-policy: {error}") from None
+            if donor.target is None:
+                raise PolicyError(f"--target-policy: policy {donor.name!r} ({target_from}) has no target actor")
+            bundle.target = donor.target
         target_policy(loaded, bundle)
     except PolicyError as error:
         fail(str(error))
@@ -133,6 +152,8 @@ def evaluate(
                "capture_steps": loaded.capture_steps, **summary}
     if policy == "scripted":
         summary["scripted_settings"] = settings
+    if target_from is not None:
+        summary["target_policy"] = donor.name
     if out is not None:
         _write_atomically(out / "episodes.jsonl", "".join(json.dumps(r) + "\n" for r in results))
         _write_atomically(out / "summary.json", json.dumps(summary, indent=2) + "\n")

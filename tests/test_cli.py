@@ -93,6 +93,28 @@ def test_target_override_flies_the_scripted_evader_and_refuses_unknown_behaviour
     assert result.exit_code == 2 and "--target" in result.stderr
 
 
+def test_target_policy_flies_another_folders_learned_target():
+    # level 2: the shipped maddpg-cl target runs (trained from level 2 on); the level0 bundle's target
+    # is its warm-start actor. Cross-play swaps only the target: same pursuers, same seeds.
+    args = ("evaluate", "level2", "--policy", "scripted", "--episodes", "8", "--seed", "2000000", "--json")
+    evader = json.loads(run(*args, "--target", "evader").stdout)
+    learned = json.loads(run(*args, "--target-policy", "maddpg-cl").stdout)
+    assert learned["target"] == "learned" and learned["target_policy"] == "maddpg-cl"
+    assert "target_policy" not in evader
+    assert learned["mean_target_speed"] != evader["mean_target_speed"]
+    own = json.loads(run("evaluate", "level2", "--policy", "maddpg-cl", "--episodes", "8", "--seed", "2000000",
+                         "--json").stdout)
+    crossed = json.loads(run("evaluate", "level2", "--policy", "maddpg-cl", "--target-policy", "level0",
+                             "--episodes", "8", "--seed", "2000000", "--json").stdout)
+    assert crossed["target_policy"] == "level0"
+    assert crossed["mean_target_speed"] != own["mean_target_speed"]
+    for bad in (["--target-policy", "scripted"], ["--target-policy", "maddpg-cl", "--target", "evader"],
+                ["--target-policy", "no/such/folder"]):
+        result = run("evaluate", "level2", "--episodes", "2", *bad)
+        assert result.exit_code == 2 and "--target-policy" in result.stderr, bad
+        assert len(result.stderr.strip().splitlines()) == 1
+
+
 def test_scripted_settings_change_the_flown_law_and_are_recorded():
     default = json.loads(run("evaluate", "level0", "--episodes", "20", "--json").stdout)
     wide = json.loads(run("evaluate", "level0", "--episodes", "20", "--json",
