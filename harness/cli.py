@@ -352,6 +352,10 @@ def train(
     actor_hidden: str = typer.Option("128,128", "--actor-hidden",
                                      help="Actor hidden layer sizes, comma-separated (Table 2: 128,128; "
                                           "the critics keep 128,128)."),
+    actor_features: Optional[str] = typer.Option(
+        None, "--actor-features", metavar="NAME",
+        help="Fixed input features appended to the pursuers' observation (a departure from the paper's "
+             "actor, named in the card): teammates-heading-frame."),
     teacher: list[str] = typer.Option([], "--teacher", metavar="KEY=VALUE",
                                       help="A scripted teacher setting (repeatable), e.g. chase_speed=29; the "
                                            "keys are ScriptedPursuers' tunables, 'none' switches an optional one off."),
@@ -374,12 +378,20 @@ def train(
         fail(f"--actor-hidden: expected positive layer sizes separated by commas, got {actor_hidden!r}")
     actor_sizes = None if actor_layers == MADDPGConfig.hidden else actor_layers  # None: same as the critics'
     teacher_settings = parse_teacher_settings(teacher)
+    from harness.actor_features import feature_count
+
+    try:
+        feature_count(actor_features)
+    except ValueError as error:
+        fail(f"--actor-features: {error}")
     command = "harness " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     if resume:
         if teacher:
             fail("--teacher: a resumed run keeps the teacher recorded in its config.json")
         if not target_imitation:
             fail("--no-target-imitation: a resumed run keeps the warm start recorded in its config.json")
+        if actor_features is not None:
+            fail("--actor-features: a resumed run keeps the actors recorded in its config.json")
         config_path = out / "config.json"
         if not config_path.is_file():
             fail(f"{out}: no run to resume (config.json missing)")
@@ -403,7 +415,7 @@ def train(
                              maddpg=MADDPGConfig(noise_start=noise_start, anchor_weight=anchor_weight,
                                                  target_anchor_weight=target_anchor_weight,
                                                  shared_pursuer_actor=shared_actor,
-                                                 actor_hidden=actor_sizes))
+                                                 actor_hidden=actor_sizes, actor_features=actor_features))
     try:
         trainer = Trainer(config, out, command=command, resume=resume, log=lambda m: tqdm_write(m))
     except (FileExistsError, FileNotFoundError) as error:

@@ -20,6 +20,7 @@ from typing import Any, Optional, Protocol
 import numpy as np
 import yaml
 
+from harness.actor_features import feature_count, with_features
 from harness.dynamics.pointmass import hold_speed_ax
 from harness.scenario import TARGET_NAME, UAV_NAMES, Scenario, WorldParams, resolve_params
 from harness.world import N_UAVS, laser_directions, target_observation_layout, uav_observation_layout
@@ -265,9 +266,15 @@ class MLPActor:
 
     weights: list[np.ndarray]
     biases: list[np.ndarray]
+    # Input features appended to the observation first (harness.actor_features; the card's
+    # networks.<net>.features: name, arena, length_scale), or None.
+    features: Optional[dict] = None
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         h = np.asarray(obs, dtype=np.float32)
+        if self.features is not None:
+            f = self.features
+            h = with_features(h, f["name"], tuple(f["arena"]), f["length_scale"], np).astype(np.float32)
         for k, (w, b) in enumerate(zip(self.weights, self.biases)):
             h = h @ w.T + b
             h = np.maximum(h, 0.0) if k < len(self.weights) - 1 else np.tanh(h)
@@ -275,7 +282,8 @@ class MLPActor:
 
     @property
     def input_size(self) -> int:
-        return self.weights[0].shape[1]
+        """The observation size it takes (its first layer's, less the features it computes)."""
+        return self.weights[0].shape[1] - (feature_count(self.features["name"]) if self.features else 0)
 
 
 @dataclass
@@ -354,11 +362,15 @@ def load_policy_dir(path: Path, params: WorldParams) -> PolicyBundle:
     except Exception as error:  # safetensors raises its own error types for malformed files
         raise PolicyError(f"{weights_path}: unreadable ({error})") from None
     cache: dict[str, MLPActor] = {}
+    networks = card.get("networks") if isinstance(card.get("networks"), dict) else {}
 
     def actor(name: str, size: int) -> MLPActor:
         net = str(actor_map[name])
         if net not in cache:
             cache[net] = load_actor(tensors, net, weights_path)
+            spec = (networks.get(net) or {}).get("features") if isinstance(networks.get(net), dict) else None
+            if spec is not None:
+                cache[net].features = check_feature_spec(spec, params, f"{card_path}: networks.{net}.features")
         if cache[net].input_size != size:
             raise PolicyError(f"{weights_path}: actor {net!r} for {name} takes {cache[net].input_size} inputs, "
                               f"the scenario's observation has {size}")
@@ -369,6 +381,26 @@ def load_policy_dir(path: Path, params: WorldParams) -> PolicyBundle:
     pursuers = LearnedPursuers([actor(name, uav_size) for name in UAV_NAMES])
     target = LearnedTarget(actor(TARGET_NAME, target_size)) if TARGET_NAME in actor_map else None
     return PolicyBundle(name=str(card.get("name", path.name)), pursuers=pursuers, target=target, card=card)
+
+
+def check_feature_spec(spec: Any, params: WorldParams, where: str) -> dict:
+    """A card's ``features`` entry, checked: a known set, the scenario's arena, a positive length."""
+    if not isinstance(spec, dict) or set(spec) != {"name", "arena", "length_scale"}:
+        raise PolicyError(f"{where}: expected a mapping with name, arena and length_scale")
+    try:
+        feature_count(spec["name"])
+    except ValueError as error:
+        raise PolicyError(f"{where}: {error}") from None
+    arena = spec["arena"]
+    if not (isinstance(arena, list) and len(arena) == 2 and all(isinstance(v, (int, float)) for v in arena)):
+        raise PolicyError(f"{where}: arena: expected [width, height] in metres")
+    if [float(v) for v in arena] != [params.arena_width, params.arena_height]:
+        raise PolicyError(f"{where}: arena: trained on a {arena[0]} x {arena[1]} m arena, the scenario's is "
+                          f"{params.arena_width} x {params.arena_height} m")
+    length = spec["length_scale"]
+    if not isinstance(length, (int, float)) or not length > 0:
+        raise PolicyError(f"{where}: length_scale: expected a positive number of metres")
+    return {"name": spec["name"], "arena": [float(v) for v in arena], "length_scale": float(length)}
 
 
 def load_policy(spec: str | Path, scenario: Scenario) -> PolicyBundle:

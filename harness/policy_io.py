@@ -17,12 +17,13 @@ from harness.scenario import UAV_NAMES, WorldParams
 
 def write_policy(folder: Path, nets: dict[str, list[tuple[np.ndarray, np.ndarray]]], params: WorldParams,
                  name: str, training: Optional[dict] = None, evaluation: Optional[dict] = None,
-                 preset: Optional[str] = None) -> Path:
+                 preset: Optional[str] = None, features: Optional[dict[str, dict]] = None) -> Path:
     """Write a policy folder atomically (a temporary sibling, then a rename).
 
     ``nets`` maps a network name to its layers (weight (out, in), bias (out,)). A network named
     ``pursuer`` serves all three UAVs; otherwise ``uav_0..2`` each have their own; ``target`` is the
-    target's actor.
+    target's actor. ``features`` maps a network name to the input features it takes after the
+    observation (``harness.actor_features``: name, arena, length_scale), recorded in the card.
     """
     folder = Path(folder)
     tensors = {f"{net}.{k}.{part}": np.ascontiguousarray(value, dtype=np.float32)
@@ -31,6 +32,10 @@ def write_policy(folder: Path, nets: dict[str, list[tuple[np.ndarray, np.ndarray
     actors = {uav: ("pursuer" if "pursuer" in nets else uav) for uav in UAV_NAMES}
     if "target" in nets:
         actors["target"] = "target"
+    networks = {net: {"layers": [int(layers[0][0].shape[1])] + [int(w.shape[0]) for w, _ in layers],
+                      "hidden_activation": "relu", "output_activation": "tanh"} for net, layers in nets.items()}
+    for net, spec in (features or {}).items():
+        networks[net]["features"] = dict(spec)
     card = {
         "name": name,
         "format": "harness-policy/1",
@@ -41,8 +46,7 @@ def write_policy(folder: Path, nets: dict[str, list[tuple[np.ndarray, np.ndarray
         "action": {"size": 2, "uav": "(a_x / a_x_max, a_y / a_y_max) in the trajectory frame",
                    "target": "world-frame acceleration / a_tar_max"},
         "actors": actors,
-        "networks": {net: {"layers": [int(layers[0][0].shape[1])] + [int(w.shape[0]) for w, _ in layers],
-                           "hidden_activation": "relu", "output_activation": "tanh"} for net, layers in nets.items()},
+        "networks": networks,
         "training": training or {},
         "evaluation": evaluation or {},
     }
@@ -60,11 +64,26 @@ def write_policy(folder: Path, nets: dict[str, list[tuple[np.ndarray, np.ndarray
     return folder
 
 
+def _features_module(spec: dict):
+    import torch
+
+    from harness.actor_features import with_features
+
+    class Features(torch.nn.Module):
+        """The actor's fixed input features (harness.actor_features), as the first ONNX layer."""
+
+        def forward(self, obs):
+            return with_features(obs, spec["name"], tuple(spec["arena"]), spec["length_scale"], torch)
+
+    return Features()
+
+
 def export_onnx(folder: Path, out: Path) -> list[Path]:
     """Write each network of a policy folder as ``<net>.onnx`` (observation -> action in [-1, 1])."""
     import torch
     from safetensors.numpy import load_file
 
+    from harness.actor_features import feature_count
     from harness.policy import PolicyError, load_actor
 
     folder, out = Path(folder), Path(out)
@@ -72,6 +91,9 @@ def export_onnx(folder: Path, out: Path) -> list[Path]:
     if not weights.is_file():
         raise PolicyError(f"{folder}: not a policy folder (no actors.safetensors)")
     tensors = load_file(str(weights))
+    card_path = folder / "card.yaml"
+    card = yaml.safe_load(card_path.read_text(encoding="utf-8")) if card_path.is_file() else {}
+    networks = (card or {}).get("networks") or {}
     nets = sorted({name.split(".")[0] for name in tensors})
     out.mkdir(parents=True, exist_ok=True)
     written = []
@@ -84,9 +106,14 @@ def export_onnx(folder: Path, out: Path) -> list[Path]:
                 linear.weight.copy_(torch.from_numpy(w))
                 linear.bias.copy_(torch.from_numpy(b))
             layers += [linear, torch.nn.ReLU()]
+        spec = (networks.get(net) or {}).get("features")
+        inputs = layers[0].in_features
+        if spec is not None:  # the features are part of the actor: the ONNX model takes the observation
+            layers.insert(0, _features_module(spec))
+            inputs -= feature_count(spec["name"])
         model = torch.nn.Sequential(*layers[:-1], torch.nn.Tanh()).eval()
         path = out / f"{net}.onnx"
-        example = torch.zeros(1, layers[0].in_features)
+        example = torch.zeros(1, inputs)
         torch.onnx.export(model, (example,), str(path), input_names=["observation"], output_names=["action"],
                           dynamic_axes={"observation": {0: "batch"}, "action": {0: "batch"}}, dynamo=False)
         written.append(path)

@@ -167,3 +167,36 @@ def test_train_cli_teacher_settings_are_the_full_set_and_bad_ones_are_refused(tm
         assert not (tmp_path / "run").exists()
     result = CliRunner().invoke(app, ["train", "--out", str(tmp_path / "run"), "--resume", "--teacher", "chase_speed=29"])
     assert result.exit_code == 2 and "keeps the teacher" in result.stderr
+
+
+def test_actor_features_reach_the_card_numpy_and_onnx(tmp_path):
+    """With --actor-features the learner, the loaded folder and the ONNX export compute the same actor."""
+    config = tiny_config(final_eval_episodes=4, maddpg=MADDPGConfig(
+        hidden=(16, 16), batch_size=32, buffer_size=4000, actor_features="teammates-heading-frame"))
+    trainer = Trainer(config, tmp_path / "run")
+    trainer.run()
+    finish_run(trainer, export=tmp_path / "shipped", log=lambda m: None)
+    folder = tmp_path / "shipped" / "maddpg-cl"
+    card = yaml.safe_load((folder / "card.yaml").read_text())
+    assert card["networks"]["pursuer"]["layers"][0] == 26 + 8
+    assert card["networks"]["pursuer"]["features"] == {"name": "teammates-heading-frame",
+                                                       "arena": [1000.0, 1000.0], "length_scale": 50.0}
+    assert card["networks"]["target"]["layers"][0] == 23 and "features" not in card["networks"]["target"]
+    from harness.policy import load_policy
+    from harness.scenario import load_scenario
+
+    bundle = load_policy(folder, load_scenario("level0"))
+    rng = np.random.default_rng(0)
+    obs = rng.uniform(-1, 1, (5, 26)).astype(np.float32)
+    obs[:, 4:8] = obs[:, 0:2].repeat(2, axis=1) + rng.uniform(-0.03, 0.03, (5, 4))  # teammates within 50 m
+    padded = np.zeros((5, 4, 26), np.float32)
+    padded[:, :3] = obs[:, None]
+    learner_actions = trainer.learner.act(padded)[:, 0]
+    np.testing.assert_allclose(bundle.pursuers.actors[0](obs), learner_actions, atol=1e-5)
+    result = CliRunner().invoke(app, ["policy", "export-onnx", str(folder), "--out", str(tmp_path / "onnx")])
+    assert result.exit_code == 0, result.output
+    import onnx
+    from onnx.reference import ReferenceEvaluator
+
+    (onnx_actions,) = ReferenceEvaluator(onnx.load(tmp_path / "onnx" / "pursuer.onnx")).run(None, {"observation": obs})
+    np.testing.assert_allclose(onnx_actions, learner_actions, atol=1e-5)

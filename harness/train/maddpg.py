@@ -21,6 +21,8 @@ from typing import Optional
 import numpy as np
 import torch
 
+from harness.actor_features import feature_count, with_features
+
 N_AGENTS = 4  # uav_0, uav_1, uav_2, target
 N_PURSUERS = 3
 
@@ -51,6 +53,10 @@ class MADDPGConfig:
     # trained by its own reward alone after the warm start, as in the paper).
     anchor_weight: float = 0.0
     target_anchor_weight: float = 0.0
+    # Fixed input features appended to the pursuers' observation (harness.actor_features; None: the
+    # paper's observation alone). A departure from the paper's actor, named in the card.
+    actor_features: Optional[str] = None
+    actor_feature_length: float = 50.0  # m: the features' length scale L
 
     def to_dict(self) -> dict:
         data = asdict(self)
@@ -117,10 +123,13 @@ class MADDPG:
     """
 
     def __init__(self, obs_sizes: tuple[int, int], config: MADDPGConfig, seed: int = 0,
-                 dtype: torch.dtype = torch.float32):
-        self.config, self.dtype = config, dtype
+                 dtype: torch.dtype = torch.float32, arena: tuple[float, float] = (1000.0, 1000.0)):
+        self.config, self.dtype, self.arena = config, dtype, (float(arena[0]), float(arena[1]))
         self.uav_obs, self.target_obs = obs_sizes
         self.obs_pad = max(obs_sizes)
+        # The actors' input: the padded observation, plus the pursuers' features (zeros for the target).
+        self.n_features = feature_count(config.actor_features)
+        self.actor_in = self.obs_pad + self.n_features
         self.joint_obs = N_PURSUERS * self.uav_obs + self.target_obs
         gen = torch.Generator().manual_seed(seed)
         h = list(config.hidden)
@@ -128,9 +137,9 @@ class MADDPG:
         self.n_actors = 2 if config.shared_pursuer_actor else N_AGENTS
         # actor k for agent i: pursuers -> 0 (shared) or i; target -> last
         self.actor_of = [0, 0, 0, 1] if config.shared_pursuer_actor else [0, 1, 2, 3]
-        self.actors = StackedMLP(self.n_actors, [self.obs_pad, *ha, 2], "tanh", gen, dtype)
+        self.actors = StackedMLP(self.n_actors, [self.actor_in, *ha, 2], "tanh", gen, dtype)
         self.critics = StackedMLP(N_AGENTS, [self.joint_obs + 2 * N_AGENTS, *h, 1], "linear", gen, dtype)
-        self.actors_target = StackedMLP(self.n_actors, [self.obs_pad, *ha, 2], "tanh", gen, dtype)
+        self.actors_target = StackedMLP(self.n_actors, [self.actor_in, *ha, 2], "tanh", gen, dtype)
         self.critics_target = StackedMLP(N_AGENTS, [self.joint_obs + 2 * N_AGENTS, *h, 1], "linear", gen, dtype)
         self.actors_target.load_state_dict(self.actors.state_dict())
         self.critics_target.load_state_dict(self.critics.state_dict())
@@ -148,12 +157,29 @@ class MADDPG:
 
     # ---- acting ---------------------------------------------------------------------------------
 
+    def _actor_input(self, obs: torch.Tensor) -> torch.Tensor:
+        """obs (B, 4, pad) -> (B, 4, actor_in): the pursuers' features appended, zeros for the target."""
+        if not self.n_features:
+            return obs
+        pursuers = with_features(obs[:, :N_PURSUERS, : self.uav_obs], self.config.actor_features, self.arena,
+                                 self.config.actor_feature_length, torch)
+        target = torch.cat((obs[:, N_PURSUERS:], obs.new_zeros(obs.shape[0], 1, self.n_features)), dim=-1)
+        return torch.cat((pursuers, target), dim=1)
+
+    def feature_spec(self) -> Optional[dict]:
+        """What the card records of the pursuers' input features (None without them)."""
+        if not self.n_features:
+            return None
+        return {"name": self.config.actor_features, "arena": list(self.arena),
+                "length_scale": self.config.actor_feature_length}
+
     def _act(self, actors: StackedMLP, obs: torch.Tensor) -> torch.Tensor:
         """obs (B, 4, pad) -> actions (B, 4, 2) through each agent's actor."""
         batch = obs.shape[0]
+        obs = self._actor_input(obs)
         if self.config.shared_pursuer_actor:
             # The shared net sees 3B rows, the target's B: two chains rather than padded stacking.
-            pursuers = actors.forward_one(0, obs[:, :N_PURSUERS].reshape(batch * N_PURSUERS, self.obs_pad))
+            pursuers = actors.forward_one(0, obs[:, :N_PURSUERS].reshape(batch * N_PURSUERS, self.actor_in))
             target = actors.forward_one(1, obs[:, N_PURSUERS])
             return torch.cat((pursuers.view(batch, N_PURSUERS, 2), target[:, None]), dim=1)
         return actors(obs.transpose(0, 1)).transpose(0, 1)

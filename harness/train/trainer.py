@@ -159,7 +159,8 @@ class Trainer:
         self.params = resolve_params(level_scenario(config, 0))
         self.uav_obs = sum(s for _, s in uav_observation_layout(self.params))
         self.target_obs = sum(s for _, s in target_observation_layout(self.params))
-        self.learner = MADDPG((self.uav_obs, self.target_obs), config.maddpg, seed=config.seed)
+        self.learner = MADDPG((self.uav_obs, self.target_obs), config.maddpg, seed=config.seed,
+                              arena=(self.params.arena_width, self.params.arena_height))
         self.rng = np.random.default_rng([config.seed, 1])
         self.buffer = ReplayBuffer(config.maddpg.buffer_size, self.learner.obs_pad,
                                    generator=np.random.default_rng([config.seed, 2]))
@@ -402,8 +403,11 @@ class Trainer:
                     "machine": machine_description(), "threads": self.config.threads,
                     "episodes": self.episodes, "env_steps": self.env_steps, "updates": self.learner.updates,
                     "episodes_per_level": history, "config": self.config.to_dict()}
-        write_policy(folder, self.learner.actor_nets(), self.params, name=folder.name, training=training,
-                     evaluation=evaluation, preset=self.config.preset)
+        nets = self.learner.actor_nets()
+        spec = self.learner.feature_spec()
+        features = {net: spec for net in nets if net != "target"} if spec is not None else None
+        write_policy(folder, nets, self.params, name=folder.name, training=training,
+                     evaluation=evaluation, preset=self.config.preset, features=features)
 
     # ---- checkpoints ----------------------------------------------------------------------------
 

@@ -1,0 +1,84 @@
+"""Fixed input features of a pursuer actor, computed from its own observation.
+
+A memoryless MLP fed the paper's observation (absolute positions, world-frame velocity) has to
+rebuild a teammate's place *relative to its own heading* before it can turn away from it: a product
+of inputs, which ReLU layers fit poorly from the few states where a teammate is close. Behaviour
+cloning of the scripted teacher measured it (README, "Shipped policies"): the clone's action error
+was 4 to 10 times larger with a teammate within 20 m than elsewhere, and teammate collisions were
+most of its failures. The feature set below hands the actor that geometry; it is a parameter-free
+function of the observation, so the policy still sees nothing the paper's actor does not (a named
+departure in the card: ``networks.<net>.features``).
+
+The same function serves numpy (``harness.policy.MLPActor``) and torch (training, ONNX export):
+it uses only operations both spell alike, with ``xp`` the array module.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+# name -> number of features appended to the observation
+FEATURE_SETS = {"teammates-heading-frame": 8}
+
+
+def feature_count(name: str | None) -> int:
+    """How many inputs feature set ``name`` adds (0 for None); unknown names raise ValueError."""
+    if name is None:
+        return 0
+    if name not in FEATURE_SETS:
+        raise ValueError(f"unknown actor feature set {name!r}; available: {', '.join(FEATURE_SETS)}")
+    return FEATURE_SETS[name]
+
+
+def teammates_in_heading_frame(obs: Any, arena: tuple[float, float], length_scale: float, xp: Any) -> Any:
+    """Each teammate's position in the UAV's heading frame, and how close it is.
+
+    Parameters
+    ----------
+    obs : array (..., 26)
+        Pursuer observations: own position / arena, own velocity / V_max, the two teammates'
+        positions / arena, ... (the paper's layout).
+    arena : (float, float)
+        Arena width and height (m): turns the normalised positions back into metres.
+    length_scale : float
+        L (m): offsets are measured in units of L, and "close" means within L.
+    xp : module
+        ``numpy`` or ``torch``.
+
+    Returns
+    -------
+    array (..., 8)
+        For teammates j = 1, 2: tanh(forward_j / L), tanh(left_j / L) (along and to the left of the
+        own velocity), then closeness_j = max(1 - gap_j / L, 0), then closeness_j * left_j / gap_j
+        (closeness times the sine of the teammate's bearing off the nose).
+    """
+    own = obs[..., 0:2]
+    velocity = obs[..., 2:4]
+    speed = xp.sqrt(velocity[..., 0:1] ** 2 + velocity[..., 1:2] ** 2) + 1e-9
+    hx, hy = velocity[..., 0:1] / speed, velocity[..., 1:2] / speed
+    columns_forward, columns_left, columns_near, columns_side = [], [], [], []
+    for j in range(2):
+        dx = (obs[..., 4 + 2 * j:5 + 2 * j] - own[..., 0:1]) * (arena[0] / length_scale)
+        dy = (obs[..., 5 + 2 * j:6 + 2 * j] - own[..., 1:2]) * (arena[1] / length_scale)
+        forward = hx * dx + hy * dy
+        left = hx * dy - hy * dx
+        gap = xp.sqrt(dx**2 + dy**2) + 1e-9
+        near = 1.0 - gap
+        near = near * (near > 0)  # max(., 0) in both modules
+        columns_forward.append(xp.tanh(forward))
+        columns_left.append(xp.tanh(left))
+        columns_near.append(near)
+        columns_side.append(near * left / gap)
+    return _cat(xp, [*columns_forward, *columns_left, *columns_near, *columns_side])
+
+
+def with_features(obs: Any, name: str | None, arena: tuple[float, float], length_scale: float, xp: Any) -> Any:
+    """``obs`` with feature set ``name`` appended on the last axis (``obs`` itself for None)."""
+    if name is None:
+        return obs
+    feature_count(name)
+    return _cat(xp, [obs, teammates_in_heading_frame(obs, arena, length_scale, xp)])
+
+
+def _cat(xp: Any, parts: list) -> Any:
+    return xp.cat(parts, dim=-1) if hasattr(xp, "cat") else xp.concatenate(parts, axis=-1)
