@@ -39,12 +39,18 @@ actors:
 networks:
   pursuer:
     layers:
-    - 26
+    - 34
     - 256
     - 256
     - 2
     hidden_activation: relu
     output_activation: tanh
+    features:
+      name: teammates-heading-frame
+      arena:
+      - 1000.0
+      - 1000.0
+      length_scale: 50.0
   target:
     layers:
     - 23
@@ -54,17 +60,18 @@ networks:
     hidden_activation: relu
     output_activation: tanh
 training:
-  command: harness train --out runs/maddpg-cl --seed 0 --minutes 90 --actor-hidden 256,256 --export policies
+  command: harness train --out runs/maddpg-cl-feat --seed 0 --minutes 80 --actor-hidden 256,256 --actor-features
+    teammates-heading-frame
   seed: 0
-  wall_time_s: 821.4
+  wall_time_s: 1236.0
   machine: Intel(R) Xeon(R) Processor @ 2.00GHz, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 1150
+  episodes: 1145
   env_steps: 50048
   updates: 7760
   episodes_per_level:
   - level: 0
-    episodes: 1150
+    episodes: 1145
     env_steps: 50048
     forced: false
   - level: 1
@@ -79,12 +86,13 @@ training:
     updates_per_env_step: 0.125
     warmup_env_steps: 20000
     max_env_steps: 50000000
-    max_minutes: 90.0
+    max_minutes: 80.0
     noise_decay_env_steps: 4000000
     imitation_episodes: 1000
     imitation_epochs: 16
     imitation_rounds: 3
     critic_warmup_updates: 4000
+    target_imitation: true
     eval_every_episodes: 2000
     eval_episodes: 200
     checkpoint_minutes: 5.0
@@ -107,6 +115,9 @@ training:
       turn_time: 0.5
       cruise_speed: 28.0
       approach_distance: 180.0
+      chase_speed: null
+      orbit_exponent: 2.0
+      orbit_steep_from: null
     maddpg:
       hidden:
       - 128
@@ -127,6 +138,8 @@ training:
       grad_clip: 1.0
       anchor_weight: 0.5
       target_anchor_weight: 0.0
+      actor_features: teammates-heading-frame
+      actor_feature_length: 50.0
     curriculum:
       levels:
       - 0
@@ -146,19 +159,19 @@ evaluation:
     level0:
       seed: 0
       success@1:
-        rate: 0.945
-        ci_low: 0.9291
-        ci_high: 0.9575
+        rate: 0.985
+        ci_low: 0.9754
+        ci_high: 0.9909
         n: 1000.0
       success@5:
-        rate: 0.927
-        ci_low: 0.9092
-        ci_high: 0.9415
+        rate: 0.984
+        ci_low: 0.9742
+        ci_high: 0.9901
         n: 1000.0
       success@10:
-        rate: 0.895
-        ci_low: 0.8745
-        ci_high: 0.9125
+        rate: 0.984
+        ci_low: 0.9742
+        ci_high: 0.9901
         n: 1000.0
       paper:
         success@1: 0.986
@@ -167,91 +180,91 @@ evaluation:
       failure_causes:
         obstacle: 0
         wall: 0
-        teammate: 102
-        target: 3
+        teammate: 14
+        target: 2
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
-        rate: 0.843
-        ci_low: 0.8191
-        ci_high: 0.8642
+        rate: 0.874
+        ci_low: 0.852
+        ci_high: 0.8931
         n: 1000.0
       success@5:
-        rate: 0.82
-        ci_low: 0.795
-        ci_high: 0.8426
+        rate: 0.86
+        ci_low: 0.8371
+        ci_high: 0.8801
         n: 1000.0
       success@10:
-        rate: 0.76
-        ci_low: 0.7326
-        ci_high: 0.7854
+        rate: 0.839
+        ci_low: 0.8149
+        ci_high: 0.8605
         n: 1000.0
       paper:
         success@1: 0.86
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 88
-        wall: 2
-        teammate: 111
-        target: 23
-        timeout: 16
+        obstacle: 93
+        wall: 3
+        teammate: 29
+        target: 21
+        timeout: 15
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.78
-        ci_low: 0.7533
-        ci_high: 0.8046
+        rate: 0.868
+        ci_low: 0.8456
+        ci_high: 0.8876
         n: 1000.0
       success@5:
-        rate: 0.737
-        ci_low: 0.7088
-        ci_high: 0.7633
+        rate: 0.851
+        ci_low: 0.8276
+        ci_high: 0.8717
         n: 1000.0
       success@10:
-        rate: 0.661
-        ci_low: 0.6311
-        ci_high: 0.6897
+        rate: 0.829
+        ci_low: 0.8044
+        ci_high: 0.8511
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 107
-        wall: 13
-        teammate: 191
-        target: 22
-        timeout: 6
+        obstacle: 120
+        wall: 7
+        teammate: 23
+        target: 18
+        timeout: 3
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.645
-        ci_low: 0.6148
-        ci_high: 0.6741
+        rate: 0.729
+        ci_low: 0.7006
+        ci_high: 0.7556
         n: 1000.0
       success@5:
-        rate: 0.595
-        ci_low: 0.5643
-        ci_high: 0.625
+        rate: 0.701
+        ci_low: 0.6719
+        ci_high: 0.7286
         n: 1000.0
       success@10:
-        rate: 0.542
-        ci_low: 0.511
-        ci_high: 0.5727
+        rate: 0.663
+        ci_low: 0.6331
+        ci_high: 0.6916
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 100
-        wall: 97
-        teammate: 198
-        target: 52
-        timeout: 11
+        obstacle: 122
+        wall: 95
+        teammate: 54
+        target: 45
+        timeout: 21
         upset: 0

@@ -39,12 +39,18 @@ actors:
 networks:
   pursuer:
     layers:
-    - 26
+    - 34
     - 256
     - 256
     - 2
     hidden_activation: relu
     output_activation: tanh
+    features:
+      name: teammates-heading-frame
+      arena:
+      - 1000.0
+      - 1000.0
+      length_scale: 50.0
   target:
     layers:
     - 23
@@ -54,23 +60,24 @@ networks:
     hidden_activation: relu
     output_activation: tanh
 training:
-  command: harness train --out runs/maddpg-cl --seed 0 --minutes 90 --actor-hidden 256,256 --export policies
+  command: harness train --out runs/maddpg-cl-feat --seed 0 --minutes 80 --actor-hidden 256,256 --actor-features
+    teammates-heading-frame
   seed: 0
-  wall_time_s: 1886.1
+  wall_time_s: 1476.7
   machine: Intel(R) Xeon(R) Processor @ 2.00GHz, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 7152
-  env_steps: 358016
-  updates: 46256
+  episodes: 2145
+  env_steps: 103616
+  updates: 14456
   episodes_per_level:
   - level: 0
-    episodes: 1150
+    episodes: 1145
     env_steps: 50048
     forced: false
   - level: 1
-    episodes: 6002
-    env_steps: 307968
-    forced: true
+    episodes: 1000
+    env_steps: 53568
+    forced: false
   - level: 2
     episodes: 0
     env_steps: 0
@@ -83,12 +90,13 @@ training:
     updates_per_env_step: 0.125
     warmup_env_steps: 20000
     max_env_steps: 50000000
-    max_minutes: 90.0
+    max_minutes: 80.0
     noise_decay_env_steps: 4000000
     imitation_episodes: 1000
     imitation_epochs: 16
     imitation_rounds: 3
     critic_warmup_updates: 4000
+    target_imitation: true
     eval_every_episodes: 2000
     eval_episodes: 200
     checkpoint_minutes: 5.0
@@ -111,6 +119,9 @@ training:
       turn_time: 0.5
       cruise_speed: 28.0
       approach_distance: 180.0
+      chase_speed: null
+      orbit_exponent: 2.0
+      orbit_steep_from: null
     maddpg:
       hidden:
       - 128
@@ -131,6 +142,8 @@ training:
       grad_clip: 1.0
       anchor_weight: 0.5
       target_anchor_weight: 0.0
+      actor_features: teammates-heading-frame
+      actor_feature_length: 50.0
     curriculum:
       levels:
       - 0
@@ -150,19 +163,19 @@ evaluation:
     level0:
       seed: 0
       success@1:
-        rate: 0.942
-        ci_low: 0.9258
-        ci_high: 0.9549
+        rate: 0.981
+        ci_low: 0.9705
+        ci_high: 0.9878
         n: 1000.0
       success@5:
-        rate: 0.922
-        ci_low: 0.9037
-        ci_high: 0.9371
+        rate: 0.981
+        ci_low: 0.9705
+        ci_high: 0.9878
         n: 1000.0
       success@10:
-        rate: 0.893
-        ci_low: 0.8723
-        ci_high: 0.9107
+        rate: 0.981
+        ci_low: 0.9705
+        ci_high: 0.9878
         n: 1000.0
       paper:
         success@1: 0.986
@@ -171,91 +184,91 @@ evaluation:
       failure_causes:
         obstacle: 0
         wall: 0
-        teammate: 95
-        target: 12
+        teammate: 13
+        target: 6
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
+        rate: 0.871
+        ci_low: 0.8488
+        ci_high: 0.8904
+        n: 1000.0
+      success@5:
+        rate: 0.857
+        ci_low: 0.8339
+        ci_high: 0.8773
+        n: 1000.0
+      success@10:
         rate: 0.841
         ci_low: 0.817
         ci_high: 0.8624
-        n: 1000.0
-      success@5:
-        rate: 0.819
-        ci_low: 0.7939
-        ci_high: 0.8416
-        n: 1000.0
-      success@10:
-        rate: 0.764
-        ci_low: 0.7367
-        ci_high: 0.7893
         n: 1000.0
       paper:
         success@1: 0.86
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 89
-        wall: 3
-        teammate: 102
+        obstacle: 97
+        wall: 2
+        teammate: 22
         target: 24
-        timeout: 18
+        timeout: 14
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.81
-        ci_low: 0.7845
-        ci_high: 0.8331
+        rate: 0.877
+        ci_low: 0.8552
+        ci_high: 0.8959
         n: 1000.0
       success@5:
-        rate: 0.765
-        ci_low: 0.7377
-        ci_high: 0.7902
+        rate: 0.857
+        ci_low: 0.8339
+        ci_high: 0.8773
         n: 1000.0
       success@10:
-        rate: 0.694
-        ci_low: 0.6647
-        ci_high: 0.7218
+        rate: 0.837
+        ci_low: 0.8128
+        ci_high: 0.8586
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 90
+        obstacle: 112
         wall: 8
-        teammate: 181
-        target: 22
+        teammate: 29
+        target: 9
         timeout: 5
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.662
-        ci_low: 0.6321
-        ci_high: 0.6906
+        rate: 0.733
+        ci_low: 0.7047
+        ci_high: 0.7595
         n: 1000.0
       success@5:
-        rate: 0.615
-        ci_low: 0.5845
-        ci_high: 0.6447
+        rate: 0.709
+        ci_low: 0.6801
+        ci_high: 0.7363
         n: 1000.0
       success@10:
-        rate: 0.551
-        ci_low: 0.52
-        ci_high: 0.5816
+        rate: 0.664
+        ci_low: 0.6341
+        ci_high: 0.6926
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 93
-        wall: 76
-        teammate: 211
-        target: 60
-        timeout: 9
+        obstacle: 110
+        wall: 106
+        teammate: 46
+        target: 49
+        timeout: 25
         upset: 0

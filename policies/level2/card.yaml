@@ -39,12 +39,18 @@ actors:
 networks:
   pursuer:
     layers:
-    - 26
+    - 34
     - 256
     - 256
     - 2
     hidden_activation: relu
     output_activation: tanh
+    features:
+      name: teammates-heading-frame
+      arena:
+      - 1000.0
+      - 1000.0
+      length_scale: 50.0
   target:
     layers:
     - 23
@@ -54,27 +60,28 @@ networks:
     hidden_activation: relu
     output_activation: tanh
 training:
-  command: harness train --out runs/maddpg-cl --seed 0 --minutes 90 --actor-hidden 256,256 --export policies
+  command: harness train --out runs/maddpg-cl-feat --seed 0 --minutes 80 --actor-hidden 256,256 --actor-features
+    teammates-heading-frame
   seed: 0
-  wall_time_s: 3378.4
+  wall_time_s: 2569.4
   machine: Intel(R) Xeon(R) Processor @ 2.00GHz, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 13153
-  env_steps: 750208
-  updates: 95280
+  episodes: 4754
+  env_steps: 281408
+  updates: 36680
   episodes_per_level:
   - level: 0
-    episodes: 1150
+    episodes: 1145
     env_steps: 50048
     forced: false
   - level: 1
-    episodes: 6002
-    env_steps: 307968
-    forced: true
+    episodes: 1000
+    env_steps: 53568
+    forced: false
   - level: 2
-    episodes: 6001
-    env_steps: 392192
-    forced: true
+    episodes: 2609
+    env_steps: 177792
+    forced: false
   - level: 3
     episodes: 0
     env_steps: 0
@@ -87,12 +94,13 @@ training:
     updates_per_env_step: 0.125
     warmup_env_steps: 20000
     max_env_steps: 50000000
-    max_minutes: 90.0
+    max_minutes: 80.0
     noise_decay_env_steps: 4000000
     imitation_episodes: 1000
     imitation_epochs: 16
     imitation_rounds: 3
     critic_warmup_updates: 4000
+    target_imitation: true
     eval_every_episodes: 2000
     eval_episodes: 200
     checkpoint_minutes: 5.0
@@ -115,6 +123,9 @@ training:
       turn_time: 0.5
       cruise_speed: 28.0
       approach_distance: 180.0
+      chase_speed: null
+      orbit_exponent: 2.0
+      orbit_steep_from: null
     maddpg:
       hidden:
       - 128
@@ -135,6 +146,8 @@ training:
       grad_clip: 1.0
       anchor_weight: 0.5
       target_anchor_weight: 0.0
+      actor_features: teammates-heading-frame
+      actor_feature_length: 50.0
     curriculum:
       levels:
       - 0
@@ -154,19 +167,19 @@ evaluation:
     level0:
       seed: 0
       success@1:
-        rate: 0.945
-        ci_low: 0.9291
-        ci_high: 0.9575
+        rate: 0.976
+        ci_low: 0.9645
+        ci_high: 0.9838
         n: 1000.0
       success@5:
-        rate: 0.925
-        ci_low: 0.907
-        ci_high: 0.9397
+        rate: 0.976
+        ci_low: 0.9645
+        ci_high: 0.9838
         n: 1000.0
       success@10:
-        rate: 0.892
-        ci_low: 0.8712
-        ci_high: 0.9098
+        rate: 0.976
+        ci_low: 0.9645
+        ci_high: 0.9838
         n: 1000.0
       paper:
         success@1: 0.986
@@ -175,91 +188,91 @@ evaluation:
       failure_causes:
         obstacle: 0
         wall: 0
-        teammate: 99
-        target: 9
+        teammate: 13
+        target: 11
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
-        rate: 0.859
-        ci_low: 0.8361
-        ci_high: 0.8792
+        rate: 0.867
+        ci_low: 0.8445
+        ci_high: 0.8866
         n: 1000.0
       success@5:
-        rate: 0.839
-        ci_low: 0.8149
-        ci_high: 0.8605
+        rate: 0.858
+        ci_low: 0.835
+        ci_high: 0.8783
         n: 1000.0
       success@10:
-        rate: 0.781
-        ci_low: 0.7543
-        ci_high: 0.8055
+        rate: 0.841
+        ci_low: 0.817
+        ci_high: 0.8624
         n: 1000.0
       paper:
         success@1: 0.86
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 79
-        wall: 1
-        teammate: 106
-        target: 16
-        timeout: 17
+        obstacle: 98
+        wall: 0
+        teammate: 25
+        target: 22
+        timeout: 14
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.833
-        ci_low: 0.8086
-        ci_high: 0.8548
+        rate: 0.885
+        ci_low: 0.8637
+        ci_high: 0.9033
         n: 1000.0
       success@5:
-        rate: 0.794
-        ci_low: 0.7678
-        ci_high: 0.8179
+        rate: 0.869
+        ci_low: 0.8467
+        ci_high: 0.8885
         n: 1000.0
       success@10:
-        rate: 0.708
-        ci_low: 0.6791
-        ci_high: 0.7353
+        rate: 0.848
+        ci_low: 0.8244
+        ci_high: 0.8689
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 64
-        wall: 2
-        teammate: 197
+        obstacle: 85
+        wall: 4
+        teammate: 33
         target: 13
-        timeout: 16
+        timeout: 17
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.475
-        ci_low: 0.4442
-        ci_high: 0.506
+        rate: 0.583
+        ci_low: 0.5522
+        ci_high: 0.6132
         n: 1000.0
       success@5:
-        rate: 0.4
-        ci_low: 0.3701
-        ci_high: 0.4307
+        rate: 0.52
+        ci_low: 0.489
+        ci_high: 0.5508
         n: 1000.0
       success@10:
-        rate: 0.296
-        ci_low: 0.2685
-        ci_high: 0.325
+        rate: 0.386
+        ci_low: 0.3563
+        ci_high: 0.4166
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 99
-        wall: 56
-        teammate: 383
-        target: 74
-        timeout: 92
+        obstacle: 174
+        wall: 49
+        teammate: 65
+        target: 73
+        timeout: 253
         upset: 0

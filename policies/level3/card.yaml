@@ -39,12 +39,18 @@ actors:
 networks:
   pursuer:
     layers:
-    - 26
+    - 34
     - 256
     - 256
     - 2
     hidden_activation: relu
     output_activation: tanh
+    features:
+      name: teammates-heading-frame
+      arena:
+      - 1000.0
+      - 1000.0
+      length_scale: 50.0
   target:
     layers:
     - 23
@@ -54,30 +60,31 @@ networks:
     hidden_activation: relu
     output_activation: tanh
 training:
-  command: harness train --out runs/maddpg-cl --seed 0 --minutes 90 --actor-hidden 256,256 --export policies
+  command: harness train --out runs/maddpg-cl-feat --seed 0 --minutes 80 --actor-hidden 256,256 --actor-features
+    teammates-heading-frame
   seed: 0
-  wall_time_s: 3645.6
+  wall_time_s: 3159.1
   machine: Intel(R) Xeon(R) Processor @ 2.00GHz, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 14000
-  env_steps: 819328
-  updates: 103920
+  episodes: 6000
+  env_steps: 413568
+  updates: 53200
   episodes_per_level:
   - level: 0
-    episodes: 1150
+    episodes: 1145
     env_steps: 50048
     forced: false
   - level: 1
-    episodes: 6002
-    env_steps: 307968
-    forced: true
+    episodes: 1000
+    env_steps: 53568
+    forced: false
   - level: 2
-    episodes: 6001
-    env_steps: 392192
-    forced: true
+    episodes: 2609
+    env_steps: 177792
+    forced: false
   - level: 3
-    episodes: 847
-    env_steps: 69120
+    episodes: 1246
+    env_steps: 132160
     current: true
   config:
     preset: paper-data
@@ -87,12 +94,13 @@ training:
     updates_per_env_step: 0.125
     warmup_env_steps: 20000
     max_env_steps: 50000000
-    max_minutes: 90.0
+    max_minutes: 80.0
     noise_decay_env_steps: 4000000
     imitation_episodes: 1000
     imitation_epochs: 16
     imitation_rounds: 3
     critic_warmup_updates: 4000
+    target_imitation: true
     eval_every_episodes: 2000
     eval_episodes: 200
     checkpoint_minutes: 5.0
@@ -115,6 +123,9 @@ training:
       turn_time: 0.5
       cruise_speed: 28.0
       approach_distance: 180.0
+      chase_speed: null
+      orbit_exponent: 2.0
+      orbit_steep_from: null
     maddpg:
       hidden:
       - 128
@@ -135,6 +146,8 @@ training:
       grad_clip: 1.0
       anchor_weight: 0.5
       target_anchor_weight: 0.0
+      actor_features: teammates-heading-frame
+      actor_feature_length: 50.0
     curriculum:
       levels:
       - 0
@@ -154,19 +167,19 @@ evaluation:
     level0:
       seed: 0
       success@1:
-        rate: 0.939
-        ci_low: 0.9224
-        ci_high: 0.9522
+        rate: 0.981
+        ci_low: 0.9705
+        ci_high: 0.9878
         n: 1000.0
       success@5:
-        rate: 0.923
-        ci_low: 0.9048
-        ci_high: 0.938
+        rate: 0.981
+        ci_low: 0.9705
+        ci_high: 0.9878
         n: 1000.0
       success@10:
-        rate: 0.888
-        ci_low: 0.8669
-        ci_high: 0.9061
+        rate: 0.981
+        ci_low: 0.9705
+        ci_high: 0.9878
         n: 1000.0
       paper:
         success@1: 0.986
@@ -175,91 +188,91 @@ evaluation:
       failure_causes:
         obstacle: 0
         wall: 0
-        teammate: 108
-        target: 4
+        teammate: 13
+        target: 6
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
+        rate: 0.875
+        ci_low: 0.8531
+        ci_high: 0.8941
+        n: 1000.0
+      success@5:
         rate: 0.86
         ci_low: 0.8371
         ci_high: 0.8801
         n: 1000.0
-      success@5:
-        rate: 0.847
-        ci_low: 0.8234
-        ci_high: 0.868
-        n: 1000.0
       success@10:
-        rate: 0.787
-        ci_low: 0.7606
-        ci_high: 0.8113
+        rate: 0.848
+        ci_low: 0.8244
+        ci_high: 0.8689
         n: 1000.0
       paper:
         success@1: 0.86
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 83
+        obstacle: 94
         wall: 1
-        teammate: 105
-        target: 12
-        timeout: 12
+        teammate: 23
+        target: 18
+        timeout: 16
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.811
-        ci_low: 0.7856
-        ci_high: 0.8341
+        rate: 0.852
+        ci_low: 0.8286
+        ci_high: 0.8727
         n: 1000.0
       success@5:
-        rate: 0.762
-        ci_low: 0.7346
-        ci_high: 0.7874
+        rate: 0.822
+        ci_low: 0.7971
+        ci_high: 0.8445
         n: 1000.0
       success@10:
-        rate: 0.692
-        ci_low: 0.6627
-        ci_high: 0.7198
+        rate: 0.772
+        ci_low: 0.745
+        ci_high: 0.7969
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 59
-        wall: 8
-        teammate: 209
-        target: 20
-        timeout: 12
+        obstacle: 98
+        wall: 22
+        teammate: 36
+        target: 47
+        timeout: 25
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.473
-        ci_low: 0.4422
-        ci_high: 0.504
+        rate: 0.541
+        ci_low: 0.51
+        ci_high: 0.5717
         n: 1000.0
       success@5:
-        rate: 0.403
-        ci_low: 0.373
-        ci_high: 0.4337
+        rate: 0.483
+        ci_low: 0.4522
+        ci_high: 0.514
         n: 1000.0
       success@10:
-        rate: 0.292
-        ci_low: 0.2647
-        ci_high: 0.3209
+        rate: 0.375
+        ci_low: 0.3455
+        ci_high: 0.4054
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 101
-        wall: 70
-        teammate: 295
-        target: 141
-        timeout: 101
+        obstacle: 154
+        wall: 79
+        teammate: 73
+        target: 131
+        timeout: 188
         upset: 0
