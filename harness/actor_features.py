@@ -2,10 +2,11 @@
 
 A memoryless MLP fed the paper's observation (absolute positions, world-frame velocity) has to
 rebuild a teammate's place *relative to its own heading* before it can turn away from it: a product
-of inputs, which ReLU layers fit poorly from the few states where a teammate is close. Behaviour
-cloning of the scripted teacher measured it (README, "Shipped policies"): the clone's action error
-was 4 to 10 times larger with a teammate within 20 m than elsewhere, and teammate collisions were
-most of its failures. The feature set below hands the actor that geometry; it is a parameter-free
+of inputs, which ReLU layers fit poorly from the few states where a teammate is close. Without these
+features the learned pursuers collided with each other five times as often as the scripted law
+they imitate (README, "Shipped policies": the level-3 cross-play of the policies before them, 160
+teammate collisions in 1000 episodes against 32, with a stationary target). The feature set below
+hands the actor that geometry; it is a parameter-free
 function of the observation, so the policy still sees nothing the paper's actor does not (a named
 departure in the card: ``networks.<net>.features``).
 
