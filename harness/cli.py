@@ -342,6 +342,10 @@ def train(
     target_imitation: bool = typer.Option(True, "--target-imitation/--no-target-imitation",
                                           help="Warm-start the target's actor on the scripted evader too "
                                                "(--no-target-imitation: it starts untrained, as in the paper)."),
+    target_contact_cost: Optional[float] = typer.Option(
+        None, "--target-contact-cost", min=0.0, metavar="COST",
+        help="The target's penalty for a UAV within r_safe while training (the paper's single collision "
+             "term: target_mu_c = 5, cheaper than a held capture; a departure named in the card)."),
     anchor_weight: float = typer.Option(0.5, "--anchor-weight", min=0.0,
                                         help="Pursuers' pull towards the scripted teacher's actions on replayed "
                                              "states (0: plain MADDPG actor loss)."),
@@ -392,6 +396,8 @@ def train(
             fail("--no-target-imitation: a resumed run keeps the warm start recorded in its config.json")
         if actor_features is not None:
             fail("--actor-features: a resumed run keeps the actors recorded in its config.json")
+        if target_contact_cost is not None:
+            fail("--target-contact-cost: a resumed run keeps the rewards recorded in its config.json")
         config_path = out / "config.json"
         if not config_path.is_file():
             fail(f"{out}: no run to resume (config.json missing)")
@@ -410,7 +416,7 @@ def train(
             fail(f"{out}: holds a run already; pass --resume or choose another --out")
         config = TrainConfig(preset=preset, seed=seed, n_envs=n_envs, max_minutes=minutes, max_env_steps=max_env_steps,
                              updates_per_env_step=updates_per_env_step, imitation_episodes=imitation_episodes,
-                             target_imitation=target_imitation,
+                             target_imitation=target_imitation, target_contact_cost=target_contact_cost,
                              final_eval_episodes=final_eval_episodes, teacher=teacher_settings,
                              maddpg=MADDPGConfig(noise_start=noise_start, anchor_weight=anchor_weight,
                                                  target_anchor_weight=target_anchor_weight,

@@ -46,6 +46,9 @@ class RewardParams(BaseModel):
     target_mu_cen: float = Field(1.0, description="target reward for distance from the pursuers' centroid")
     target_mu_c: float = Field(5.0, description="target collision penalty: a refused obstacle or wall move, "
                                                 "or a UAV within r_safe")
+    target_mu_contact: Optional[float] = Field(
+        None, ge=0, description="target penalty for a UAV within r_safe when it differs from target_mu_c "
+                                "(a departure from the paper's single collision term; None: target_mu_c)")
 
 
 class WorldParams(BaseModel):

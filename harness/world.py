@@ -554,12 +554,19 @@ class VecWorld:
 
         The target's collision is a refused move (``blocked``) or a UAV within r_safe of it: a
         multirotor struck by a fixed wing is lost too, so ramming a pursuer to end a losing episode
-        costs it ``target_mu_c`` (README, "Resolved ambiguities").
+        costs it ``target_mu_c`` (README, "Resolved ambiguities"), or ``target_mu_contact`` where that
+        is set: under the paper's coefficients a collision (5) is cheaper than a capture held to
+        success (5 to 10), so ramming still pays at the moment of capture.
         """
         r, p = self.params.rewards, self.params
         spread = np.minimum(distance.mean(axis=1) / (2.0 * p.capture_radius), 1.0)
-        collided = blocked | self.target_contact(distance).any(axis=1)
-        return r.target_mu_cen * spread - r.target_mu_cap * capture - r.target_mu_c * collided
+        contact = self.target_contact(distance).any(axis=1)
+        if r.target_mu_contact is None:
+            collided = blocked | contact
+            return r.target_mu_cen * spread - r.target_mu_cap * capture - r.target_mu_c * collided
+        # A separate price for being struck: one collision penalty a step, the larger that applies.
+        penalty = np.maximum(r.target_mu_c * blocked, r.target_mu_contact * contact)
+        return r.target_mu_cen * spread - r.target_mu_cap * capture - penalty
 
     # ---- step -----------------------------------------------------------------------------------
 

@@ -200,3 +200,24 @@ def test_actor_features_reach_the_card_numpy_and_onnx(tmp_path):
 
     (onnx_actions,) = ReferenceEvaluator(onnx.load(tmp_path / "onnx" / "pursuer.onnx")).run(None, {"observation": obs})
     np.testing.assert_allclose(onnx_actions, learner_actions, atol=1e-5)
+
+
+def test_target_contact_cost_reaches_the_training_world_and_config(tmp_path):
+    """--target-contact-cost prices a UAV strike in the rewards the run trains on, and is recorded."""
+    plain = Trainer(tiny_config(max_env_steps=16), tmp_path / "plain")
+    assert plain.world.params.rewards.target_mu_contact is None
+    result = CliRunner().invoke(app, ["train", "--out", str(tmp_path / "run"), "--minutes", "0.1", "--n-envs", "4",
+                                      "--imitation-episodes", "0", "--max-env-steps", "8", "--final-eval-episodes",
+                                      "0", "--target-contact-cost", "20"])
+    assert result.exit_code == 0, result.output
+    saved = json.loads((tmp_path / "run" / "config.json").read_text())
+    assert saved["config"]["target_contact_cost"] == 20.0
+    resumed = Trainer(TrainConfig.from_dict(saved["config"]), tmp_path / "run", resume=True)
+    assert resumed.world.params.rewards.target_mu_contact == 20.0
+    assert resumed.world.params.rewards.target_mu_c == plain.world.params.rewards.target_mu_c  # walls unchanged
+    card = yaml.safe_load((tmp_path / "run" / "policies" / "maddpg-cl" / "card.yaml").read_text())
+    assert card["training"]["config"]["target_contact_cost"] == 20.0
+    result = CliRunner().invoke(app, ["train", "--out", str(tmp_path / "run"), "--resume", "--target-contact-cost", "9"])
+    assert result.exit_code == 2 and "keeps the rewards" in result.stderr
+    result = CliRunner().invoke(app, ["train", "--out", str(tmp_path / "bad"), "--target-contact-cost", "-1"])
+    assert result.exit_code == 2 and "--target-contact-cost" in result.stderr

@@ -172,6 +172,25 @@ def test_target_reward_terms():
     assert both == pytest.approx(got)  # one collision penalty a step, whatever it hit
 
 
+def test_target_contact_cost_prices_being_struck_apart_from_refused_moves():
+    priced = Scenario(level=2, params={"rewards": {"target_mu_contact": 20.0}})
+    w = VecWorld(priced, 1)
+    w.reset()
+    rw, p = w.params.rewards, w.params
+    rammed = np.array([[p.safe_radius - 1.0, 150.0, 500.0]])
+    spread = min(np.mean(rammed) / (2 * p.capture_radius), 1.0)
+    struck = w.target_reward(rammed, np.array([False]), np.array([False]))[0]
+    assert struck == pytest.approx(rw.target_mu_cen * spread - 20.0)
+    both = w.target_reward(rammed, np.array([False]), np.array([True]))[0]
+    assert both == pytest.approx(struck)  # still one penalty a step: the larger
+    clear = np.array([[100.0, 150.0, 500.0]])
+    spread = min(np.mean(clear) / (2 * p.capture_radius), 1.0)
+    refused = w.target_reward(clear, np.array([False]), np.array([True]))[0]
+    assert refused == pytest.approx(rw.target_mu_cen * spread - rw.target_mu_c)  # walls keep target_mu_c
+    with pytest.raises(ValueError, match="target_mu_contact"):
+        Scenario(level=2, params={"rewards": {"target_mu_contact": -1.0}})
+
+
 def test_a_uav_striking_the_target_costs_both():
     # uav_0 flies east into the stationary target 15 m ahead; the others orbit far away.
     uavs = [(485.0, 500.0, 0.0, 20.0), (200.0, 200.0, 0.0, 20.0), (800.0, 800.0, 180.0, 20.0)]

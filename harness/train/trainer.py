@@ -60,6 +60,10 @@ class TrainConfig:
     # actor starts from its random initialisation, as in the paper, and learns from its own reward
     # alone (the DAgger rounds still fly the evader, so the pursuers learn on a fleeing target).
     target_imitation: bool = True
+    # The target's penalty for a UAV within r_safe in the training levels' rewards (None: the paper's
+    # single collision term, target_mu_c = 5). A departure named in the card: at 5 a collision costs
+    # the target less than a capture held to success (5 to 10), so a learned target learns to ram.
+    target_contact_cost: Optional[float] = None
     eval_every_episodes: int = 2000
     eval_episodes: int = 200
     checkpoint_minutes: float = 5.0
@@ -111,7 +115,11 @@ EVAL_FIELDS = ["episode", "level", "env_steps", "wall_s"] + [f"L{lv}_success@{k}
 
 
 def level_scenario(config: TrainConfig, level: int) -> Scenario:
-    return Scenario(preset=config.preset, level=level, capture_steps=config.capture_steps)
+    """The scenario a run trains and evaluates on at ``level``: the preset's, with the run's reward changes."""
+    params = {}
+    if config.target_contact_cost is not None:
+        params = {"rewards": {"target_mu_contact": config.target_contact_cost}}
+    return Scenario(preset=config.preset, level=level, capture_steps=config.capture_steps, params=params)
 
 
 def _atomic_json(path: Path, data: dict) -> None:
