@@ -561,11 +561,9 @@ class VecWorld:
         r, p = self.params.rewards, self.params
         spread = np.minimum(distance.mean(axis=1) / (2.0 * p.capture_radius), 1.0)
         contact = self.target_contact(distance).any(axis=1)
-        if r.target_mu_contact is None:
-            collided = blocked | contact
-            return r.target_mu_cen * spread - r.target_mu_cap * capture - r.target_mu_c * collided
-        # A separate price for being struck: one collision penalty a step, the larger that applies.
-        penalty = np.maximum(r.target_mu_c * blocked, r.target_mu_contact * contact)
+        contact_cost = r.target_mu_c if r.target_mu_contact is None else r.target_mu_contact
+        # One collision penalty a step, the larger that applies (with one price: mu_c if either).
+        penalty = np.maximum(r.target_mu_c * blocked, contact_cost * contact)
         return r.target_mu_cen * spread - r.target_mu_cap * capture - penalty
 
     # ---- step -----------------------------------------------------------------------------------
