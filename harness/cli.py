@@ -346,6 +346,10 @@ def train(
         None, "--target-contact-cost", min=0.0, metavar="COST",
         help="The target's penalty for a UAV within r_safe while training (the paper's single collision "
              "term: target_mu_c = 5, cheaper than a held capture; a departure named in the card)."),
+    freeze_target_after: Optional[int] = typer.Option(
+        None, "--freeze-target-after", min=0, metavar="EPISODES",
+        help="Stop training the target's actor once the run has this many episodes: the pursuers end with "
+             "a best response to a fixed target (a departure named in the card; allowed with --resume)."),
     anchor_weight: float = typer.Option(0.5, "--anchor-weight", min=0.0,
                                         help="Pursuers' pull towards the scripted teacher's actions on replayed "
                                              "states (0: plain MADDPG actor loss)."),
@@ -389,6 +393,7 @@ def train(
     except ValueError as error:
         fail(f"--actor-features: {error}")
     command = "harness " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+    resumes: list[str] = []
     if resume:
         if teacher:
             fail("--teacher: a resumed run keeps the teacher recorded in its config.json")
@@ -404,6 +409,7 @@ def train(
         try:
             saved = json.loads(config_path.read_text())
             config = TrainConfig.from_dict(saved["config"])
+            resumes = [*saved.get("resumes", []), command]
             command = saved["command"]
         except KeyError as error:
             fail(f"{config_path}: cannot resume: field {error} missing")
@@ -411,19 +417,23 @@ def train(
             fail(f"{config_path}: cannot resume: {error}")
         config.max_minutes = minutes
         config.max_env_steps = max_env_steps if max_env_steps != 50_000_000 else config.max_env_steps
+        if freeze_target_after is not None:
+            config.target_frozen_after_episodes = freeze_target_after
     else:
         if (out / "checkpoint").exists():
             fail(f"{out}: holds a run already; pass --resume or choose another --out")
         config = TrainConfig(preset=preset, seed=seed, n_envs=n_envs, max_minutes=minutes, max_env_steps=max_env_steps,
                              updates_per_env_step=updates_per_env_step, imitation_episodes=imitation_episodes,
                              target_imitation=target_imitation, target_contact_cost=target_contact_cost,
+                             target_frozen_after_episodes=freeze_target_after,
                              final_eval_episodes=final_eval_episodes, teacher=teacher_settings,
                              maddpg=MADDPGConfig(noise_start=noise_start, anchor_weight=anchor_weight,
                                                  target_anchor_weight=target_anchor_weight,
                                                  shared_pursuer_actor=shared_actor,
                                                  actor_hidden=actor_sizes, actor_features=actor_features))
     try:
-        trainer = Trainer(config, out, command=command, resume=resume, log=lambda m: tqdm_write(m))
+        trainer = Trainer(config, out, command=command, resume=resume, log=lambda m: tqdm_write(m),
+                          resumes=resumes)
     except (FileExistsError, FileNotFoundError) as error:
         fail(str(error))
     from tqdm import tqdm

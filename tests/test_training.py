@@ -2,6 +2,7 @@
 
 import csv
 import json
+import sys
 
 import numpy as np
 import pytest
@@ -221,3 +222,58 @@ def test_target_contact_cost_reaches_the_training_world_and_config(tmp_path):
     assert result.exit_code == 2 and "keeps the rewards" in result.stderr
     result = CliRunner().invoke(app, ["train", "--out", str(tmp_path / "bad"), "--target-contact-cost", "-1"])
     assert result.exit_code == 2 and "--target-contact-cost" in result.stderr
+
+
+def _actor_weights(trainer: Trainer) -> dict[str, list[np.ndarray]]:
+    return {name: [w.copy() for w, _ in layers] for name, layers in trainer.learner.actor_nets().items()}
+
+
+def test_a_frozen_target_keeps_its_actor_while_the_pursuers_learn(tmp_path):
+    """target_frozen_after_episodes: from that episode on the target's actor is not updated."""
+    common = dict(max_env_steps=240, imitation_episodes=0, curriculum=CurriculumConfig(levels=(3,)))
+    initial = _actor_weights(Trainer(tiny_config(**common), tmp_path / "init"))
+    runs = {}
+    for name, frozen in (("learning", None), ("frozen", 0)):
+        trainer = Trainer(tiny_config(target_frozen_after_episodes=frozen, **common), tmp_path / name)
+        trainer.run()
+        assert trainer.learner.updates > 0
+        runs[name] = _actor_weights(trainer)
+    for name, weights in runs.items():
+        pursuers = [key for key in weights if key != "target"]
+        assert any(not np.array_equal(a, b) for key in pursuers for a, b in zip(weights[key], initial[key])), name
+    assert any(not np.array_equal(a, b) for a, b in zip(runs["learning"]["target"], initial["target"]))
+    assert all(np.array_equal(a, b) for a, b in zip(runs["frozen"]["target"], initial["target"]))
+
+
+def _invoke_as_typed(monkeypatch, args: list[str]):
+    """Run the CLI with sys.argv as a shell would set it (the trainer records its command from there)."""
+    monkeypatch.setattr(sys, "argv", ["harness", *args])
+    return CliRunner().invoke(app, args)
+
+
+def test_freeze_target_after_on_resume_is_recorded_and_old_configs_still_resume(tmp_path, monkeypatch):
+    run = tmp_path / "run"
+    base = ["train", "--out", str(run), "--minutes", "0.1", "--n-envs", "4", "--imitation-episodes", "0",
+            "--final-eval-episodes", "0"]
+    result = _invoke_as_typed(monkeypatch, [*base, "--max-env-steps", "8"])
+    assert result.exit_code == 0, result.output
+    saved = json.loads((run / "config.json").read_text())
+    assert saved["resumes"] == [] and saved["config"]["target_frozen_after_episodes"] is None
+    result = _invoke_as_typed(monkeypatch, ["train", "--out", str(run), "--resume", "--minutes", "0.1",
+                                            "--max-env-steps", "16", "--freeze-target-after", "5"])
+    assert result.exit_code == 0, result.output
+    saved = json.loads((run / "config.json").read_text())
+    assert saved["config"]["target_frozen_after_episodes"] == 5
+    assert saved["command"].startswith("harness train --out") and "--resume" not in saved["command"]
+    assert len(saved["resumes"]) == 1 and "--freeze-target-after 5" in saved["resumes"][0]
+    card = yaml.safe_load((run / "policies" / "maddpg-cl" / "card.yaml").read_text())
+    assert card["training"]["resumes"] == saved["resumes"]
+    assert card["training"]["config"]["target_frozen_after_episodes"] == 5
+    # A run recorded before the field existed resumes as it trained (the target learning throughout);
+    # any other missing field is still refused.
+    older = dict(saved["config"])
+    del older["target_frozen_after_episodes"]
+    assert TrainConfig.from_dict(older).target_frozen_after_episodes is None
+    del older["teacher"]
+    with pytest.raises(ValueError, match="teacher"):
+        TrainConfig.from_dict(older)

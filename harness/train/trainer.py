@@ -24,7 +24,7 @@ import sys
 import time
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
-from typing import Callable, Optional
+from typing import Callable, Optional, Sequence
 
 import numpy as np
 import torch
@@ -64,6 +64,11 @@ class TrainConfig:
     # single collision term, target_mu_c = 5). A departure named in the card: at 5 a collision costs
     # the target less than a capture held to success (5 to 10), so a learned target learns to ram.
     target_contact_cost: Optional[float] = None
+    # The run's episode count after which the target's actor stops learning (None: it learns
+    # throughout, as in the paper's Algorithm 1). A departure named in the card: from there the
+    # pursuers train against one fixed target, a best response to it (cross-play against other
+    # targets shows what that is worth). It may be set on --resume, to end a run with that phase.
+    target_frozen_after_episodes: Optional[int] = None
     eval_every_episodes: int = 2000
     eval_episodes: int = 200
     checkpoint_minutes: float = 5.0
@@ -85,6 +90,8 @@ class TrainConfig:
     def from_dict(cls, data: dict) -> "TrainConfig":
         """The inverse of ``to_dict``. Raises ``ValueError`` naming the first missing or unknown field."""
         data = dict(data)
+        for name in FIELDS_ABSENT_MEANS_OFF:
+            data.setdefault(name, None)
         missing = sorted(f.name for f in fields(cls) if f.name not in data)
         unknown = sorted(set(data) - {f.name for f in fields(cls)})
         if missing:
@@ -108,6 +115,10 @@ class TrainConfig:
         frac = min(env_steps / self.noise_decay_env_steps, 1.0)
         return float(cfg.noise_start * (cfg.noise_end / cfg.noise_start) ** frac)
 
+
+# Fields added after runs were recorded whose absence means the paper's behaviour (None), so an older
+# run resumes exactly as it trained; any other missing field is refused (see TrainConfig.from_dict).
+FIELDS_ABSENT_MEANS_OFF = ("target_frozen_after_episodes",)
 
 EPISODE_FIELDS = ["episode", "level", "env_steps", "updates", "wall_s", "steps", "reward_pursuers",
                   "reward_target", "success", "cause", "noise"]
@@ -161,8 +172,10 @@ class Trainer:
     """One training run. ``run()`` trains until the time or step budget is spent."""
 
     def __init__(self, config: TrainConfig, run_dir: Path, command: str = "", resume: bool = False,
-                 log: Callable[[str], None] = lambda s: print(s, file=sys.stderr)):
+                 log: Callable[[str], None] = lambda s: print(s, file=sys.stderr),
+                 resumes: Sequence[str] = ()):
         self.config, self.run_dir, self.command, self.log = config, Path(run_dir), command, log
+        self.resumes = list(resumes)  # the commands that continued the run, in order (config.json, cards)
         torch.set_num_threads(config.threads)
         self.params = resolve_params(level_scenario(config, 0))
         self.uav_obs = sum(s for _, s in uav_observation_layout(self.params))
@@ -184,11 +197,15 @@ class Trainer:
         self.obs = None
         if resume:
             self._load_checkpoint()
+            # A resume may change the budget or end with a frozen target: config.json says what runs now.
+            _atomic_json(self.run_dir / "config.json",
+                         {"config": config.to_dict(), "command": command, "resumes": self.resumes})
         else:
             if (self.run_dir / "checkpoint").exists():
                 raise FileExistsError(f"{self.run_dir}: holds a run already; pass --resume or another --out")
             self.run_dir.mkdir(parents=True, exist_ok=True)
-            _atomic_json(self.run_dir / "config.json", {"config": config.to_dict(), "command": command})
+            _atomic_json(self.run_dir / "config.json",
+                         {"config": config.to_dict(), "command": command, "resumes": self.resumes})
             for name, header in (("episodes.csv", EPISODE_FIELDS), ("evaluations.csv", EVAL_FIELDS)):
                 with open(self.run_dir / name, "w", newline="") as handle:
                     csv.writer(handle).writerow(header)
@@ -342,8 +359,10 @@ class Trainer:
         if self.env_steps >= cfg.warmup_env_steps:
             self.update_credit += cfg.updates_per_env_step * world.n_envs
             target_moves = world.params.target_speed_max > 0 and world.params.target_accel_max > 0
+            frozen = cfg.target_frozen_after_episodes is not None and self.episodes >= cfg.target_frozen_after_episodes
+            train_target = target_moves and not frozen
             while self.update_credit >= 1.0:
-                self.learner.update(self.buffer.sample(cfg.maddpg.batch_size), train_target_actor=target_moves)
+                self.learner.update(self.buffer.sample(cfg.maddpg.batch_size), train_target_actor=train_target)
                 self.update_credit -= 1.0
         if promoted:
             finished_level = self.curriculum.history[-1][0]
@@ -407,8 +426,9 @@ class Trainer:
                    for lv, ep, st, forced in self.curriculum.history]
         history.append({"level": self.curriculum.level, "episodes": self.curriculum.episodes_in_level,
                         "env_steps": self.curriculum.steps_in_level, "current": True})
-        training = {"command": self.command, "seed": self.config.seed, "wall_time_s": round(self.wall_s, 1),
-                    "machine": machine_description(), "threads": self.config.threads,
+        training = {"command": self.command, "resumes": self.resumes, "seed": self.config.seed,
+                    "wall_time_s": round(self.wall_s, 1), "machine": machine_description(),
+                    "threads": self.config.threads,
                     "episodes": self.episodes, "env_steps": self.env_steps, "updates": self.learner.updates,
                     "episodes_per_level": history, "config": self.config.to_dict()}
         nets = self.learner.actor_nets()
@@ -526,8 +546,9 @@ def finish_run(trainer: Trainer, export: Optional[Path] = None, log: Callable[[s
     run_dir, config = trainer.run_dir, trainer.config
     log(f"wrote {plot_training(run_dir)}")
     policies = run_dir / "policies"
-    if not (policies / "maddpg-cl").exists():
-        # Never evaluated in the last level: ship the current actors, the card says how far they got.
+    if "maddpg-cl" not in trainer.best:
+        # Never evaluated in the last level: ship the current actors, the card says how far they got
+        # (again after a resume: an earlier session's fallback is older than these actors).
         trainer.export(policies / "maddpg-cl")
     for folder in sorted(p for p in policies.iterdir() if p.is_dir() and not p.name.startswith(".")):
         if folder.name == "maddpg-cl":  # the final policy ships with the run's curves (Figure 9) and evaluations
