@@ -360,6 +360,10 @@ def train(
     actor_hidden: str = typer.Option("128,128", "--actor-hidden",
                                      help="Actor hidden layer sizes, comma-separated (Table 2: 128,128; "
                                           "the critics keep 128,128)."),
+    target_actor_hidden: Optional[str] = typer.Option(
+        None, "--target-actor-hidden", metavar="SIZES",
+        help="The target's actor hidden layers when narrower than --actor-hidden, e.g. 128,128 (Table 2) "
+             "beside pursuers of 256,256 (default: the same as the pursuers')."),
     actor_features: Optional[str] = typer.Option(
         None, "--actor-features", metavar="NAME",
         help="Fixed input features appended to the pursuers' observation (a departure from the paper's "
@@ -385,6 +389,17 @@ def train(
     if not actor_layers or min(actor_layers) < 1:
         fail(f"--actor-hidden: expected positive layer sizes separated by commas, got {actor_hidden!r}")
     actor_sizes = None if actor_layers == MADDPGConfig.hidden else actor_layers  # None: same as the critics'
+    target_sizes = None
+    if target_actor_hidden is not None:
+        try:
+            target_sizes = tuple(int(size) for size in target_actor_hidden.split(","))
+        except ValueError:
+            target_sizes = ()
+        if len(target_sizes) != len(actor_layers) or any(not 1 <= t <= a for t, a in zip(target_sizes, actor_layers)):
+            fail(f"--target-actor-hidden: expected {len(actor_layers)} layer sizes separated by commas, each from 1 "
+                 f"to --actor-hidden's ({actor_hidden}), got {target_actor_hidden!r}")
+        if target_sizes == actor_layers:
+            target_sizes = None  # the same layers: the default arithmetic
     teacher_settings = parse_teacher_settings(teacher)
     from harness.actor_features import feature_count
 
@@ -401,6 +416,8 @@ def train(
             fail("--no-target-imitation: a resumed run keeps the warm start recorded in its config.json")
         if actor_features is not None:
             fail("--actor-features: a resumed run keeps the actors recorded in its config.json")
+        if target_actor_hidden is not None:
+            fail("--target-actor-hidden: a resumed run keeps the actors recorded in its config.json")
         if target_contact_cost is not None:
             fail("--target-contact-cost: a resumed run keeps the rewards recorded in its config.json")
         config_path = out / "config.json"
@@ -430,7 +447,8 @@ def train(
                              maddpg=MADDPGConfig(noise_start=noise_start, anchor_weight=anchor_weight,
                                                  target_anchor_weight=target_anchor_weight,
                                                  shared_pursuer_actor=shared_actor,
-                                                 actor_hidden=actor_sizes, actor_features=actor_features))
+                                                 actor_hidden=actor_sizes, target_actor_hidden=target_sizes,
+                                                 actor_features=actor_features))
     try:
         trainer = Trainer(config, out, command=command, resume=resume, log=lambda m: tqdm_write(m),
                           resumes=resumes)

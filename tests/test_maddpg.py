@@ -81,6 +81,37 @@ def test_behaviour_clone_fits_the_target_only_when_asked(clone_target):
             assert torch.equal(w[1], before)  # the target's actor kept its initial weights exactly
 
 
+@pytest.mark.parametrize("shared", [True, False])
+def test_a_narrower_target_actor_learns_as_that_mlp_and_exports_its_own_shapes(shared):
+    config = MADDPGConfig(hidden=(16, 16), actor_hidden=(24, 20), target_actor_hidden=(8, 6), batch_size=32,
+                          shared_pursuer_actor=shared, actor_lr=1e-2)
+    learner = MADDPG((26, 23), config, seed=0)
+    gen = torch.Generator().manual_seed(0)
+    batch = random_batch(learner, 32, gen)
+    learner.behaviour_clone(batch["obs"], torch.full((32, 4, 2), 0.5), epochs=3, batch_size=16, generator=gen)
+    start = [w.detach().clone() for w in learner.actors.weights]
+    for _ in range(5):
+        learner.update(random_batch(learner, 32, gen))
+    t = learner.n_actors - 1
+    w, b = learner.actors.weights, learner.actors.biases
+    extra_units = [w[0][t, :, 8:], b[0][t, :, 8:], w[1][t, 8:], w[1][t, :, 6:], b[1][t, :, 6:], w[2][t, 6:]]
+    assert not any(part.any() for part in extra_units)  # still exactly zero after cloning and updates
+    assert not torch.equal(start[0][t], learner.actors.weights[0][t])  # the target did learn
+    nets = learner.actor_nets()
+    assert [w.shape for w, _ in nets["target"]] == [(8, 23), (6, 8), (2, 6)]
+    pursuer = nets["pursuer"] if shared else nets["uav_0"]
+    assert [w.shape for w, _ in pursuer] == [(24, 26), (20, 24), (2, 20)]
+    # The exported narrow net gives the stacked learner's target actions.
+    obs = batch["obs"]
+    x = obs[:, 3, :23].numpy()
+    for k, (w, b) in enumerate(nets["target"]):
+        x = x @ w.T + b
+        x = np.maximum(x, 0.0) if k < 2 else np.tanh(x)
+    np.testing.assert_allclose(x, learner.act(obs.numpy())[:, 3], atol=1e-5)
+    with pytest.raises(ValueError, match="target_actor_hidden"):
+        MADDPG((26, 23), MADDPGConfig(actor_hidden=(24, 20), target_actor_hidden=(32, 6)), seed=0)
+
+
 def test_replay_buffer_wraps_around():
     buffer = ReplayBuffer(5, 4, np.random.default_rng(0))
     for k in range(3):

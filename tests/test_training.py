@@ -277,3 +277,26 @@ def test_freeze_target_after_on_resume_is_recorded_and_old_configs_still_resume(
     del older["teacher"]
     with pytest.raises(ValueError, match="teacher"):
         TrainConfig.from_dict(older)
+
+
+def test_target_actor_hidden_trains_ships_and_loads_a_narrower_target(tmp_path):
+    from harness.policy import load_policy
+    from harness.scenario import load_scenario
+
+    run = tmp_path / "run"
+    args = ["train", "--out", str(run), "--minutes", "0.1", "--n-envs", "4", "--imitation-episodes", "0",
+            "--max-env-steps", "8", "--final-eval-episodes", "0", "--actor-hidden", "24,20"]
+    result = CliRunner().invoke(app, [*args, "--target-actor-hidden", "8,6"])
+    assert result.exit_code == 0, result.output
+    folder = run / "policies" / "maddpg-cl"
+    card = yaml.safe_load((folder / "card.yaml").read_text())
+    assert card["networks"]["target"]["layers"] == [23, 8, 6, 2]
+    assert card["networks"]["pursuer"]["layers"][1:] == [24, 20, 2]
+    assert card["training"]["config"]["maddpg"]["target_actor_hidden"] == [8, 6]
+    bundle = load_policy(folder, load_scenario("level3"))
+    assert bundle.target.act(np.zeros((2, 23)), None).shape == (2, 2)
+    result = CliRunner().invoke(app, ["train", "--out", str(run), "--resume", "--target-actor-hidden", "8,6"])
+    assert result.exit_code == 2 and "keeps the actors" in result.stderr
+    for bad in ("32,6", "8", "a,b"):
+        result = CliRunner().invoke(app, [*args[:2], str(tmp_path / "bad"), *args[3:], "--target-actor-hidden", bad])
+        assert result.exit_code == 2 and "--target-actor-hidden" in result.stderr, bad

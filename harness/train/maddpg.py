@@ -34,6 +34,10 @@ class MADDPGConfig:
     hidden: tuple[int, int] = (128, 128)
     # Actor hidden layers when they differ from the critics' (None: ``hidden``, as in Table 2).
     actor_hidden: Optional[tuple[int, ...]] = None
+    # The target's actor layers when they differ from the pursuers' (None: the same). Each no wider
+    # than the pursuers' layer: the target's net lives in the same stacked weights, its extra units
+    # held at zero (their weights start at zero and their gradients are masked).
+    target_actor_hidden: Optional[tuple[int, ...]] = None
     batch_size: int = 256
     buffer_size: int = 1_000_000
     gamma: float = 0.99
@@ -62,6 +66,7 @@ class MADDPGConfig:
         data = asdict(self)
         data["hidden"] = list(self.hidden)
         data["actor_hidden"] = None if self.actor_hidden is None else list(self.actor_hidden)
+        data["target_actor_hidden"] = None if self.target_actor_hidden is None else list(self.target_actor_hidden)
         return data
 
 
@@ -141,6 +146,7 @@ class MADDPG:
         self.critics = StackedMLP(N_AGENTS, [self.joint_obs + 2 * N_AGENTS, *h, 1], "linear", gen, dtype)
         self.actors_target = StackedMLP(self.n_actors, [self.actor_in, *ha, 2], "tanh", gen, dtype)
         self.critics_target = StackedMLP(N_AGENTS, [self.joint_obs + 2 * N_AGENTS, *h, 1], "linear", gen, dtype)
+        self.target_actor_sizes = self._narrow_target_actor(ha)
         self.actors_target.load_state_dict(self.actors.state_dict())
         self.critics_target.load_state_dict(self.critics.state_dict())
         for p in (*self.actors_target.parameters(), *self.critics_target.parameters()):
@@ -154,6 +160,32 @@ class MADDPG:
         self._anchor_weights = torch.tensor(weights, dtype=dtype)  # per agent, for the actor loss
         # Per-agent selection of its own action slot, for the actor loss.
         self._own_slot = torch.eye(N_AGENTS, dtype=dtype).view(N_AGENTS, 1, N_AGENTS, 1)
+
+    def _narrow_target_actor(self, pursuer_hidden: list[int]) -> list[int]:
+        """Make the target's net in the stacked actors ``target_actor_hidden`` wide; its layer sizes.
+
+        The units beyond those sizes get zero weights and bias and a gradient mask, so Adam never
+        moves them (zero gradient, zero moments) and the net computes exactly the narrower MLP.
+        """
+        wanted = self.config.target_actor_hidden
+        sizes = [self.actor_in, *pursuer_hidden, 2]
+        if wanted is None:
+            return sizes
+        wanted = list(wanted)
+        if len(wanted) != len(pursuer_hidden) or any(not 1 <= t <= a for t, a in zip(wanted, pursuer_hidden)):
+            raise ValueError(f"target_actor_hidden {wanted}: needs {len(pursuer_hidden)} layers, each from 1 "
+                             f"to the pursuers' {list(pursuer_hidden)}")
+        target, sizes = self.n_actors - 1, [self.actor_in, *wanted, 2]
+        with torch.no_grad():
+            for k, (w, b) in enumerate(zip(self.actors.weights, self.actors.biases)):
+                w_mask, b_mask = torch.ones_like(w), torch.ones_like(b)
+                w_mask[target, sizes[k]:, :] = 0.0
+                w_mask[target, :, sizes[k + 1]:] = 0.0
+                b_mask[target, :, sizes[k + 1]:] = 0.0
+                for param, mask in ((w, w_mask), (b, b_mask)):
+                    param.mul_(mask)
+                    param.register_hook(lambda grad, mask=mask: grad * mask)
+        return sizes
 
     # ---- acting ---------------------------------------------------------------------------------
 
@@ -338,9 +370,10 @@ class MADDPG:
             nets = {"pursuer": self.actors.net_state(0)}
         else:
             nets = {f"uav_{i}": self.actors.net_state(i) for i in range(N_PURSUERS)}
-        target = self.actors.net_state(self.n_actors - 1)
-        target[0] = (target[0][0][:, : self.target_obs].copy(), target[0][1])  # drop the zero padding's columns
-        nets["target"] = target
+        sizes = self.target_actor_sizes
+        sizes = [self.target_obs, *sizes[1:]]  # the padding's columns (and any narrowed units) are dropped
+        nets["target"] = [(w[: sizes[k + 1], : sizes[k]].copy(), b[: sizes[k + 1]].copy())
+                          for k, (w, b) in enumerate(self.actors.net_state(self.n_actors - 1))]
         return nets
 
 

@@ -102,8 +102,9 @@ class TrainConfig:
             raise ValueError(f"config field {unknown[0]!r} unknown")
         maddpg = dict(data.pop("maddpg"))
         maddpg["hidden"] = tuple(maddpg["hidden"])
-        if maddpg.get("actor_hidden") is not None:
-            maddpg["actor_hidden"] = tuple(maddpg["actor_hidden"])
+        for key in ("actor_hidden", "target_actor_hidden"):  # absent from older runs: None, the same layers
+            if maddpg.get(key) is not None:
+                maddpg[key] = tuple(maddpg[key])
         curriculum = dict(data.pop("curriculum"))
         curriculum["levels"] = tuple(curriculum["levels"])
         return cls(**data, maddpg=MADDPGConfig(**maddpg), curriculum=CurriculumConfig(**curriculum))
