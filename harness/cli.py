@@ -377,27 +377,22 @@ def train(
     """Train MADDPG with the curriculum; checkpoints every few minutes, --resume after an interrupt."""
     import shlex
 
-    from harness.train.maddpg import MADDPGConfig
+    from harness.train.maddpg import MADDPGConfig, check_target_actor_hidden
     from harness.train.trainer import TrainConfig, Trainer, finish_run
 
     if preset not in ("paper-data", "paper-table"):
         fail(f"--preset: unknown preset {preset!r}")
-    try:
-        actor_layers = tuple(int(size) for size in actor_hidden.split(","))
-    except ValueError:
-        actor_layers = ()
+    actor_layers = _layer_sizes(actor_hidden)
     if not actor_layers or min(actor_layers) < 1:
         fail(f"--actor-hidden: expected positive layer sizes separated by commas, got {actor_hidden!r}")
     actor_sizes = None if actor_layers == MADDPGConfig.hidden else actor_layers  # None: same as the critics'
     target_sizes = None
     if target_actor_hidden is not None:
+        target_sizes = _layer_sizes(target_actor_hidden)
         try:
-            target_sizes = tuple(int(size) for size in target_actor_hidden.split(","))
-        except ValueError:
-            target_sizes = ()
-        if len(target_sizes) != len(actor_layers) or any(not 1 <= t <= a for t, a in zip(target_sizes, actor_layers)):
-            fail(f"--target-actor-hidden: expected {len(actor_layers)} layer sizes separated by commas, each from 1 "
-                 f"to --actor-hidden's ({actor_hidden}), got {target_actor_hidden!r}")
+            check_target_actor_hidden(target_sizes, actor_layers)
+        except ValueError as error:
+            fail(f"--target-actor-hidden {target_actor_hidden!r} (with --actor-hidden {actor_hidden}): {error}")
         if target_sizes == actor_layers:
             target_sizes = None  # the same layers: the default arithmetic
     teacher_settings = parse_teacher_settings(teacher)
@@ -472,6 +467,14 @@ def train(
             typer.echo(f"interrupted; checkpoint saved. Continue with: harness train --out {out} --resume", err=True)
             raise typer.Exit(130) from None
     finish_run(trainer, export=export, log=tqdm_write)
+
+
+def _layer_sizes(text: str) -> tuple[int, ...]:
+    """'256,256' -> (256, 256); () where a part is not an integer (the caller names the option)."""
+    try:
+        return tuple(int(size) for size in text.split(","))
+    except ValueError:
+        return ()
 
 
 def parse_teacher_settings(assignments: list[str], option: str = "--teacher") -> dict:

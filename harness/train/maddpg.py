@@ -70,6 +70,15 @@ class MADDPGConfig:
         return data
 
 
+def check_target_actor_hidden(target_hidden, pursuer_hidden) -> None:
+    """Raise ``ValueError`` unless the target's actor layers fit inside the pursuers' (as many layers,
+    each from 1 to the pursuers' width): the target's net lives in the same stacked weights."""
+    target_hidden, pursuer_hidden = list(target_hidden), list(pursuer_hidden)
+    if len(target_hidden) != len(pursuer_hidden) or any(not 1 <= t <= a for t, a in zip(target_hidden, pursuer_hidden)):
+        raise ValueError(f"target_actor_hidden {target_hidden}: needs {len(pursuer_hidden)} layers, each from 1 "
+                         f"to the pursuers' {pursuer_hidden}")
+
+
 class StackedMLP(torch.nn.Module):
     """``n`` MLPs of the same shape evaluated together: input (n, B, in) -> (n, B, out).
 
@@ -172,9 +181,7 @@ class MADDPG:
         if wanted is None:
             return sizes
         wanted = list(wanted)
-        if len(wanted) != len(pursuer_hidden) or any(not 1 <= t <= a for t, a in zip(wanted, pursuer_hidden)):
-            raise ValueError(f"target_actor_hidden {wanted}: needs {len(pursuer_hidden)} layers, each from 1 "
-                             f"to the pursuers' {list(pursuer_hidden)}")
+        check_target_actor_hidden(wanted, pursuer_hidden)
         target, sizes = self.n_actors - 1, [self.actor_in, *wanted, 2]
         with torch.no_grad():
             for k, (w, b) in enumerate(zip(self.actors.weights, self.actors.biases)):
