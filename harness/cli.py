@@ -371,6 +371,13 @@ def train(
     teacher: list[str] = typer.Option([], "--teacher", metavar="KEY=VALUE",
                                       help="A scripted teacher setting (repeatable), e.g. chase_speed=29; the "
                                            "keys are ScriptedPursuers' tunables, 'none' switches an optional one off."),
+    eval_every: Optional[int] = typer.Option(
+        None, "--eval-every", min=0, metavar="EPISODES",
+        help="Greedy evaluation on every level each EPISODES training episodes (default 2000; 0: none); "
+             "the best in the last level becomes maddpg-cl. Training itself is unchanged (allowed with --resume)."),
+    eval_episodes: Optional[int] = typer.Option(
+        None, "--eval-episodes", min=1, metavar="N",
+        help="Episodes per level in each periodic evaluation (default 200; allowed with --resume)."),
     final_eval_episodes: int = typer.Option(1000, "--final-eval-episodes", min=0),
     export: Optional[Path] = typer.Option(None, "--export", help="Copy the final policies here (e.g. policies/)."),
 ) -> None:
@@ -444,6 +451,12 @@ def train(
                                                  shared_pursuer_actor=shared_actor,
                                                  actor_hidden=actor_sizes, target_actor_hidden=target_sizes,
                                                  actor_features=actor_features))
+    # Periodic evaluations fly fresh seeds on exported copies of the actors and draw nothing from the
+    # training RNGs, so their schedule changes which snapshot is kept, never the training itself.
+    if eval_every is not None:
+        config.eval_every_episodes = eval_every
+    if eval_episodes is not None:
+        config.eval_episodes = eval_episodes
     try:
         trainer = Trainer(config, out, command=command, resume=resume, log=lambda m: tqdm_write(m),
                           resumes=resumes)

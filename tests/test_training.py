@@ -49,6 +49,34 @@ def test_resume_continues_bitwise(tmp_path):
     assert len(csv_without_wall(tmp_path / "a" / "episodes.csv")) > 5
 
 
+def test_periodic_evaluations_choose_snapshots_without_changing_the_training(tmp_path):
+    quiet = Trainer(tiny_config(), tmp_path / "a")
+    quiet.run()
+    watched = Trainer(tiny_config(eval_every_episodes=3, eval_episodes=4), tmp_path / "b")
+    watched.run()
+    with open(tmp_path / "b" / "evaluations.csv", newline="") as handle:
+        assert len(list(csv.reader(handle))) > 3  # header and several evaluations
+    a, b = quiet.learner.tensors(), watched.learner.tensors()
+    for key in a:
+        assert a[key].numpy().tobytes() == b[key].numpy().tobytes(), key
+    assert csv_without_wall(tmp_path / "a" / "episodes.csv") == csv_without_wall(tmp_path / "b" / "episodes.csv")
+
+
+def test_train_cli_sets_the_evaluation_schedule(tmp_path, monkeypatch):
+    run = tmp_path / "run"
+    args = ["train", "--out", str(run), "--minutes", "0.1", "--n-envs", "4", "--imitation-episodes", "0",
+            "--final-eval-episodes", "0", "--max-env-steps", "8", "--eval-every", "500", "--eval-episodes", "300"]
+    result = _invoke_as_typed(monkeypatch, args)
+    assert result.exit_code == 0, result.output
+    saved = json.loads((run / "config.json").read_text())["config"]
+    assert (saved["eval_every_episodes"], saved["eval_episodes"]) == (500, 300)
+    result = _invoke_as_typed(monkeypatch, ["train", "--out", str(run), "--resume", "--minutes", "0.1",
+                                            "--max-env-steps", "16", "--eval-every", "250"])
+    assert result.exit_code == 0, result.output
+    saved = json.loads((run / "config.json").read_text())["config"]
+    assert (saved["eval_every_episodes"], saved["eval_episodes"]) == (250, 300)
+
+
 def test_a_new_run_refuses_an_existing_folder(tmp_path):
     Trainer(tiny_config(max_env_steps=16), tmp_path / "r").run()
     with pytest.raises(FileExistsError):
