@@ -54,24 +54,26 @@ networks:
   target:
     layers:
     - 23
-    - 256
-    - 256
+    - 128
+    - 128
     - 2
     hidden_activation: relu
     output_activation: tanh
 training:
-  command: harness train --out runs/maddpg-cl-feat --seed 0 --minutes 80 --actor-hidden 256,256 --actor-features
-    teammates-heading-frame
+  command: harness train --out runs/maddpg-cl-narrow --seed 0 --minutes 75 --actor-hidden 256,256 --target-actor-hidden
+    128,128 --actor-features teammates-heading-frame --teacher orbit_exponent=5 --teacher orbit_steep_from=70
+    --target-contact-cost 20
+  resumes: []
   seed: 0
-  wall_time_s: 1236.0
+  wall_time_s: 1173.5
   machine: Intel(R) Xeon(R) Processor @ 2.00GHz, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 1145
+  episodes: 1188
   env_steps: 50048
   updates: 7760
   episodes_per_level:
   - level: 0
-    episodes: 1145
+    episodes: 1188
     env_steps: 50048
     forced: false
   - level: 1
@@ -86,13 +88,15 @@ training:
     updates_per_env_step: 0.125
     warmup_env_steps: 20000
     max_env_steps: 50000000
-    max_minutes: 80.0
+    max_minutes: 75.0
     noise_decay_env_steps: 4000000
     imitation_episodes: 1000
     imitation_epochs: 16
     imitation_rounds: 3
     critic_warmup_updates: 4000
     target_imitation: true
+    target_contact_cost: 20.0
+    target_frozen_after_episodes: null
     eval_every_episodes: 2000
     eval_episodes: 200
     checkpoint_minutes: 5.0
@@ -116,8 +120,8 @@ training:
       cruise_speed: 28.0
       approach_distance: 180.0
       chase_speed: null
-      orbit_exponent: 2.0
-      orbit_steep_from: null
+      orbit_exponent: 5.0
+      orbit_steep_from: 70.0
     maddpg:
       hidden:
       - 128
@@ -125,6 +129,9 @@ training:
       actor_hidden:
       - 256
       - 256
+      target_actor_hidden:
+      - 128
+      - 128
       batch_size: 256
       buffer_size: 1000000
       gamma: 0.99
@@ -159,19 +166,19 @@ evaluation:
     level0:
       seed: 0
       success@1:
-        rate: 0.985
-        ci_low: 0.9754
-        ci_high: 0.9909
+        rate: 0.977
+        ci_low: 0.9657
+        ci_high: 0.9846
         n: 1000.0
       success@5:
-        rate: 0.984
-        ci_low: 0.9742
-        ci_high: 0.9901
+        rate: 0.977
+        ci_low: 0.9657
+        ci_high: 0.9846
         n: 1000.0
       success@10:
-        rate: 0.984
-        ci_low: 0.9742
-        ci_high: 0.9901
+        rate: 0.976
+        ci_low: 0.9645
+        ci_high: 0.9838
         n: 1000.0
       paper:
         success@1: 0.986
@@ -180,91 +187,91 @@ evaluation:
       failure_causes:
         obstacle: 0
         wall: 0
-        teammate: 14
-        target: 2
+        teammate: 12
+        target: 12
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
-        rate: 0.874
-        ci_low: 0.852
-        ci_high: 0.8931
+        rate: 0.897
+        ci_low: 0.8766
+        ci_high: 0.9143
         n: 1000.0
       success@5:
-        rate: 0.86
-        ci_low: 0.8371
-        ci_high: 0.8801
+        rate: 0.888
+        ci_low: 0.8669
+        ci_high: 0.9061
         n: 1000.0
       success@10:
-        rate: 0.839
-        ci_low: 0.8149
-        ci_high: 0.8605
+        rate: 0.868
+        ci_low: 0.8456
+        ci_high: 0.8876
         n: 1000.0
       paper:
         success@1: 0.86
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 93
-        wall: 3
-        teammate: 29
-        target: 21
-        timeout: 15
+        obstacle: 82
+        wall: 2
+        teammate: 23
+        target: 15
+        timeout: 10
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.868
-        ci_low: 0.8456
-        ci_high: 0.8876
+        rate: 0.865
+        ci_low: 0.8424
+        ci_high: 0.8848
         n: 1000.0
       success@5:
-        rate: 0.851
-        ci_low: 0.8276
-        ci_high: 0.8717
+        rate: 0.84
+        ci_low: 0.816
+        ci_high: 0.8614
         n: 1000.0
       success@10:
-        rate: 0.829
-        ci_low: 0.8044
-        ci_high: 0.8511
+        rate: 0.82
+        ci_low: 0.795
+        ci_high: 0.8426
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 120
-        wall: 7
-        teammate: 23
-        target: 18
+        obstacle: 100
+        wall: 9
+        teammate: 39
+        target: 29
         timeout: 3
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.729
-        ci_low: 0.7006
-        ci_high: 0.7556
-        n: 1000.0
-      success@5:
         rate: 0.701
         ci_low: 0.6719
         ci_high: 0.7286
         n: 1000.0
+      success@5:
+        rate: 0.671
+        ci_low: 0.6413
+        ci_high: 0.6994
+        n: 1000.0
       success@10:
-        rate: 0.663
-        ci_low: 0.6331
-        ci_high: 0.6916
+        rate: 0.649
+        ci_low: 0.6189
+        ci_high: 0.678
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 122
-        wall: 95
-        teammate: 54
-        target: 45
-        timeout: 21
+        obstacle: 150
+        wall: 76
+        teammate: 64
+        target: 60
+        timeout: 1
         upset: 0

@@ -54,29 +54,31 @@ networks:
   target:
     layers:
     - 23
-    - 256
-    - 256
+    - 128
+    - 128
     - 2
     hidden_activation: relu
     output_activation: tanh
 training:
-  command: harness train --out runs/maddpg-cl-feat --seed 0 --minutes 80 --actor-hidden 256,256 --actor-features
-    teammates-heading-frame
+  command: harness train --out runs/maddpg-cl-narrow --seed 0 --minutes 75 --actor-hidden 256,256 --target-actor-hidden
+    128,128 --actor-features teammates-heading-frame --teacher orbit_exponent=5 --teacher orbit_steep_from=70
+    --target-contact-cost 20
+  resumes: []
   seed: 0
-  wall_time_s: 1476.7
+  wall_time_s: 1356.6
   machine: Intel(R) Xeon(R) Processor @ 2.00GHz, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 2145
-  env_steps: 103616
-  updates: 14456
+  episodes: 2188
+  env_steps: 100416
+  updates: 14056
   episodes_per_level:
   - level: 0
-    episodes: 1145
+    episodes: 1188
     env_steps: 50048
     forced: false
   - level: 1
     episodes: 1000
-    env_steps: 53568
+    env_steps: 50368
     forced: false
   - level: 2
     episodes: 0
@@ -90,13 +92,15 @@ training:
     updates_per_env_step: 0.125
     warmup_env_steps: 20000
     max_env_steps: 50000000
-    max_minutes: 80.0
+    max_minutes: 75.0
     noise_decay_env_steps: 4000000
     imitation_episodes: 1000
     imitation_epochs: 16
     imitation_rounds: 3
     critic_warmup_updates: 4000
     target_imitation: true
+    target_contact_cost: 20.0
+    target_frozen_after_episodes: null
     eval_every_episodes: 2000
     eval_episodes: 200
     checkpoint_minutes: 5.0
@@ -120,8 +124,8 @@ training:
       cruise_speed: 28.0
       approach_distance: 180.0
       chase_speed: null
-      orbit_exponent: 2.0
-      orbit_steep_from: null
+      orbit_exponent: 5.0
+      orbit_steep_from: 70.0
     maddpg:
       hidden:
       - 128
@@ -129,6 +133,9 @@ training:
       actor_hidden:
       - 256
       - 256
+      target_actor_hidden:
+      - 128
+      - 128
       batch_size: 256
       buffer_size: 1000000
       gamma: 0.99
@@ -163,19 +170,19 @@ evaluation:
     level0:
       seed: 0
       success@1:
-        rate: 0.981
-        ci_low: 0.9705
-        ci_high: 0.9878
+        rate: 0.974
+        ci_low: 0.9622
+        ci_high: 0.9822
         n: 1000.0
       success@5:
-        rate: 0.981
-        ci_low: 0.9705
-        ci_high: 0.9878
+        rate: 0.973
+        ci_low: 0.961
+        ci_high: 0.9814
         n: 1000.0
       success@10:
-        rate: 0.981
-        ci_low: 0.9705
-        ci_high: 0.9878
+        rate: 0.972
+        ci_low: 0.9598
+        ci_high: 0.9806
         n: 1000.0
       paper:
         success@1: 0.986
@@ -184,91 +191,91 @@ evaluation:
       failure_causes:
         obstacle: 0
         wall: 0
-        teammate: 13
-        target: 6
+        teammate: 14
+        target: 14
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
-        rate: 0.871
-        ci_low: 0.8488
-        ci_high: 0.8904
+        rate: 0.898
+        ci_low: 0.8777
+        ci_high: 0.9153
         n: 1000.0
       success@5:
-        rate: 0.857
-        ci_low: 0.8339
-        ci_high: 0.8773
+        rate: 0.883
+        ci_low: 0.8616
+        ci_high: 0.9015
         n: 1000.0
       success@10:
-        rate: 0.841
-        ci_low: 0.817
-        ci_high: 0.8624
+        rate: 0.869
+        ci_low: 0.8467
+        ci_high: 0.8885
         n: 1000.0
       paper:
         success@1: 0.86
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 97
+        obstacle: 82
         wall: 2
-        teammate: 22
-        target: 24
-        timeout: 14
+        teammate: 20
+        target: 17
+        timeout: 10
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.877
-        ci_low: 0.8552
-        ci_high: 0.8959
+        rate: 0.853
+        ci_low: 0.8297
+        ci_high: 0.8736
         n: 1000.0
       success@5:
-        rate: 0.857
-        ci_low: 0.8339
-        ci_high: 0.8773
+        rate: 0.828
+        ci_low: 0.8034
+        ci_high: 0.8501
         n: 1000.0
       success@10:
-        rate: 0.837
-        ci_low: 0.8128
-        ci_high: 0.8586
+        rate: 0.804
+        ci_low: 0.7783
+        ci_high: 0.8274
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 112
-        wall: 8
-        teammate: 29
-        target: 9
-        timeout: 5
+        obstacle: 108
+        wall: 7
+        teammate: 43
+        target: 35
+        timeout: 3
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.733
-        ci_low: 0.7047
-        ci_high: 0.7595
+        rate: 0.708
+        ci_low: 0.6791
+        ci_high: 0.7353
         n: 1000.0
       success@5:
-        rate: 0.709
-        ci_low: 0.6801
-        ci_high: 0.7363
+        rate: 0.681
+        ci_low: 0.6515
+        ci_high: 0.7091
         n: 1000.0
       success@10:
-        rate: 0.664
-        ci_low: 0.6341
-        ci_high: 0.6926
+        rate: 0.652
+        ci_low: 0.6219
+        ci_high: 0.6809
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 110
-        wall: 106
-        teammate: 46
-        target: 49
-        timeout: 25
+        obstacle: 141
+        wall: 81
+        teammate: 60
+        target: 62
+        timeout: 4
         upset: 0

@@ -54,33 +54,35 @@ networks:
   target:
     layers:
     - 23
-    - 256
-    - 256
+    - 128
+    - 128
     - 2
     hidden_activation: relu
     output_activation: tanh
 training:
-  command: harness train --out runs/maddpg-cl-feat --seed 0 --minutes 80 --actor-hidden 256,256 --actor-features
-    teammates-heading-frame
+  command: harness train --out runs/maddpg-cl-narrow --seed 0 --minutes 75 --actor-hidden 256,256 --target-actor-hidden
+    128,128 --actor-features teammates-heading-frame --teacher orbit_exponent=5 --teacher orbit_steep_from=70
+    --target-contact-cost 20
+  resumes: []
   seed: 0
-  wall_time_s: 2569.4
+  wall_time_s: 2295.6
   machine: Intel(R) Xeon(R) Processor @ 2.00GHz, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 4754
-  env_steps: 281408
-  updates: 36680
+  episodes: 6581
+  env_steps: 381120
+  updates: 49144
   episodes_per_level:
   - level: 0
-    episodes: 1145
+    episodes: 1188
     env_steps: 50048
     forced: false
   - level: 1
     episodes: 1000
-    env_steps: 53568
+    env_steps: 50368
     forced: false
   - level: 2
-    episodes: 2609
-    env_steps: 177792
+    episodes: 4393
+    env_steps: 280704
     forced: false
   - level: 3
     episodes: 0
@@ -94,13 +96,15 @@ training:
     updates_per_env_step: 0.125
     warmup_env_steps: 20000
     max_env_steps: 50000000
-    max_minutes: 80.0
+    max_minutes: 75.0
     noise_decay_env_steps: 4000000
     imitation_episodes: 1000
     imitation_epochs: 16
     imitation_rounds: 3
     critic_warmup_updates: 4000
     target_imitation: true
+    target_contact_cost: 20.0
+    target_frozen_after_episodes: null
     eval_every_episodes: 2000
     eval_episodes: 200
     checkpoint_minutes: 5.0
@@ -124,8 +128,8 @@ training:
       cruise_speed: 28.0
       approach_distance: 180.0
       chase_speed: null
-      orbit_exponent: 2.0
-      orbit_steep_from: null
+      orbit_exponent: 5.0
+      orbit_steep_from: 70.0
     maddpg:
       hidden:
       - 128
@@ -133,6 +137,9 @@ training:
       actor_hidden:
       - 256
       - 256
+      target_actor_hidden:
+      - 128
+      - 128
       batch_size: 256
       buffer_size: 1000000
       gamma: 0.99
@@ -167,19 +174,19 @@ evaluation:
     level0:
       seed: 0
       success@1:
-        rate: 0.976
-        ci_low: 0.9645
-        ci_high: 0.9838
+        rate: 0.978
+        ci_low: 0.9669
+        ci_high: 0.9854
         n: 1000.0
       success@5:
-        rate: 0.976
-        ci_low: 0.9645
-        ci_high: 0.9838
+        rate: 0.978
+        ci_low: 0.9669
+        ci_high: 0.9854
         n: 1000.0
       success@10:
-        rate: 0.976
-        ci_low: 0.9645
-        ci_high: 0.9838
+        rate: 0.977
+        ci_low: 0.9657
+        ci_high: 0.9846
         n: 1000.0
       paper:
         success@1: 0.986
@@ -188,91 +195,91 @@ evaluation:
       failure_causes:
         obstacle: 0
         wall: 0
-        teammate: 13
+        teammate: 12
         target: 11
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
-        rate: 0.867
-        ci_low: 0.8445
-        ci_high: 0.8866
+        rate: 0.889
+        ci_low: 0.868
+        ci_high: 0.907
         n: 1000.0
       success@5:
-        rate: 0.858
-        ci_low: 0.835
-        ci_high: 0.8783
+        rate: 0.876
+        ci_low: 0.8541
+        ci_high: 0.895
         n: 1000.0
       success@10:
-        rate: 0.841
-        ci_low: 0.817
-        ci_high: 0.8624
+        rate: 0.857
+        ci_low: 0.8339
+        ci_high: 0.8773
         n: 1000.0
       paper:
         success@1: 0.86
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 98
-        wall: 0
-        teammate: 25
-        target: 22
-        timeout: 14
+        obstacle: 87
+        wall: 1
+        teammate: 23
+        target: 20
+        timeout: 12
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.885
-        ci_low: 0.8637
-        ci_high: 0.9033
+        rate: 0.845
+        ci_low: 0.8213
+        ci_high: 0.8661
         n: 1000.0
       success@5:
-        rate: 0.869
-        ci_low: 0.8467
-        ci_high: 0.8885
+        rate: 0.83
+        ci_low: 0.8055
+        ci_high: 0.852
         n: 1000.0
       success@10:
-        rate: 0.848
-        ci_low: 0.8244
-        ci_high: 0.8689
+        rate: 0.796
+        ci_low: 0.7699
+        ci_high: 0.8198
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 85
-        wall: 4
-        teammate: 33
-        target: 13
-        timeout: 17
+        obstacle: 81
+        wall: 15
+        teammate: 39
+        target: 58
+        timeout: 11
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.583
-        ci_low: 0.5522
-        ci_high: 0.6132
+        rate: 0.682
+        ci_low: 0.6525
+        ci_high: 0.7101
         n: 1000.0
       success@5:
-        rate: 0.52
-        ci_low: 0.489
-        ci_high: 0.5508
+        rate: 0.621
+        ci_low: 0.5905
+        ci_high: 0.6506
         n: 1000.0
       success@10:
-        rate: 0.386
-        ci_low: 0.3563
-        ci_high: 0.4166
+        rate: 0.543
+        ci_low: 0.512
+        ci_high: 0.5737
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 174
-        wall: 49
-        teammate: 65
-        target: 73
-        timeout: 253
+        obstacle: 135
+        wall: 122
+        teammate: 66
+        target: 99
+        timeout: 35
         upset: 0

@@ -54,37 +54,39 @@ networks:
   target:
     layers:
     - 23
-    - 256
-    - 256
+    - 128
+    - 128
     - 2
     hidden_activation: relu
     output_activation: tanh
 training:
-  command: harness train --out runs/maddpg-cl-feat --seed 0 --minutes 80 --actor-hidden 256,256 --actor-features
-    teammates-heading-frame
+  command: harness train --out runs/maddpg-cl-narrow --seed 0 --minutes 75 --actor-hidden 256,256 --target-actor-hidden
+    128,128 --actor-features teammates-heading-frame --teacher orbit_exponent=5 --teacher orbit_steep_from=70
+    --target-contact-cost 20
+  resumes: []
   seed: 0
-  wall_time_s: 3159.2
+  wall_time_s: 2762.8
   machine: Intel(R) Xeon(R) Processor @ 2.00GHz, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 6000
-  env_steps: 413568
-  updates: 53200
+  episodes: 8000
+  env_steps: 497088
+  updates: 63640
   episodes_per_level:
   - level: 0
-    episodes: 1145
+    episodes: 1188
     env_steps: 50048
     forced: false
   - level: 1
     episodes: 1000
-    env_steps: 53568
+    env_steps: 50368
     forced: false
   - level: 2
-    episodes: 2609
-    env_steps: 177792
+    episodes: 4393
+    env_steps: 280704
     forced: false
   - level: 3
-    episodes: 1246
-    env_steps: 132160
+    episodes: 1419
+    env_steps: 115968
     current: true
   config:
     preset: paper-data
@@ -94,13 +96,15 @@ training:
     updates_per_env_step: 0.125
     warmup_env_steps: 20000
     max_env_steps: 50000000
-    max_minutes: 80.0
+    max_minutes: 75.0
     noise_decay_env_steps: 4000000
     imitation_episodes: 1000
     imitation_epochs: 16
     imitation_rounds: 3
     critic_warmup_updates: 4000
     target_imitation: true
+    target_contact_cost: 20.0
+    target_frozen_after_episodes: null
     eval_every_episodes: 2000
     eval_episodes: 200
     checkpoint_minutes: 5.0
@@ -124,8 +128,8 @@ training:
       cruise_speed: 28.0
       approach_distance: 180.0
       chase_speed: null
-      orbit_exponent: 2.0
-      orbit_steep_from: null
+      orbit_exponent: 5.0
+      orbit_steep_from: 70.0
     maddpg:
       hidden:
       - 128
@@ -133,6 +137,9 @@ training:
       actor_hidden:
       - 256
       - 256
+      target_actor_hidden:
+      - 128
+      - 128
       batch_size: 256
       buffer_size: 1000000
       gamma: 0.99
@@ -167,19 +174,19 @@ evaluation:
     level0:
       seed: 0
       success@1:
-        rate: 0.981
-        ci_low: 0.9705
-        ci_high: 0.9878
+        rate: 0.98
+        ci_low: 0.9693
+        ci_high: 0.987
         n: 1000.0
       success@5:
-        rate: 0.981
-        ci_low: 0.9705
-        ci_high: 0.9878
+        rate: 0.98
+        ci_low: 0.9693
+        ci_high: 0.987
         n: 1000.0
       success@10:
-        rate: 0.981
-        ci_low: 0.9705
-        ci_high: 0.9878
+        rate: 0.98
+        ci_low: 0.9693
+        ci_high: 0.987
         n: 1000.0
       paper:
         success@1: 0.986
@@ -188,16 +195,44 @@ evaluation:
       failure_causes:
         obstacle: 0
         wall: 0
-        teammate: 13
-        target: 6
+        teammate: 11
+        target: 9
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
-        rate: 0.875
-        ci_low: 0.8531
-        ci_high: 0.8941
+        rate: 0.893
+        ci_low: 0.8723
+        ci_high: 0.9107
+        n: 1000.0
+      success@5:
+        rate: 0.884
+        ci_low: 0.8627
+        ci_high: 0.9024
+        n: 1000.0
+      success@10:
+        rate: 0.862
+        ci_low: 0.8392
+        ci_high: 0.882
+        n: 1000.0
+      paper:
+        success@1: 0.86
+        success@5: 0.839
+        success@10: 0.794
+      failure_causes:
+        obstacle: 87
+        wall: 2
+        teammate: 25
+        target: 16
+        timeout: 8
+        upset: 0
+    level2:
+      seed: 2000000
+      success@1:
+        rate: 0.876
+        ci_low: 0.8541
+        ci_high: 0.895
         n: 1000.0
       success@5:
         rate: 0.86
@@ -205,74 +240,46 @@ evaluation:
         ci_high: 0.8801
         n: 1000.0
       success@10:
-        rate: 0.848
-        ci_low: 0.8244
-        ci_high: 0.8689
-        n: 1000.0
-      paper:
-        success@1: 0.86
-        success@5: 0.839
-        success@10: 0.794
-      failure_causes:
-        obstacle: 94
-        wall: 1
-        teammate: 23
-        target: 18
-        timeout: 16
-        upset: 0
-    level2:
-      seed: 2000000
-      success@1:
-        rate: 0.852
-        ci_low: 0.8286
-        ci_high: 0.8727
-        n: 1000.0
-      success@5:
-        rate: 0.822
-        ci_low: 0.7971
-        ci_high: 0.8445
-        n: 1000.0
-      success@10:
-        rate: 0.772
-        ci_low: 0.745
-        ci_high: 0.7969
+        rate: 0.828
+        ci_low: 0.8034
+        ci_high: 0.8501
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 98
-        wall: 22
-        teammate: 36
-        target: 47
-        timeout: 25
+        obstacle: 87
+        wall: 15
+        teammate: 29
+        target: 31
+        timeout: 10
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.541
-        ci_low: 0.51
-        ci_high: 0.5717
+        rate: 0.68
+        ci_low: 0.6504
+        ci_high: 0.7082
         n: 1000.0
       success@5:
-        rate: 0.483
-        ci_low: 0.4522
-        ci_high: 0.514
+        rate: 0.633
+        ci_low: 0.6027
+        ci_high: 0.6623
         n: 1000.0
       success@10:
-        rate: 0.375
-        ci_low: 0.3455
-        ci_high: 0.4054
+        rate: 0.53
+        ci_low: 0.499
+        ci_high: 0.5608
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 154
-        wall: 79
-        teammate: 73
-        target: 131
-        timeout: 188
+        obstacle: 141
+        wall: 94
+        teammate: 55
+        target: 113
+        timeout: 67
         upset: 0
