@@ -73,6 +73,57 @@ def _progress(total: int, description: str):
     return tqdm(total=total, desc=description, unit="ep", file=sys.stderr, disable=None, dynamic_ncols=True)
 
 
+def _matchup(loaded, policy: str, settings: dict, target: Optional[str], target_from: Optional[str],
+             options: tuple[str, str, str] = ("", "--target", "--target-policy")):
+    """The scenario and policy bundle of one evaluation: ``policy`` ('scripted', flown with ``settings``,
+    or a folder) as the pursuers, the target per ``target`` (a behaviour) or ``target_from`` (another
+    folder's learned target). Returns (scenario, bundle, name of the target's folder or None); a bad
+    choice ends the command with a one-line error naming the option (``options``: the names of the
+    pursuers', the target's and the target folder's options as the calling command spells them)."""
+    from harness.policy import PolicyError, load_policy, target_policy
+
+    pursuers_option, target_option, folder_option = options
+    if target_from is not None:
+        if target not in (None, "learned"):
+            fail(f"{folder_option}: flies the learned target of {target_from}; it cannot be combined with "
+                 f"{target_option} {target}")
+        target = "learned"
+    if target is not None:
+        from typing import get_args
+
+        from harness.scenario import TargetSpec
+
+        behaviours = get_args(TargetSpec.model_fields["behaviour"].annotation)
+        if target not in behaviours:
+            fail(f"{target_option}: unknown behaviour {target!r}; available: {', '.join(behaviours)}")
+        loaded = loaded.model_copy(update={"target": loaded.target.model_copy(update={"behaviour": target})})
+    donor_name = None
+    try:
+        try:
+            bundle = load_policy(policy, loaded)
+        except PolicyError as error:
+            raise PolicyError(f"{pursuers_option}: {error}" if pursuers_option else str(error)) from None
+        if target_from is not None:
+            if target_from == "scripted":
+                raise PolicyError(f"{folder_option}: 'scripted' has no learned target; use {target_option} evader")
+            try:
+                donor = load_policy(target_from, loaded)
+            except PolicyError as error:
+                raise PolicyError(f"{folder_option}: {error}") from None
+            if donor.target is None:
+                raise PolicyError(f"{folder_option}: policy {donor.name!r} ({target_from}) has no target actor")
+            bundle.target, donor_name = donor.target, donor.name
+        target_policy(loaded, bundle)
+    except PolicyError as error:
+        fail(str(error))
+    if policy == "scripted":  # the defaults, or what --scripted changed
+        from harness.policy import ScriptedPursuers
+        from harness.scenario import resolve_params
+
+        bundle.pursuers = ScriptedPursuers(resolve_params(loaded), **settings)
+    return loaded, bundle, donor_name
+
+
 @app.command()
 def evaluate(
     scenario: str = typer.Argument(..., help="Scenario YAML file, or the name of a shipped one (e.g. level0)."),
@@ -98,49 +149,14 @@ def evaluate(
 ) -> None:
     """Run episodes of a scenario and report success@1/5/10 with Wilson 95 % intervals."""
     from harness.metrics import summarise
-    from harness.policy import PolicyError, load_policy, target_policy
     from harness.rollout import run_episodes
 
-    loaded = _load_scenario(scenario)
     if backend not in BACKENDS:
         fail(f"--backend: unknown backend {backend!r}; available: {', '.join(BACKENDS)}")
-    if target_from is not None:
-        if target not in (None, "learned"):
-            fail(f"--target-policy: flies the learned target of {target_from}; it cannot be combined with "
-                 f"--target {target}")
-        target = "learned"
-    if target is not None:
-        from typing import get_args
-
-        from harness.scenario import TargetSpec
-
-        behaviours = get_args(TargetSpec.model_fields["behaviour"].annotation)
-        if target not in behaviours:
-            fail(f"--target: unknown behaviour {target!r}; available: {', '.join(behaviours)}")
-        loaded = loaded.model_copy(update={"target": loaded.target.model_copy(update={"behaviour": target})})
     if scripted and policy != "scripted":
         fail("--scripted: sets the scripted pursuers; use it with --policy scripted")
     settings = parse_teacher_settings(scripted, option="--scripted")
-    try:
-        bundle = load_policy(policy, loaded)
-        if target_from is not None:
-            if target_from == "scripted":
-                raise PolicyError("--target-policy: 'scripted' has no learned target; use --target evader")
-            try:
-                donor = load_policy(target_from, loaded)
-            except PolicyError as error:
-                raise PolicyError(f"--target-policy: {error}") from None
-            if donor.target is None:
-                raise PolicyError(f"--target-policy: policy {donor.name!r} ({target_from}) has no target actor")
-            bundle.target = donor.target
-        target_policy(loaded, bundle)
-    except PolicyError as error:
-        fail(str(error))
-    if policy == "scripted":  # the defaults, or what --scripted changed
-        from harness.policy import ScriptedPursuers
-        from harness.scenario import resolve_params
-
-        bundle.pursuers = ScriptedPursuers(resolve_params(loaded), **settings)
+    loaded, bundle, donor_name = _matchup(_load_scenario(scenario), policy, settings, target, target_from)
     base_seed = loaded.seed if seed is None else seed
     start = time.perf_counter()
     with _progress(episodes, f"{loaded.name or 'scenario'} [{backend}]") as bar:
@@ -153,7 +169,7 @@ def evaluate(
     if policy == "scripted":
         summary["scripted_settings"] = settings
     if target_from is not None:
-        summary["target_policy"] = donor.name
+        summary["target_policy"] = donor_name
     if out is not None:
         _write_atomically(out / "episodes.jsonl", "".join(json.dumps(r) + "\n" for r in results))
         _write_atomically(out / "summary.json", json.dumps(summary, indent=2) + "\n")
@@ -171,6 +187,105 @@ def evaluate(
         typer.echo(f"failures: {causes}; target mean speed {summary['mean_target_speed']:.1f} m/s; "
                    f"{summary['episodes_per_s']:.0f} episodes/s"
                    + (f"; wrote {out}/summary.json" if out is not None else ""))
+
+
+CROSSPLAY_BEHAVIOURS = ("stationary", "evader")
+
+
+@app.command()
+def crossplay(
+    scenario: str = typer.Argument(..., help="Scenario YAML file, or the name of a shipped one (e.g. level3)."),
+    pursuers: list[str] = typer.Option(
+        ..., "--pursuers", metavar="SPEC",
+        help="One row per option: 'scripted', 'scripted:KEY=VALUE,...' (the --scripted settings of "
+             "evaluate) or a policy folder."),
+    targets: list[str] = typer.Option(
+        ..., "--targets", metavar="SPEC",
+        help="One column per option: stationary, evader (scripted), own (each row's own learned target; "
+             "none for scripted rows) or a policy folder whose learned target flies."),
+    episodes: int = typer.Option(1000, "--episodes", min=1, help="Episodes per pair."),
+    seed: Optional[int] = typer.Option(None, "--seed", min=0,
+                                       help="Base seed (default: the scenario's); every pair flies the same seeds."),
+    backend: str = typer.Option("pointmass", "--backend", help="Dynamics backend for the fixed-wing UAVs."),
+    batch: int = typer.Option(256, "--batch", min=1, help="Environments stepped at once."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Folder for crossplay.json and crossplay.md."),
+    as_json: bool = typer.Option(False, "--json", help="Print crossplay.json to stdout."),
+) -> None:
+    """Fly every pursuers against every target on the same episodes; a table of success@10 per pair.
+
+    Success against a bundle's own target measures the pair; crossing pursuers and targets tells
+    which side a figure owes to (the README's cross-play tables are this command's output).
+    """
+    from harness.metrics import summarise
+    from harness.rollout import run_episodes
+
+    if backend not in BACKENDS:
+        fail(f"--backend: unknown backend {backend!r}; available: {', '.join(BACKENDS)}")
+    base = _load_scenario(scenario)
+    rows = []
+    for spec in pursuers:
+        name, _, assignments = spec.partition(":")
+        if name == "scripted":
+            settings = parse_teacher_settings([a for a in assignments.split(",") if a], option="--pursuers")
+            rows.append(("scripted", settings))
+        elif assignments and not Path(spec).exists():
+            fail(f"--pursuers: {spec!r}: settings after ':' belong to 'scripted' only")
+        else:
+            rows.append((spec, {}))
+    seed = base.seed if seed is None else seed
+    # Every pair is set up before any flies, so a bad last column fails at once, not after the others.
+    matchups: list[list[Optional[tuple]]] = []
+    for policy, settings in rows:
+        matchups.append([])
+        for column in targets:
+            if column == "own" and policy == "scripted":
+                matchups[-1].append(None)  # the scripted pursuers have no target of their own
+                continue
+            target = "learned" if column == "own" else column if column in CROSSPLAY_BEHAVIOURS else None
+            target_from = None if column == "own" or column in CROSSPLAY_BEHAVIOURS else column
+            matchups[-1].append(_matchup(base, policy, settings, target, target_from,
+                                         options=("--pursuers", "--targets", "--targets")))
+    cells: list[list[Optional[dict]]] = []
+    with _progress(episodes * len(rows) * len(targets), f"{base.name or 'scenario'} crossplay [{backend}]") as bar:
+        for row_spec, row_matchups in zip(pursuers, matchups):
+            cells.append([])
+            for column, matchup in zip(targets, row_matchups):
+                if matchup is None:
+                    cells[-1].append(None)
+                    continue
+                loaded, bundle, donor = matchup
+                start = time.perf_counter()
+                results = run_episodes(loaded, bundle, episodes, seed=seed, backend=backend, batch=batch,
+                                       progress=bar.update)
+                summary = summarise(results, time.perf_counter() - start)
+                cells[-1].append({"pursuers": row_spec, "target": column, "policy": bundle.name,
+                                  "target_behaviour": loaded.target.behaviour, "target_policy": donor, **summary})
+    report = {"scenario": base.name, "preset": base.preset, "level": base.level, "backend": backend,
+              "seed": seed, "episodes": episodes, "capture_steps": base.capture_steps,
+              "pursuers": list(pursuers), "targets": list(targets),
+              "success@10": [[None if c is None else c["success@10"]["rate"] for c in row] for row in cells],
+              "cells": cells}
+    table = _crossplay_table(report)
+    if out is not None:
+        _write_atomically(out / "crossplay.json", json.dumps(report, indent=2) + "\n")
+        _write_atomically(out / "crossplay.md", table)
+    typer.echo(json.dumps(report, indent=2) if as_json else table.rstrip("\n"))
+
+
+def _crossplay_table(report: dict) -> str:
+    """Markdown: success@10 (%) per pursuers (rows) and target (columns), the target's mean speed below."""
+    def cell(entry: Optional[dict]) -> str:
+        if entry is None:
+            return ""
+        return f"{entry['success@10']['rate'] * 100:.1f} ({entry['mean_target_speed']:.1f} m/s)"
+
+    header = ["pursuers \\ target", *report["targets"]]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for spec, row in zip(report["pursuers"], report["cells"]):
+        lines.append("| " + " | ".join([spec, *(cell(c) for c in row)]) + " |")
+    lines.append(f"\nsuccess@10 (%) and the target's mean speed; {report['scenario']}, {report['episodes']} "
+                 f"episodes per pair from seed {report['seed']}, {report['backend']}")
+    return "\n".join(lines) + "\n"
 
 
 @app.command("turn-sweep")

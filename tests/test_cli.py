@@ -115,6 +115,51 @@ def test_target_policy_flies_another_folders_learned_target():
         assert len(result.stderr.strip().splitlines()) == 1
 
 
+def test_crossplay_flies_each_pair_as_evaluate_does_and_writes_its_table(tmp_path):
+    common = ("--episodes", "6", "--seed", "2000000")
+    result = run("crossplay", "level2", "--pursuers", "scripted", "--pursuers", "scripted:orbit_exponent=3",
+                 "--pursuers", "maddpg-cl", "--targets", "evader", "--targets", "own", "--targets", "level0",
+                 *common, "--out", str(tmp_path), "--json")
+    assert result.exit_code == 0, result.output
+    report = json.loads(result.stdout)
+    assert json.loads((tmp_path / "crossplay.json").read_text()) == report
+    assert report["pursuers"] == ["scripted", "scripted:orbit_exponent=3", "maddpg-cl"]
+    assert report["targets"] == ["evader", "own", "level0"]
+    assert report["cells"][0][1] is None and report["success@10"][0][1] is None  # scripted: no own target
+    choices = {"evader": ("--target", "evader"), "own": (), "level0": ("--target-policy", "level0")}
+    pursuers = {"scripted": ("--policy", "scripted"),
+                "scripted:orbit_exponent=3": ("--policy", "scripted", "--scripted", "orbit_exponent=3"),
+                "maddpg-cl": ("--policy", "maddpg-cl")}
+    for i, row in enumerate(report["pursuers"]):
+        for j, column in enumerate(report["targets"]):
+            if report["cells"][i][j] is None:
+                continue
+            alone = json.loads(run("evaluate", "level2", *pursuers[row], *choices[column], *common, "--json").stdout)
+            cell = report["cells"][i][j]
+            for key in ("success@1", "success@5", "success@10", "failure_causes", "mean_target_speed"):
+                assert cell[key] == alone[key], (row, column, key)
+    assert report["cells"][0][0]["mean_target_speed"] != report["cells"][0][2]["mean_target_speed"]
+    table = (tmp_path / "crossplay.md").read_text().splitlines()
+    assert table[0] == "| pursuers \\ target | evader | own | level0 |"
+    assert table[2].startswith("| scripted | ") and table[2].split(" | ")[2] == ""
+    assert len(table) == 2 + 3 + 2
+
+
+@pytest.mark.parametrize("args, option", [
+    (["--pursuers", "maddpg-cl", "--targets", "teleport"], "--targets"),
+    (["--pursuers", "scripted", "--targets", "scripted"], "--targets"),
+    (["--pursuers", "scripted:warp=1", "--targets", "evader"], "--pursuers"),
+    (["--pursuers", "maddpg-cl:orbit_exponent=3", "--targets", "evader"], "--pursuers"),
+    (["--pursuers", "no/such/folder", "--targets", "evader"], "--pursuers"),
+    (["--pursuers", "scripted", "--targets", "evader", "--backend", "warp"], "--backend"),
+])
+def test_crossplay_refuses_bad_choices_before_flying(tmp_path, args, option):
+    result = run("crossplay", "level2", *args, "--targets", "own", "--episodes", "2", "--out", str(tmp_path / "x"))
+    assert result.exit_code == 2 and option in result.stderr, result.output
+    assert len(result.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "x").exists()
+
+
 def test_scripted_settings_change_the_flown_law_and_are_recorded():
     default = json.loads(run("evaluate", "level0", "--episodes", "20", "--json").stdout)
     wide = json.loads(run("evaluate", "level0", "--episodes", "20", "--json",
