@@ -60,12 +60,12 @@ networks:
     hidden_activation: relu
     output_activation: tanh
 training:
-  command: harness train --out runs/maddpg-cl-narrow --seed 0 --minutes 75 --actor-hidden 256,256 --target-actor-hidden
-    128,128 --actor-features teammates-heading-frame --teacher orbit_exponent=5 --teacher orbit_steep_from=70
-    --target-contact-cost 20
+  command: harness train --out runs/maddpg-cl-narrow-e500 --seed 0 --minutes 85 --actor-hidden 256,256
+    --target-actor-hidden 128,128 --actor-features teammates-heading-frame --teacher orbit_exponent=5
+    --teacher orbit_steep_from=70 --target-contact-cost 20 --eval-every 500 --eval-episodes 300
   resumes: []
   seed: 0
-  wall_time_s: 1356.6
+  wall_time_s: 1328.7
   machine: Intel(R) Xeon(R) Processor @ 2.00GHz, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
   episodes: 2188
@@ -92,7 +92,7 @@ training:
     updates_per_env_step: 0.125
     warmup_env_steps: 20000
     max_env_steps: 50000000
-    max_minutes: 75.0
+    max_minutes: 85.0
     noise_decay_env_steps: 4000000
     imitation_episodes: 1000
     imitation_epochs: 16
@@ -101,8 +101,8 @@ training:
     target_imitation: true
     target_contact_cost: 20.0
     target_frozen_after_episodes: null
-    eval_every_episodes: 2000
-    eval_episodes: 200
+    eval_every_episodes: 500
+    eval_episodes: 300
     checkpoint_minutes: 5.0
     final_eval_episodes: 1000
     threads: 2

@@ -60,17 +60,17 @@ networks:
     hidden_activation: relu
     output_activation: tanh
 training:
-  command: harness train --out runs/maddpg-cl-narrow --seed 0 --minutes 75 --actor-hidden 256,256 --target-actor-hidden
-    128,128 --actor-features teammates-heading-frame --teacher orbit_exponent=5 --teacher orbit_steep_from=70
-    --target-contact-cost 20
+  command: harness train --out runs/maddpg-cl-narrow-e500 --seed 0 --minutes 85 --actor-hidden 256,256
+    --target-actor-hidden 128,128 --actor-features teammates-heading-frame --teacher orbit_exponent=5
+    --teacher orbit_steep_from=70 --target-contact-cost 20 --eval-every 500 --eval-episodes 300
   resumes: []
   seed: 0
-  wall_time_s: 2762.8
+  wall_time_s: 3251.7
   machine: Intel(R) Xeon(R) Processor @ 2.00GHz, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 8000
-  env_steps: 497088
-  updates: 63640
+  episodes: 7001
+  env_steps: 415616
+  updates: 53456
   episodes_per_level:
   - level: 0
     episodes: 1188
@@ -85,8 +85,8 @@ training:
     env_steps: 280704
     forced: false
   - level: 3
-    episodes: 1419
-    env_steps: 115968
+    episodes: 420
+    env_steps: 34496
     current: true
   config:
     preset: paper-data
@@ -96,7 +96,7 @@ training:
     updates_per_env_step: 0.125
     warmup_env_steps: 20000
     max_env_steps: 50000000
-    max_minutes: 75.0
+    max_minutes: 85.0
     noise_decay_env_steps: 4000000
     imitation_episodes: 1000
     imitation_epochs: 16
@@ -105,8 +105,8 @@ training:
     target_imitation: true
     target_contact_cost: 20.0
     target_frozen_after_episodes: null
-    eval_every_episodes: 2000
-    eval_episodes: 200
+    eval_every_episodes: 500
+    eval_episodes: 300
     checkpoint_minutes: 5.0
     final_eval_episodes: 1000
     threads: 2
@@ -174,19 +174,19 @@ evaluation:
     level0:
       seed: 0
       success@1:
-        rate: 0.98
-        ci_low: 0.9693
-        ci_high: 0.987
+        rate: 0.979
+        ci_low: 0.9681
+        ci_high: 0.9862
         n: 1000.0
       success@5:
-        rate: 0.98
-        ci_low: 0.9693
-        ci_high: 0.987
+        rate: 0.979
+        ci_low: 0.9681
+        ci_high: 0.9862
         n: 1000.0
       success@10:
-        rate: 0.98
-        ci_low: 0.9693
-        ci_high: 0.987
+        rate: 0.979
+        ci_low: 0.9681
+        ci_high: 0.9862
         n: 1000.0
       paper:
         success@1: 0.986
@@ -195,91 +195,91 @@ evaluation:
       failure_causes:
         obstacle: 0
         wall: 0
-        teammate: 11
+        teammate: 12
         target: 9
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
-        rate: 0.893
-        ci_low: 0.8723
-        ci_high: 0.9107
+        rate: 0.888
+        ci_low: 0.8669
+        ci_high: 0.9061
         n: 1000.0
       success@5:
-        rate: 0.884
-        ci_low: 0.8627
-        ci_high: 0.9024
+        rate: 0.88
+        ci_low: 0.8584
+        ci_high: 0.8987
         n: 1000.0
       success@10:
-        rate: 0.862
-        ci_low: 0.8392
-        ci_high: 0.882
+        rate: 0.863
+        ci_low: 0.8403
+        ci_high: 0.8829
         n: 1000.0
       paper:
         success@1: 0.86
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 87
+        obstacle: 86
         wall: 2
-        teammate: 25
-        target: 16
-        timeout: 8
+        teammate: 26
+        target: 17
+        timeout: 6
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.876
-        ci_low: 0.8541
-        ci_high: 0.895
+        rate: 0.879
+        ci_low: 0.8573
+        ci_high: 0.8978
         n: 1000.0
       success@5:
-        rate: 0.86
-        ci_low: 0.8371
-        ci_high: 0.8801
+        rate: 0.859
+        ci_low: 0.8361
+        ci_high: 0.8792
         n: 1000.0
       success@10:
-        rate: 0.828
-        ci_low: 0.8034
-        ci_high: 0.8501
+        rate: 0.824
+        ci_low: 0.7992
+        ci_high: 0.8464
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 87
-        wall: 15
-        teammate: 29
-        target: 31
-        timeout: 10
+        obstacle: 92
+        wall: 9
+        teammate: 38
+        target: 29
+        timeout: 8
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.68
-        ci_low: 0.6504
-        ci_high: 0.7082
+        rate: 0.749
+        ci_low: 0.7212
+        ci_high: 0.7749
         n: 1000.0
       success@5:
-        rate: 0.633
-        ci_low: 0.6027
-        ci_high: 0.6623
+        rate: 0.714
+        ci_low: 0.6852
+        ci_high: 0.7411
         n: 1000.0
       success@10:
-        rate: 0.53
-        ci_low: 0.499
-        ci_high: 0.5608
+        rate: 0.65
+        ci_low: 0.6199
+        ci_high: 0.6789
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 141
-        wall: 94
-        teammate: 55
-        target: 113
-        timeout: 67
+        obstacle: 139
+        wall: 61
+        teammate: 47
+        target: 62
+        timeout: 41
         upset: 0
