@@ -214,7 +214,7 @@ def crossplay(
     """Fly every pursuers against every target on the same episodes; a table of success@10 per pair.
 
     Success against a bundle's own target measures the pair; crossing pursuers and targets tells
-    which side a figure owes to (the README's cross-play tables are this command's output).
+    which side a figure owes to (the README's shipped cross-play table is this command's output).
     """
     from harness.metrics import summarise
     from harness.rollout import run_episodes
