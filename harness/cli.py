@@ -273,7 +273,7 @@ def crossplay(
 
 
 def _crossplay_table(report: dict) -> str:
-    """Markdown: success@10 (%) per pursuers (rows) and target (columns), the target's mean speed below."""
+    """Markdown: success@10 (%) and, in brackets, the target's mean speed per pursuers (rows) and target (columns)."""
     def cell(entry: Optional[dict]) -> str:
         if entry is None:
             return ""
