@@ -490,6 +490,10 @@ def train(
         None, "--eval-every", min=0, metavar="EPISODES",
         help="Greedy evaluation on every level each EPISODES training episodes (default 2000; 0: none); "
              "the best in the last level becomes maddpg-cl. Training itself is unchanged (allowed with --resume)."),
+    last_level_eval_every: Optional[int] = typer.Option(
+        None, "--last-level-eval-every", min=0, metavar="EPISODES",
+        help="The evaluation interval once in the last level, where maddpg-cl is chosen (default: --eval-every; "
+             "allowed with --resume)."),
     eval_episodes: Optional[int] = typer.Option(
         None, "--eval-episodes", min=1, metavar="N",
         help="Episodes per level in each periodic evaluation (default 200; allowed with --resume)."),
@@ -570,6 +574,8 @@ def train(
     # training RNGs, so their schedule changes which snapshot is kept, never the training itself.
     if eval_every is not None:
         config.eval_every_episodes = eval_every
+    if last_level_eval_every is not None:
+        config.last_level_eval_every_episodes = last_level_eval_every
     if eval_episodes is not None:
         config.eval_episodes = eval_episodes
     try:

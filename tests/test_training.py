@@ -62,19 +62,37 @@ def test_periodic_evaluations_choose_snapshots_without_changing_the_training(tmp
     assert csv_without_wall(tmp_path / "a" / "episodes.csv") == csv_without_wall(tmp_path / "b" / "episodes.csv")
 
 
+def test_the_last_level_has_its_own_evaluation_interval(tmp_path):
+    curriculum = CurriculumConfig(levels=(0, 1), window=10, threshold=0.0, min_episodes=10, min_steps=50,
+                                  max_episodes=10)
+    trainer = Trainer(tiny_config(curriculum=curriculum, max_env_steps=2000, eval_every_episodes=1000,
+                                  last_level_eval_every_episodes=4,
+                                  eval_episodes=2), tmp_path / "run")
+    trainer.run()
+    with open(tmp_path / "run" / "evaluations.csv", newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    promoted_after = trainer.curriculum.history[0][1]
+    assert trainer.curriculum.final and trainer.episodes > promoted_after + 12
+    # No evaluation in level 0 (every 1000), then one each 4 episodes in level 1, the last level.
+    assert rows and {row["level"] for row in rows} == {"1"}
+    assert len(rows) >= (trainer.episodes - promoted_after) // 4 - 1
+    assert (tmp_path / "run" / "policies" / "maddpg-cl" / "card.yaml").is_file()
+
+
 def test_train_cli_sets_the_evaluation_schedule(tmp_path, monkeypatch):
     run = tmp_path / "run"
     args = ["train", "--out", str(run), "--minutes", "0.1", "--n-envs", "4", "--imitation-episodes", "0",
-            "--final-eval-episodes", "0", "--max-env-steps", "8", "--eval-every", "500", "--eval-episodes", "300"]
+            "--final-eval-episodes", "0", "--max-env-steps", "8", "--eval-every", "500", "--eval-episodes", "300",
+            "--last-level-eval-every", "20"]
     result = _invoke_as_typed(monkeypatch, args)
     assert result.exit_code == 0, result.output
     saved = json.loads((run / "config.json").read_text())["config"]
-    assert (saved["eval_every_episodes"], saved["eval_episodes"]) == (500, 300)
+    assert (saved["eval_every_episodes"], saved["eval_episodes"], saved["last_level_eval_every_episodes"]) == (500, 300, 20)
     result = _invoke_as_typed(monkeypatch, ["train", "--out", str(run), "--resume", "--minutes", "0.1",
-                                            "--max-env-steps", "16", "--eval-every", "250"])
+                                            "--max-env-steps", "16", "--eval-every", "250", "--last-level-eval-every", "10"])
     assert result.exit_code == 0, result.output
     saved = json.loads((run / "config.json").read_text())["config"]
-    assert (saved["eval_every_episodes"], saved["eval_episodes"]) == (250, 300)
+    assert (saved["eval_every_episodes"], saved["eval_episodes"], saved["last_level_eval_every_episodes"]) == (250, 300, 10)
 
 
 def test_a_new_run_refuses_an_existing_folder(tmp_path):

@@ -70,6 +70,10 @@ class TrainConfig:
     # targets shows what that is worth). It may be set on --resume, to end a run with that phase.
     target_frozen_after_episodes: Optional[int] = None
     eval_every_episodes: int = 2000
+    # The evaluation interval once in the last level, where maddpg-cl is chosen (None: eval_every_episodes).
+    # The level-3 figure moves by several points within a few hundred episodes, so a finer schedule there
+    # finds better snapshots at little cost; evaluations never change the training.
+    last_level_eval_every_episodes: Optional[int] = None
     eval_episodes: int = 200
     checkpoint_minutes: float = 5.0
     final_eval_episodes: int = 1000
@@ -119,7 +123,7 @@ class TrainConfig:
 
 # Fields added after runs were recorded whose absence means the paper's behaviour (None), so an older
 # run resumes exactly as it trained; any other missing field is refused (see TrainConfig.from_dict).
-FIELDS_ABSENT_MEANS_OFF = ("target_frozen_after_episodes",)
+FIELDS_ABSENT_MEANS_OFF = ("target_frozen_after_episodes", "last_level_eval_every_episodes")
 
 EPISODE_FIELDS = ["episode", "level", "env_steps", "updates", "wall_s", "steps", "reward_pursuers",
                   "reward_target", "success", "cause", "noise"]
@@ -374,8 +378,10 @@ class Trainer:
             obs_uav, obs_target = self.world.reset()
             self.obs = self._pad(obs_uav, obs_target)
             self.returns[:] = 0.0
-        if cfg.eval_every_episodes > 0 and len(done) and \
-                self.episodes // cfg.eval_every_episodes != (self.episodes - len(done)) // cfg.eval_every_episodes:
+        every = cfg.eval_every_episodes
+        if self.curriculum.final and cfg.last_level_eval_every_episodes is not None:
+            every = cfg.last_level_eval_every_episodes
+        if every > 0 and len(done) and self.episodes // every != (self.episodes - len(done)) // every:
             self.periodic_evaluation()
 
     # ---- evaluation and export ------------------------------------------------------------------
