@@ -60,20 +60,21 @@ networks:
     hidden_activation: relu
     output_activation: tanh
 training:
-  command: harness train --out runs/maddpg-cl-narrow-e500 --seed 0 --minutes 85 --actor-hidden 256,256
-    --target-actor-hidden 128,128 --actor-features teammates-heading-frame --teacher orbit_exponent=5
-    --teacher orbit_steep_from=70 --target-contact-cost 20 --eval-every 500 --eval-episodes 300
+  command: harness train --out runs/maddpg-cl-narrow-s1 --seed 1 --minutes 600 --max-env-steps 500000
+    --actor-hidden 256,256 --target-actor-hidden 128,128 --actor-features teammates-heading-frame --teacher
+    orbit_exponent=5 --teacher orbit_steep_from=70 --target-contact-cost 20 --eval-every 500 --last-level-eval-every
+    20 --eval-episodes 1000
   resumes: []
-  seed: 0
-  wall_time_s: 1085.2
+  seed: 1
+  wall_time_s: 1292.2
   machine: Intel(R) Xeon(R) Processor @ 2.00GHz, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 1188
+  episodes: 1175
   env_steps: 50048
   updates: 7760
   episodes_per_level:
   - level: 0
-    episodes: 1188
+    episodes: 1175
     env_steps: 50048
     forced: false
   - level: 1
@@ -83,12 +84,12 @@ training:
   config:
     preset: paper-data
     capture_steps: 10
-    seed: 0
+    seed: 1
     n_envs: 64
     updates_per_env_step: 0.125
     warmup_env_steps: 20000
-    max_env_steps: 50000000
-    max_minutes: 85.0
+    max_env_steps: 500000
+    max_minutes: 600.0
     noise_decay_env_steps: 4000000
     imitation_episodes: 1000
     imitation_epochs: 16
@@ -98,7 +99,8 @@ training:
     target_contact_cost: 20.0
     target_frozen_after_episodes: null
     eval_every_episodes: 500
-    eval_episodes: 300
+    last_level_eval_every_episodes: 20
+    eval_episodes: 1000
     checkpoint_minutes: 5.0
     final_eval_episodes: 1000
     threads: 2
@@ -166,19 +168,19 @@ evaluation:
     level0:
       seed: 0
       success@1:
-        rate: 0.977
-        ci_low: 0.9657
-        ci_high: 0.9846
+        rate: 0.979
+        ci_low: 0.9681
+        ci_high: 0.9862
         n: 1000.0
       success@5:
-        rate: 0.977
-        ci_low: 0.9657
-        ci_high: 0.9846
+        rate: 0.979
+        ci_low: 0.9681
+        ci_high: 0.9862
         n: 1000.0
       success@10:
-        rate: 0.976
-        ci_low: 0.9645
-        ci_high: 0.9838
+        rate: 0.979
+        ci_low: 0.9681
+        ci_high: 0.9862
         n: 1000.0
       paper:
         success@1: 0.986
@@ -187,91 +189,91 @@ evaluation:
       failure_causes:
         obstacle: 0
         wall: 0
-        teammate: 12
-        target: 12
+        teammate: 10
+        target: 11
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
-        rate: 0.897
-        ci_low: 0.8766
-        ci_high: 0.9143
+        rate: 0.89
+        ci_low: 0.8691
+        ci_high: 0.9079
         n: 1000.0
       success@5:
-        rate: 0.888
-        ci_low: 0.8669
-        ci_high: 0.9061
+        rate: 0.879
+        ci_low: 0.8573
+        ci_high: 0.8978
         n: 1000.0
       success@10:
-        rate: 0.868
-        ci_low: 0.8456
-        ci_high: 0.8876
+        rate: 0.858
+        ci_low: 0.835
+        ci_high: 0.8783
         n: 1000.0
       paper:
         success@1: 0.86
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 82
-        wall: 2
-        teammate: 23
-        target: 15
-        timeout: 10
+        obstacle: 87
+        wall: 1
+        teammate: 25
+        target: 13
+        timeout: 16
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.865
-        ci_low: 0.8424
-        ci_high: 0.8848
+        rate: 0.849
+        ci_low: 0.8255
+        ci_high: 0.8699
         n: 1000.0
       success@5:
-        rate: 0.84
-        ci_low: 0.816
-        ci_high: 0.8614
+        rate: 0.826
+        ci_low: 0.8013
+        ci_high: 0.8482
         n: 1000.0
       success@10:
-        rate: 0.82
-        ci_low: 0.795
-        ci_high: 0.8426
+        rate: 0.798
+        ci_low: 0.772
+        ci_high: 0.8217
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 100
-        wall: 9
-        teammate: 39
-        target: 29
-        timeout: 3
+        obstacle: 105
+        wall: 8
+        teammate: 40
+        target: 41
+        timeout: 8
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.701
-        ci_low: 0.6719
-        ci_high: 0.7286
+        rate: 0.739
+        ci_low: 0.7109
+        ci_high: 0.7653
         n: 1000.0
       success@5:
-        rate: 0.671
-        ci_low: 0.6413
-        ci_high: 0.6994
+        rate: 0.709
+        ci_low: 0.6801
+        ci_high: 0.7363
         n: 1000.0
       success@10:
-        rate: 0.649
-        ci_low: 0.6189
-        ci_high: 0.678
+        rate: 0.69
+        ci_low: 0.6607
+        ci_high: 0.7179
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 150
-        wall: 76
-        teammate: 64
-        target: 60
-        timeout: 1
+        obstacle: 108
+        wall: 87
+        teammate: 54
+        target: 53
+        timeout: 8
         upset: 0

@@ -60,25 +60,26 @@ networks:
     hidden_activation: relu
     output_activation: tanh
 training:
-  command: harness train --out runs/maddpg-cl-narrow-e500 --seed 0 --minutes 85 --actor-hidden 256,256
-    --target-actor-hidden 128,128 --actor-features teammates-heading-frame --teacher orbit_exponent=5
-    --teacher orbit_steep_from=70 --target-contact-cost 20 --eval-every 500 --eval-episodes 300
+  command: harness train --out runs/maddpg-cl-narrow-s1 --seed 1 --minutes 600 --max-env-steps 500000
+    --actor-hidden 256,256 --target-actor-hidden 128,128 --actor-features teammates-heading-frame --teacher
+    orbit_exponent=5 --teacher orbit_steep_from=70 --target-contact-cost 20 --eval-every 500 --last-level-eval-every
+    20 --eval-episodes 1000
   resumes: []
-  seed: 0
-  wall_time_s: 1328.7
+  seed: 1
+  wall_time_s: 1481.9
   machine: Intel(R) Xeon(R) Processor @ 2.00GHz, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 2188
-  env_steps: 100416
-  updates: 14056
+  episodes: 2185
+  env_steps: 100992
+  updates: 14128
   episodes_per_level:
   - level: 0
-    episodes: 1188
+    episodes: 1175
     env_steps: 50048
     forced: false
   - level: 1
-    episodes: 1000
-    env_steps: 50368
+    episodes: 1010
+    env_steps: 50944
     forced: false
   - level: 2
     episodes: 0
@@ -87,12 +88,12 @@ training:
   config:
     preset: paper-data
     capture_steps: 10
-    seed: 0
+    seed: 1
     n_envs: 64
     updates_per_env_step: 0.125
     warmup_env_steps: 20000
-    max_env_steps: 50000000
-    max_minutes: 85.0
+    max_env_steps: 500000
+    max_minutes: 600.0
     noise_decay_env_steps: 4000000
     imitation_episodes: 1000
     imitation_epochs: 16
@@ -102,7 +103,8 @@ training:
     target_contact_cost: 20.0
     target_frozen_after_episodes: null
     eval_every_episodes: 500
-    eval_episodes: 300
+    last_level_eval_every_episodes: 20
+    eval_episodes: 1000
     checkpoint_minutes: 5.0
     final_eval_episodes: 1000
     threads: 2
@@ -170,19 +172,19 @@ evaluation:
     level0:
       seed: 0
       success@1:
-        rate: 0.974
-        ci_low: 0.9622
-        ci_high: 0.9822
+        rate: 0.98
+        ci_low: 0.9693
+        ci_high: 0.987
         n: 1000.0
       success@5:
-        rate: 0.973
-        ci_low: 0.961
-        ci_high: 0.9814
+        rate: 0.98
+        ci_low: 0.9693
+        ci_high: 0.987
         n: 1000.0
       success@10:
-        rate: 0.972
-        ci_low: 0.9598
-        ci_high: 0.9806
+        rate: 0.98
+        ci_low: 0.9693
+        ci_high: 0.987
         n: 1000.0
       paper:
         success@1: 0.986
@@ -191,21 +193,21 @@ evaluation:
       failure_causes:
         obstacle: 0
         wall: 0
-        teammate: 14
-        target: 14
+        teammate: 8
+        target: 12
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
-        rate: 0.898
-        ci_low: 0.8777
-        ci_high: 0.9153
+        rate: 0.897
+        ci_low: 0.8766
+        ci_high: 0.9143
         n: 1000.0
       success@5:
-        rate: 0.883
-        ci_low: 0.8616
-        ci_high: 0.9015
+        rate: 0.886
+        ci_low: 0.8648
+        ci_high: 0.9042
         n: 1000.0
       success@10:
         rate: 0.869
@@ -217,65 +219,65 @@ evaluation:
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 82
-        wall: 2
+        obstacle: 84
+        wall: 1
         teammate: 20
-        target: 17
-        timeout: 10
+        target: 14
+        timeout: 12
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.853
-        ci_low: 0.8297
-        ci_high: 0.8736
+        rate: 0.854
+        ci_low: 0.8308
+        ci_high: 0.8745
         n: 1000.0
       success@5:
-        rate: 0.828
-        ci_low: 0.8034
-        ci_high: 0.8501
+        rate: 0.826
+        ci_low: 0.8013
+        ci_high: 0.8482
         n: 1000.0
       success@10:
-        rate: 0.804
-        ci_low: 0.7783
-        ci_high: 0.8274
+        rate: 0.798
+        ci_low: 0.772
+        ci_high: 0.8217
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 108
+        obstacle: 102
         wall: 7
         teammate: 43
-        target: 35
-        timeout: 3
+        target: 43
+        timeout: 7
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.708
-        ci_low: 0.6791
-        ci_high: 0.7353
+        rate: 0.726
+        ci_low: 0.6975
+        ci_high: 0.7527
         n: 1000.0
       success@5:
-        rate: 0.681
-        ci_low: 0.6515
-        ci_high: 0.7091
+        rate: 0.694
+        ci_low: 0.6647
+        ci_high: 0.7218
         n: 1000.0
       success@10:
-        rate: 0.652
-        ci_low: 0.6219
-        ci_high: 0.6809
+        rate: 0.675
+        ci_low: 0.6453
+        ci_high: 0.7033
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 141
-        wall: 81
-        teammate: 60
-        target: 62
-        timeout: 4
+        obstacle: 115
+        wall: 71
+        teammate: 59
+        target: 74
+        timeout: 6
         upset: 0

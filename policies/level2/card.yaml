@@ -60,29 +60,30 @@ networks:
     hidden_activation: relu
     output_activation: tanh
 training:
-  command: harness train --out runs/maddpg-cl-narrow-e500 --seed 0 --minutes 85 --actor-hidden 256,256
-    --target-actor-hidden 128,128 --actor-features teammates-heading-frame --teacher orbit_exponent=5
-    --teacher orbit_steep_from=70 --target-contact-cost 20 --eval-every 500 --eval-episodes 300
+  command: harness train --out runs/maddpg-cl-narrow-s1 --seed 1 --minutes 600 --max-env-steps 500000
+    --actor-hidden 256,256 --target-actor-hidden 128,128 --actor-features teammates-heading-frame --teacher
+    orbit_exponent=5 --teacher orbit_steep_from=70 --target-contact-cost 20 --eval-every 500 --last-level-eval-every
+    20 --eval-episodes 1000
   resumes: []
-  seed: 0
-  wall_time_s: 3098.0
+  seed: 1
+  wall_time_s: 2138.1
   machine: Intel(R) Xeon(R) Processor @ 2.00GHz, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 6581
-  env_steps: 381120
-  updates: 49144
+  episodes: 5035
+  env_steps: 282496
+  updates: 36816
   episodes_per_level:
   - level: 0
-    episodes: 1188
+    episodes: 1175
     env_steps: 50048
     forced: false
   - level: 1
-    episodes: 1000
-    env_steps: 50368
+    episodes: 1010
+    env_steps: 50944
     forced: false
   - level: 2
-    episodes: 4393
-    env_steps: 280704
+    episodes: 2850
+    env_steps: 181504
     forced: false
   - level: 3
     episodes: 0
@@ -91,12 +92,12 @@ training:
   config:
     preset: paper-data
     capture_steps: 10
-    seed: 0
+    seed: 1
     n_envs: 64
     updates_per_env_step: 0.125
     warmup_env_steps: 20000
-    max_env_steps: 50000000
-    max_minutes: 85.0
+    max_env_steps: 500000
+    max_minutes: 600.0
     noise_decay_env_steps: 4000000
     imitation_episodes: 1000
     imitation_epochs: 16
@@ -106,7 +107,8 @@ training:
     target_contact_cost: 20.0
     target_frozen_after_episodes: null
     eval_every_episodes: 500
-    eval_episodes: 300
+    last_level_eval_every_episodes: 20
+    eval_episodes: 1000
     checkpoint_minutes: 5.0
     final_eval_episodes: 1000
     threads: 2
@@ -174,19 +176,19 @@ evaluation:
     level0:
       seed: 0
       success@1:
-        rate: 0.978
-        ci_low: 0.9669
-        ci_high: 0.9854
+        rate: 0.98
+        ci_low: 0.9693
+        ci_high: 0.987
         n: 1000.0
       success@5:
-        rate: 0.978
-        ci_low: 0.9669
-        ci_high: 0.9854
+        rate: 0.98
+        ci_low: 0.9693
+        ci_high: 0.987
         n: 1000.0
       success@10:
-        rate: 0.977
-        ci_low: 0.9657
-        ci_high: 0.9846
+        rate: 0.98
+        ci_low: 0.9693
+        ci_high: 0.987
         n: 1000.0
       paper:
         success@1: 0.986
@@ -194,92 +196,92 @@ evaluation:
         success@10: 0.951
       failure_causes:
         obstacle: 0
-        wall: 0
-        teammate: 12
-        target: 11
+        wall: 1
+        teammate: 10
+        target: 9
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
-        rate: 0.889
-        ci_low: 0.868
-        ci_high: 0.907
+        rate: 0.895
+        ci_low: 0.8745
+        ci_high: 0.9125
         n: 1000.0
       success@5:
-        rate: 0.876
-        ci_low: 0.8541
-        ci_high: 0.895
+        rate: 0.884
+        ci_low: 0.8627
+        ci_high: 0.9024
         n: 1000.0
       success@10:
-        rate: 0.857
-        ci_low: 0.8339
-        ci_high: 0.8773
+        rate: 0.865
+        ci_low: 0.8424
+        ci_high: 0.8848
         n: 1000.0
       paper:
         success@1: 0.86
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 87
+        obstacle: 86
         wall: 1
-        teammate: 23
-        target: 20
+        teammate: 18
+        target: 18
         timeout: 12
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.845
-        ci_low: 0.8213
-        ci_high: 0.8661
+        rate: 0.858
+        ci_low: 0.835
+        ci_high: 0.8783
         n: 1000.0
       success@5:
-        rate: 0.83
-        ci_low: 0.8055
-        ci_high: 0.852
+        rate: 0.829
+        ci_low: 0.8044
+        ci_high: 0.8511
         n: 1000.0
       success@10:
-        rate: 0.796
-        ci_low: 0.7699
-        ci_high: 0.8198
+        rate: 0.777
+        ci_low: 0.7502
+        ci_high: 0.8017
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 81
-        wall: 15
-        teammate: 39
-        target: 58
-        timeout: 11
+        obstacle: 83
+        wall: 2
+        teammate: 43
+        target: 80
+        timeout: 15
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.682
-        ci_low: 0.6525
-        ci_high: 0.7101
+        rate: 0.698
+        ci_low: 0.6688
+        ci_high: 0.7257
         n: 1000.0
       success@5:
-        rate: 0.621
-        ci_low: 0.5905
-        ci_high: 0.6506
+        rate: 0.645
+        ci_low: 0.6148
+        ci_high: 0.6741
         n: 1000.0
       success@10:
-        rate: 0.543
-        ci_low: 0.512
-        ci_high: 0.5737
+        rate: 0.571
+        ci_low: 0.5401
+        ci_high: 0.6013
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 135
-        wall: 122
-        teammate: 66
-        target: 99
-        timeout: 35
+        obstacle: 122
+        wall: 64
+        teammate: 70
+        target: 134
+        timeout: 39
         upset: 0

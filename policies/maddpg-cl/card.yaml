@@ -1,4 +1,4 @@
-name: maddpg-cl
+name: level3
 format: harness-policy/1
 preset: paper-data
 preset_params:
@@ -60,43 +60,44 @@ networks:
     hidden_activation: relu
     output_activation: tanh
 training:
-  command: harness train --out runs/maddpg-cl-narrow-e500 --seed 0 --minutes 85 --actor-hidden 256,256
-    --target-actor-hidden 128,128 --actor-features teammates-heading-frame --teacher orbit_exponent=5
-    --teacher orbit_steep_from=70 --target-contact-cost 20 --eval-every 500 --eval-episodes 300
+  command: harness train --out runs/maddpg-cl-narrow-s1 --seed 1 --minutes 600 --max-env-steps 500000
+    --actor-hidden 256,256 --target-actor-hidden 128,128 --actor-features teammates-heading-frame --teacher
+    orbit_exponent=5 --teacher orbit_steep_from=70 --target-contact-cost 20 --eval-every 500 --last-level-eval-every
+    20 --eval-episodes 1000
   resumes: []
-  seed: 0
-  wall_time_s: 3251.7
+  seed: 1
+  wall_time_s: 2487.4
   machine: Intel(R) Xeon(R) Processor @ 2.00GHz, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 7001
-  env_steps: 415616
-  updates: 53456
+  episodes: 5422
+  env_steps: 313600
+  updates: 40704
   episodes_per_level:
   - level: 0
-    episodes: 1188
+    episodes: 1175
     env_steps: 50048
     forced: false
   - level: 1
-    episodes: 1000
-    env_steps: 50368
+    episodes: 1010
+    env_steps: 50944
     forced: false
   - level: 2
-    episodes: 4393
-    env_steps: 280704
+    episodes: 2850
+    env_steps: 181504
     forced: false
   - level: 3
-    episodes: 420
-    env_steps: 34496
+    episodes: 387
+    env_steps: 31104
     current: true
   config:
     preset: paper-data
     capture_steps: 10
-    seed: 0
+    seed: 1
     n_envs: 64
     updates_per_env_step: 0.125
     warmup_env_steps: 20000
-    max_env_steps: 50000000
-    max_minutes: 85.0
+    max_env_steps: 500000
+    max_minutes: 600.0
     noise_decay_env_steps: 4000000
     imitation_episodes: 1000
     imitation_epochs: 16
@@ -106,7 +107,8 @@ training:
     target_contact_cost: 20.0
     target_frozen_after_episodes: null
     eval_every_episodes: 500
-    eval_episodes: 300
+    last_level_eval_every_episodes: 20
+    eval_episodes: 1000
     checkpoint_minutes: 5.0
     final_eval_episodes: 1000
     threads: 2
@@ -174,19 +176,19 @@ evaluation:
     level0:
       seed: 0
       success@1:
-        rate: 0.979
-        ci_low: 0.9681
-        ci_high: 0.9862
+        rate: 0.98
+        ci_low: 0.9693
+        ci_high: 0.987
         n: 1000.0
       success@5:
-        rate: 0.979
-        ci_low: 0.9681
-        ci_high: 0.9862
+        rate: 0.98
+        ci_low: 0.9693
+        ci_high: 0.987
         n: 1000.0
       success@10:
-        rate: 0.979
-        ci_low: 0.9681
-        ci_high: 0.9862
+        rate: 0.98
+        ci_low: 0.9693
+        ci_high: 0.987
         n: 1000.0
       paper:
         success@1: 0.986
@@ -196,90 +198,90 @@ evaluation:
         obstacle: 0
         wall: 0
         teammate: 12
-        target: 9
+        target: 8
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
-        rate: 0.888
-        ci_low: 0.8669
-        ci_high: 0.9061
+        rate: 0.883
+        ci_low: 0.8616
+        ci_high: 0.9015
         n: 1000.0
       success@5:
-        rate: 0.88
-        ci_low: 0.8584
-        ci_high: 0.8987
+        rate: 0.873
+        ci_low: 0.8509
+        ci_high: 0.8922
         n: 1000.0
       success@10:
-        rate: 0.863
-        ci_low: 0.8403
-        ci_high: 0.8829
+        rate: 0.855
+        ci_low: 0.8318
+        ci_high: 0.8755
         n: 1000.0
       paper:
         success@1: 0.86
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 86
+        obstacle: 96
         wall: 2
-        teammate: 26
-        target: 17
-        timeout: 6
+        teammate: 18
+        target: 18
+        timeout: 11
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.879
-        ci_low: 0.8573
-        ci_high: 0.8978
+        rate: 0.906
+        ci_low: 0.8863
+        ci_high: 0.9226
         n: 1000.0
       success@5:
-        rate: 0.859
-        ci_low: 0.8361
-        ci_high: 0.8792
+        rate: 0.894
+        ci_low: 0.8734
+        ci_high: 0.9116
         n: 1000.0
       success@10:
-        rate: 0.824
-        ci_low: 0.7992
-        ci_high: 0.8464
+        rate: 0.883
+        ci_low: 0.8616
+        ci_high: 0.9015
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 92
-        wall: 9
-        teammate: 38
-        target: 29
-        timeout: 8
+        obstacle: 68
+        wall: 0
+        teammate: 33
+        target: 11
+        timeout: 5
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.749
-        ci_low: 0.7212
-        ci_high: 0.7749
+        rate: 0.755
+        ci_low: 0.7274
+        ci_high: 0.7806
         n: 1000.0
       success@5:
-        rate: 0.714
-        ci_low: 0.6852
-        ci_high: 0.7411
+        rate: 0.709
+        ci_low: 0.6801
+        ci_high: 0.7363
         n: 1000.0
       success@10:
-        rate: 0.65
-        ci_low: 0.6199
-        ci_high: 0.6789
+        rate: 0.648
+        ci_low: 0.6179
+        ci_high: 0.677
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 139
-        wall: 61
-        teammate: 47
-        target: 62
-        timeout: 41
+        obstacle: 125
+        wall: 68
+        teammate: 61
+        target: 66
+        timeout: 32
         upset: 0
