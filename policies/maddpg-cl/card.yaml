@@ -1,4 +1,4 @@
-name: level3
+name: maddpg-cl
 format: harness-policy/1
 preset: paper-data
 preset_params:
