@@ -26,6 +26,22 @@ STALL_ALPHA_DEG = {"aerosonde-uav": 12.0}  # from the airframe's lift table (SOU
 
 
 @contextlib.contextmanager
+def stdout_to_stderr():
+    """JSBSim's C++ messages (load errors among them) go to stdout; send them to stderr instead, so
+    that a command's stdout (``--json``) stays clean."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        os.dup2(2, 1)
+        with contextlib.redirect_stdout(sys.stderr):
+            yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+@contextlib.contextmanager
 def quiet_stdout():
     """Silence stdout: JSBSim's turn trim prints to it whatever the debug level (through Python's
     sys.stdout in the jsbsim module, and to file descriptor 1 from C++)."""
@@ -44,6 +60,10 @@ def quiet_stdout():
 
 class TrimError(RuntimeError):
     """JSBSim could not trim the aircraft at the requested condition."""
+
+
+class AircraftError(ValueError):
+    """An airframe folder that JSBSim cannot load (one-line message naming the folder or file)."""
 
 
 @dataclass
@@ -73,15 +93,25 @@ def load_aircraft(name: str = "aerosonde-uav", dt: float = 1.0 / 120.0, root=Non
 
     root = data_dir("aircraft") if root is None else Path(root)
     folder = root / name
+    if "/" in name or "\\" in name or name in ("", ".", ".."):
+        raise AircraftError(f"aircraft {name!r}: a folder name under {root}, not a path")
     if not (folder / f"{name}.xml").is_file():
-        raise FileNotFoundError(f"no airframe {name!r} in {root}")
-    fdm = jsbsim.FGFDMExec(str(root.parent), None)
-    fdm.set_debug_level(0)
-    fdm.set_aircraft_path(str(root))
-    fdm.set_engine_path(str(folder / "Engines"))
-    fdm.set_systems_path(str(folder / "Systems"))
-    if not fdm.load_model(name):
-        raise RuntimeError(f"JSBSim could not load {folder}")
+        raise AircraftError(f"aircraft {name!r}: no {name}.xml in {folder}")
+    with stdout_to_stderr():
+        fdm = jsbsim.FGFDMExec(str(root.parent), None)
+        fdm.set_debug_level(0)
+        fdm.set_aircraft_path(str(root))
+        fdm.set_engine_path(str(folder / "Engines"))
+        fdm.set_systems_path(str(folder / "Systems"))
+        try:
+            loaded = fdm.load_model(name)
+        except Exception as error:  # JSBSim raises BaseError subclasses on malformed XML
+            raise AircraftError(f"aircraft {name!r}: JSBSim cannot load {folder / (name + '.xml')}: "
+                                f"{str(error).strip().splitlines()[0] if str(error).strip() else error.__class__.__name__}"
+                                ) from None
+    if not loaded:
+        raise AircraftError(f"aircraft {name!r}: JSBSim cannot load {folder / (name + '.xml')} (see its messages "
+                            "on stderr)")
     fdm.set_dt(dt)
     return fdm
 

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import time
-from typing import Sequence
+from typing import Iterator, Sequence
 
 import numpy as np
 
@@ -12,47 +13,95 @@ from harness.scenario import Scenario
 from harness.world import VecWorld
 
 
-def pin_to_one_core() -> int | None:
-    """Run on a single CPU so that figures mean 'one core'; returns the core used (None if unsupported)."""
+@contextlib.contextmanager
+def one_core() -> Iterator[int | None]:
+    """Run the block on a single CPU so that figures mean 'one core'; yields the core used (None where
+    affinity is not supported). The process's affinity is restored afterwards, so a benchmark leaves
+    the process (a test session, say) as it found it."""
     try:
-        core = min(os.sched_getaffinity(0))
-        os.sched_setaffinity(0, {core})
-        return core
+        before = os.sched_getaffinity(0)
     except (AttributeError, OSError):
-        return None
+        yield None
+        return
+    core = min(before)
+    try:
+        os.sched_setaffinity(0, {core})
+    except OSError:
+        yield None
+        return
+    try:
+        yield core
+    finally:
+        os.sched_setaffinity(0, before)
+
+
+class RandomActions:
+    """Uniform actions in [-1, 1] from one generator: the load of ``bench world`` (pursuers or target)."""
+
+    def __init__(self, shape_tail: tuple[int, ...], seed: int) -> None:
+        self.shape_tail, self.rng = shape_tail, np.random.default_rng(seed)
+
+    def act(self, obs: np.ndarray, world=None) -> np.ndarray:
+        return self.rng.uniform(-1.0, 1.0, size=(len(obs), *self.shape_tail))
 
 
 def bench_world(scenario: Scenario, batches: Sequence[int] = (1, 64, 256, 1024), min_seconds: float = 1.0,
                 seed: int = 0) -> list[dict]:
-    """Env-steps/s of the point-mass world at each batch size, random actions, with auto-reset.
+    """Env-steps/s of the point-mass world at each batch size, random actions, through the episode runner.
 
     Counts every env step (observations, lasers, collisions, capture and rewards included; the
-    resets of finished episodes included too). Random actions crash often, so episodes are shorter
-    than a trained policy's and resets weigh more: ``mean_episode_steps`` says how much.
+    resets of finished episodes and the per-episode results too). Random actions crash often, so
+    episodes are shorter than a trained policy's and resets weigh more: ``mean_episode_steps`` says
+    how much.
     """
+    from harness.policy import PolicyBundle
+    from harness.rollout import run_episodes
+
+    target = scenario.model_copy(update={"target": scenario.target.model_copy(update={"behaviour": "learned"})})
     rows = []
     for batch in batches:
-        world = VecWorld(scenario, batch, seed=seed)
-        world.reset()
-        rng = np.random.default_rng(seed)
-        pool = 64
-        uav_actions = rng.uniform(-1.0, 1.0, size=(pool, batch, 3, 2))
-        target_actions = rng.uniform(-1.0, 1.0, size=(pool, batch, 2))
+        bundle = PolicyBundle("random", RandomActions((3, 2), seed), RandomActions((2,), seed + 1))
         steps = episodes = 0
         start = time.perf_counter()
         while True:
-            for k in range(pool):
-                result = world.step(uav_actions[k], target_actions[k])
-                if result.done.any():
-                    episodes += int(result.done.sum())
-                    world.reset_envs(result.done)
-            steps += pool * batch
+            records = run_episodes(target, bundle, 4 * batch, seed=seed + episodes, batch=batch)
+            steps += sum(r["steps"] for r in records)
+            episodes += len(records)
             elapsed = time.perf_counter() - start
             if elapsed >= min_seconds:
                 break
         rows.append({"batch": batch, "env_steps_per_s": steps / elapsed, "env_steps": steps,
                      "seconds": elapsed, "mean_episode_steps": steps / max(episodes, 1)})
     return rows
+
+
+def bench_record(scenario: Scenario, episodes: int = 200, rounds: int = 3, seed: int = 0) -> dict:
+    """What the run record costs: ``harness evaluate``'s point-mass loop (scripted pursuers) with and
+    without the recorder hook, the Parquet file written, in alternating rounds of one run (the
+    fastest round of each counts). ``recording_overhead`` = 1 - recorded rate / plain rate."""
+    import tempfile
+    from pathlib import Path
+
+    from harness.policy import load_policy
+    from harness.record import StepRecorder
+    from harness.rollout import run_episodes
+
+    bundle = load_policy("scripted", scenario)
+    times = {"plain": [], "recorded": []}
+    with tempfile.TemporaryDirectory(prefix="harness-bench-") as tmp:
+        for _ in range(rounds):
+            for name in ("plain", "recorded"):
+                start = time.perf_counter()
+                if name == "plain":
+                    run_episodes(scenario, bundle, episodes, seed=seed)
+                else:
+                    recorder = StepRecorder()
+                    run_episodes(scenario, bundle, episodes, seed=seed, hooks=[recorder])
+                    recorder.write(Path(tmp) / "steps.parquet")
+                times[name].append(time.perf_counter() - start)
+    plain, recorded = episodes / min(times["plain"]), episodes / min(times["recorded"])
+    return {"benchmark": "record", "scenario": scenario.name, "episodes": episodes, "rounds": rounds,
+            "episodes_per_s": plain, "recorded_episodes_per_s": recorded, "recording_overhead": 1.0 - recorded / plain}
 
 
 # --------------------------------------------------------------------------------------------------
@@ -228,7 +277,7 @@ def bench_jsbsim(scenario: Scenario, n_envs: int = 4, min_seconds: float = 3.0, 
 
     bundle = load_policy("scripted", scenario)
     settings = scenario.jsbsim
-    fleet = JSBSimFleet(resolve_params(scenario), n_envs, settings)
+    fleet = JSBSimFleet(resolve_params(scenario), n_envs, settings, scenario.home)
     flown_steps, episodes, start = 0, 0, time.perf_counter()
     while time.perf_counter() - start < min_seconds:
         records = run_episodes(scenario, bundle, n_envs * 4, seed=seed + episodes, backend=fleet, batch=n_envs)
@@ -239,8 +288,8 @@ def bench_jsbsim(scenario: Scenario, n_envs: int = 4, min_seconds: float = 3.0, 
     backend_rate = aircraft_steps / backend_time
 
     def loop_rate(fdm, engage: bool) -> float:
-        trim(fdm, 25.0, altitude=settings.home.altitude_m, aircraft=settings.aircraft)
-        fdm["ap/speed-cmd-mps"], fdm["ap/altitude-cmd-m"] = 25.0, settings.home.altitude_m
+        trim(fdm, 25.0, altitude=scenario.home.altitude_m, aircraft=settings.aircraft)
+        fdm["ap/speed-cmd-mps"], fdm["ap/altitude-cmd-m"] = 25.0, scenario.home.altitude_m
         fdm["ap/engage"] = 1 if engage else 0
         run, frames = fdm.run, max(aircraft_steps // 4, 20000)
         t0 = time.perf_counter()

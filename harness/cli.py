@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 from typing import Optional
@@ -26,9 +24,6 @@ app.add_typer(airframe_app, name="airframe")
 autopilot_app = typer.Typer(no_args_is_help=True, help="Autopilot design from the airframe's linearisation.")
 app.add_typer(autopilot_app, name="autopilot")
 
-BACKENDS = ("pointmass", "jsbsim")
-
-
 def fail(message: str, code: int = 2) -> None:
     """One line on stderr and a non-zero exit: the CLI's answer to bad input."""
     typer.echo(f"harness: error: {message}", err=True)
@@ -45,17 +40,44 @@ def _floats(text: str, option: str) -> list[float]:
     return values
 
 
-def _write_atomically(path: Path, text: str) -> None:
-    """Write via a temporary file in the same folder, so a reader never sees half a file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+MAX_EPISODES = 10_000_000  # a bound on --episodes: larger runs are several runs
+
+
+def check_backend(backend: str, option: str = "--backend") -> None:
+    from harness.dynamics import BACKENDS
+
+    if backend not in BACKENDS:
+        fail(f"{option}: unknown backend {backend!r}; available: {', '.join(BACKENDS)}")
+
+
+def check_episodes(episodes: int, option: str = "--episodes") -> None:
+    if episodes > MAX_EPISODES:
+        fail(f"{option}: {episodes} is more than {MAX_EPISODES}; split the run (seeds are per episode)")
+
+
+def _output_folder(out: Path, results: tuple[str, ...] = ("summary.json",)) -> Path:
+    """Check --out before any work; remove the previous run's completion marker (``summary.json``)
+    so that an interrupted rerun never leaves old results looking current."""
+    from harness.atomic import check_output_folder
+
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+        folder = check_output_folder(out)
+    except ValueError as error:
+        fail(str(error))
+    for name in results:
+        (folder / name).unlink(missing_ok=True)
+    return folder
+
+
+def _fly(run, *args, **kwargs):
+    """Run episodes; a failure the inputs caused (an aircraft that will not load or trim) becomes a
+    one-line error."""
+    from harness.airframe import AircraftError, TrimError
+
+    try:
+        return run(*args, **kwargs)
+    except (AircraftError, TrimError) as error:
+        fail(str(error))
 
 
 def _load_scenario(source: str):
@@ -146,22 +168,41 @@ def evaluate(
                                               help="Fly the target with this policy folder's learned target actor "
                                                    "(implies --target learned), e.g. scripted pursuers against "
                                                    "policies/maddpg-cl's target."),
+    record: bool = typer.Option(False, "--record",
+                                help="Also write the run record DIR/steps.parquet (one row per vehicle per step)."),
 ) -> None:
     """Run episodes of a scenario and report success@1/5/10 with Wilson 95 % intervals."""
     from harness.metrics import summarise
     from harness.rollout import run_episodes
 
-    if backend not in BACKENDS:
-        fail(f"--backend: unknown backend {backend!r}; available: {', '.join(BACKENDS)}")
+    check_backend(backend)
+    check_episodes(episodes)
     if scripted and policy != "scripted":
         fail("--scripted: sets the scripted pursuers; use it with --policy scripted")
+    if record and out is None:
+        fail("--record: writes DIR/steps.parquet; give --out DIR")
     settings = parse_teacher_settings(scripted, option="--scripted")
     loaded, bundle, donor_name = _matchup(_load_scenario(scenario), policy, settings, target, target_from)
+    if out is not None:
+        out = _output_folder(out)
     base_seed = loaded.seed if seed is None else seed
+    hooks = []
+    if record:
+        from harness.record import StepRecorder
+
+        hooks.append(StepRecorder())
     start = time.perf_counter()
-    with _progress(episodes, f"{loaded.name or 'scenario'} [{backend}]") as bar:
-        results = run_episodes(loaded, bundle, episodes, seed=base_seed, backend=backend, batch=batch,
-                               progress=bar.update)
+    done = [0]
+    try:
+        with _progress(episodes, f"{loaded.name or 'scenario'} [{backend}]") as bar:
+            def advance(n: int) -> None:
+                done[0] += n
+                bar.update(n)
+
+            results = _fly(run_episodes, loaded, bundle, episodes, seed=base_seed, backend=backend, batch=batch,
+                           progress=advance, hooks=hooks)
+    except KeyboardInterrupt:
+        fail(f"interrupted after {done[0]} of {episodes} episodes; nothing written (rerun to start over)", code=130)
     summary = summarise(results, time.perf_counter() - start)
     summary = {"scenario": loaded.name, "preset": loaded.preset, "level": loaded.level, "policy": bundle.name,
                "target": loaded.target.behaviour, "backend": backend, "seed": base_seed,
@@ -170,11 +211,20 @@ def evaluate(
         summary["scripted_settings"] = settings
     if target_from is not None:
         summary["target_policy"] = donor_name
+    summary["record"] = "steps.parquet" if record else None
     if out is not None:
-        _write_atomically(out / "episodes.jsonl", "".join(json.dumps(r) + "\n" for r in results))
-        _write_atomically(out / "summary.json", json.dumps(summary, indent=2) + "\n")
+        from harness.atomic import write_json, write_text
+
+        # summary.json last: it marks the folder complete (removed first by _output_folder).
+        write_text(out / "episodes.jsonl", "".join(json.dumps(r, allow_nan=False) + "\n" for r in results))
+        if record:
+            hooks[0].metadata["policy"] = bundle.name
+            hooks[0].write(out / "steps.parquet")
+        else:
+            (out / "steps.parquet").unlink(missing_ok=True)  # a previous run's record is not this run's
+        write_json(out / "summary.json", summary)
     if as_json:
-        typer.echo(json.dumps(summary, indent=2))
+        typer.echo(json.dumps(summary, indent=2, allow_nan=False))
     else:
         def rate(k: int) -> str:
             entry = summary[f"success@{k}"]
@@ -219,8 +269,7 @@ def crossplay(
     from harness.metrics import summarise
     from harness.rollout import run_episodes
 
-    if backend not in BACKENDS:
-        fail(f"--backend: unknown backend {backend!r}; available: {', '.join(BACKENDS)}")
+    check_backend(backend)
     base = _load_scenario(scenario)
     rows = []
     for spec in pursuers:
@@ -267,8 +316,10 @@ def crossplay(
               "cells": cells}
     table = _crossplay_table(report)
     if out is not None:
-        _write_atomically(out / "crossplay.json", json.dumps(report, indent=2) + "\n")
-        _write_atomically(out / "crossplay.md", table)
+        from harness.atomic import write_json, write_text
+
+        write_text(out / "crossplay.md", table)
+        write_json(out / "crossplay.json", report)
     typer.echo(json.dumps(report, indent=2) if as_json else table.rstrip("\n"))
 
 
@@ -300,8 +351,7 @@ def turn_sweep(
     from harness.scenario import resolve_params
     from harness.turn_sweep import pointmass_turn_sweep
 
-    if backend not in BACKENDS:
-        fail(f"--backend: unknown backend {backend!r}; available: {', '.join(BACKENDS)}")
+    check_backend(backend)
     speed_values, ay_values = _floats(speeds, "--speeds"), _floats(ay, "--ay")
     if any(a <= 0 for a in ay_values) or any(v <= 0 for v in speed_values):
         fail("--speeds and --ay must be positive")
@@ -309,7 +359,7 @@ def turn_sweep(
     if backend == "jsbsim":
         from harness.turn_sweep import jsbsim_turn_sweep
 
-        rows = jsbsim_turn_sweep(loaded.jsbsim, speed_values, ay_values)
+        rows = jsbsim_turn_sweep(loaded.jsbsim, speed_values, ay_values, home=loaded.home)
         if as_json:
             typer.echo(json.dumps(rows, indent=2))
             return
@@ -381,12 +431,14 @@ def bench_world_cmd(
     as_json: bool = typer.Option(False, "--json"),
 ) -> None:
     """Point-mass world env-steps/s on one core at several batch sizes."""
-    from harness.bench import bench_world, pin_to_one_core
+    from harness.bench import bench_world, one_core
 
     loaded = _load_scenario(scenario)
-    batch_sizes = [int(b) for b in _floats(batches, "--batches")]
-    core = pin_to_one_core()
-    rows = bench_world(loaded, batch_sizes, min_seconds=seconds)
+    batch_sizes = _floats(batches, "--batches")
+    if any(b < 1 or b != int(b) or b > 100_000 for b in batch_sizes):
+        fail(f"--batches: expected whole numbers from 1 to 100000, got {batches!r}")
+    with one_core() as core:
+        rows = bench_world(loaded, [int(b) for b in batch_sizes], min_seconds=seconds)
     report = {"benchmark": "world", "scenario": loaded.name, "core": core, "results": rows}
     if as_json:
         typer.echo(json.dumps(report, indent=2))
@@ -397,6 +449,27 @@ def bench_world_cmd(
                    f"(mean episode {row['mean_episode_steps']:.0f} steps)")
 
 
+@bench_app.command("record")
+def bench_record_cmd(
+    scenario: str = typer.Option("level3", "--scenario", help="Scenario flown by the scripted pursuers."),
+    episodes: int = typer.Option(200, "--episodes", min=1, max=100_000, help="Episodes per round."),
+    rounds: int = typer.Option(3, "--rounds", min=1, max=100),
+    as_json: bool = typer.Option(False, "--json"),
+) -> None:
+    """What --record costs: evaluate's point-mass loop with and without the run record, one core."""
+    from harness.bench import bench_record, one_core
+
+    loaded = _load_scenario(scenario)
+    with one_core() as core:
+        report = {"core": core, **bench_record(loaded, episodes, rounds)}
+    if as_json:
+        typer.echo(json.dumps(report, indent=2))
+        return
+    typer.echo(f"record ({report['scenario']}, {episodes} episodes x {rounds} rounds, one core): "
+               f"{report['episodes_per_s']:.1f} episodes/s plain, {report['recorded_episodes_per_s']:.1f} recorded; "
+               f"recording_overhead {report['recording_overhead'] * 100:.1f} %")
+
+
 @bench_app.command("jsbsim")
 def bench_jsbsim_cmd(
     scenario: str = typer.Option("level1", "--scenario", help="Scenario flown by the scripted pursuers."),
@@ -405,11 +478,11 @@ def bench_jsbsim_cmd(
     as_json: bool = typer.Option(False, "--json"),
 ) -> None:
     """JSBSim backend aircraft-steps/s (autopilot, world, metrics) against bare run() of the airframe."""
-    from harness.bench import bench_jsbsim, pin_to_one_core
+    from harness.bench import bench_jsbsim, one_core
 
     loaded = _load_scenario(scenario)
-    core = pin_to_one_core()
-    report = {"benchmark": "jsbsim", "core": core, **bench_jsbsim(loaded, envs, seconds)}
+    with one_core() as core:
+        report = {"benchmark": "jsbsim", "core": core, **_fly(bench_jsbsim, loaded, envs, seconds)}
     if as_json:
         typer.echo(json.dumps(report, indent=2))
         return
@@ -457,6 +530,12 @@ def train(
     target_imitation: bool = typer.Option(True, "--target-imitation/--no-target-imitation",
                                           help="Warm-start the target's actor on the scripted evader too "
                                                "(--no-target-imitation: it starts untrained, as in the paper)."),
+    reward_forms: Optional[str] = typer.Option(None, "--reward-forms",
+                                     help="paper: section 3.3's reward forms; shaped: the project's earlier ones "
+                                          "(the shipped policies'); default paper."),
+    target_kinematics: Optional[str] = typer.Option(None, "--target-kinematics",
+                                          help="paper: eq. 4's per-axis acceleration limit for the target; "
+                                               "norm-clip: the vector's length (the shipped policies'); default paper."),
     target_contact_cost: Optional[float] = typer.Option(
         None, "--target-contact-cost", min=0.0, metavar="COST",
         help="The target's penalty for a UAV within r_safe while training (the paper's single collision "
@@ -508,6 +587,15 @@ def train(
 
     if preset not in ("paper-data", "paper-table"):
         fail(f"--preset: unknown preset {preset!r}")
+    from typing import get_args
+
+    from harness.scenario import RewardForms, TargetKinematics
+
+    if reward_forms not in (None, *get_args(RewardForms)):
+        fail(f"--reward-forms: unknown forms {reward_forms!r}; available: {', '.join(get_args(RewardForms))}")
+    if target_kinematics not in (None, *get_args(TargetKinematics)):
+        fail(f"--target-kinematics: unknown kinematics {target_kinematics!r}; available: "
+             f"{', '.join(get_args(TargetKinematics))}")
     actor_layers = _layer_sizes(actor_hidden)
     if not actor_layers or min(actor_layers) < 1:
         fail(f"--actor-hidden: expected positive layer sizes separated by commas, got {actor_hidden!r}")
@@ -541,6 +629,8 @@ def train(
             fail("--target-actor-hidden: a resumed run keeps the actors recorded in its config.json")
         if target_contact_cost is not None:
             fail("--target-contact-cost: a resumed run keeps the rewards recorded in its config.json")
+        if reward_forms is not None or target_kinematics is not None:
+            fail("--reward-forms/--target-kinematics: a resumed run keeps the rules recorded in its config.json")
         config_path = out / "config.json"
         if not config_path.is_file():
             fail(f"{out}: no run to resume (config.json missing)")
@@ -563,6 +653,7 @@ def train(
         config = TrainConfig(preset=preset, seed=seed, n_envs=n_envs, max_minutes=minutes, max_env_steps=max_env_steps,
                              updates_per_env_step=updates_per_env_step, imitation_episodes=imitation_episodes,
                              target_imitation=target_imitation, target_contact_cost=target_contact_cost,
+                             reward_forms=reward_forms or "paper", target_kinematics=target_kinematics or "paper",
                              target_frozen_after_episodes=freeze_target_after,
                              final_eval_episodes=final_eval_episodes, teacher=teacher_settings,
                              maddpg=MADDPGConfig(noise_start=noise_start, anchor_weight=anchor_weight,

@@ -1,55 +1,117 @@
-"""Episode loop: run many episodes of one scenario through the batched world with one policy bundle."""
+"""The episode runner: every evaluation, cross-play, trainer evaluation and benchmark flies its
+episodes through :func:`run_episodes`, and everything that watches a run is a hook on it.
+
+A hook (:class:`EpisodeHook`) is told when episodes start (their initial state is in the world),
+after each batched step (the world holds the state at the end of that step, before any finished
+environment is restarted), and when an episode ends (the world still holds its final state). The
+per-episode results (:class:`EpisodeSummaries`) and the run record (``harness.record.StepRecorder``)
+are two such hooks.
+"""
 
 from __future__ import annotations
 
-from typing import Any, Callable, Optional
+from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
 
 from harness.metrics import SUCCESS_KS
 from harness.policy import PolicyBundle, target_policy
 from harness.scenario import Scenario
-from harness.world import CAUSES, VecWorld
+from harness.world import CAUSES, StepResult, VecWorld
+
+
+class EpisodeHook:
+    """Watches a run; override what you need. Hooks must not change the world."""
+
+    def on_reset(self, world: VecWorld, envs: np.ndarray) -> None:
+        """Episodes started in ``envs``; the world holds their initial states."""
+
+    def on_step(self, world: VecWorld, result: StepResult) -> None:
+        """One batched step was flown; ``result.active`` marks the environments that moved."""
+
+    def on_episode_end(self, world: VecWorld, env: int, episode: int) -> None:
+        """Episode ``episode`` ended in environment ``env``; the world holds its final state."""
+
+
+class EpisodeSummaries(EpisodeHook):
+    """One result per episode: the objects written to ``episodes.jsonl``."""
+
+    def __init__(self) -> None:
+        self.results: dict[int, dict] = {}
+        self._returns_uav: Optional[np.ndarray] = None
+
+    def on_reset(self, world: VecWorld, envs: np.ndarray) -> None:
+        if self._returns_uav is None:
+            self._returns_uav = np.zeros((world.n_envs, 3))
+            self._returns_target = np.zeros(world.n_envs)
+            self._target_distance = np.zeros(world.n_envs)  # metres flown by the target: how hard it ran
+        self._returns_uav[envs] = 0.0
+        self._returns_target[envs] = 0.0
+        self._target_distance[envs] = 0.0
+
+    def on_step(self, world: VecWorld, result: StepResult) -> None:
+        self._returns_uav += result.reward_uav
+        self._returns_target += result.reward_target
+        speed = np.linalg.norm(world.target_vel, axis=-1)
+        self._target_distance += np.where(result.active, speed * world.params.dt, 0.0)
+
+    def on_episode_end(self, world: VecWorld, env: int, episode: int) -> None:
+        success = bool(world.success[env])
+        end_cause = CAUSES[int(world.cause[env])]
+        record = {
+            "episode": episode,
+            "seed": world.episode_seed(episode),
+            "outcome": "success" if success else "failure",
+            "failure_cause": None if success else end_cause,
+            "end_cause": end_cause,
+            "steps": int(world.steps[env]),
+            "longest_capture_run": int(world.best_run[env]),
+        }
+        for k in SUCCESS_KS:
+            record[f"success@{k}"] = bool(world.best_run[env] >= k)
+        record["return_pursuers"] = [float(r) for r in self._returns_uav[env]]
+        record["return_target"] = float(self._returns_target[env])
+        record["target_mean_speed"] = float(self._target_distance[env] / (world.steps[env] * world.params.dt))
+        self.results[episode] = record
 
 
 def run_episodes(scenario: Scenario, bundle: PolicyBundle, episodes: int, seed: Optional[int] = None,
                  backend: Any = "pointmass", batch: int = 256,
-                 progress: Optional[Callable[[int], None]] = None) -> list[dict]:
+                 progress: Optional[Callable[[int], None]] = None,
+                 hooks: Sequence[EpisodeHook] = ()) -> list[dict]:
     """Run ``episodes`` episodes; episode j is drawn from seed ``seed + j`` (default: the scenario's).
 
     Each episode runs until its capture run reaches max(K, 10), a collision, or the step limit, so
     that one episode yields success@1, @5 and @10 (the policy does not see K). Results are in episode
-    order and do not depend on ``batch``.
+    order and do not depend on ``batch``. ``hooks`` watch the run (e.g. ``harness.record.StepRecorder``).
 
     Returns
     -------
     list of dict
-        One record per episode with the keys written to ``episodes.jsonl`` (README, "Output files").
+        One record per episode with the keys written to ``episodes.jsonl`` (docs/outputs.md).
     """
     if episodes < 1:
         raise ValueError("episodes must be at least 1")
     end_run = max(scenario.capture_steps, max(SUCCESS_KS))
     world = VecWorld(scenario, min(batch, episodes), backend=backend, end_run=end_run, seed=seed)
     target = target_policy(scenario, bundle)
+    summaries = EpisodeSummaries()
+    watchers = (summaries, *hooks)
     obs_uav, obs_target = world.reset(np.arange(world.n_envs))
+    for hook in watchers:
+        hook.on_reset(world, np.arange(world.n_envs))
     next_episode = world.n_envs
-    returns_uav = np.zeros((world.n_envs, 3))
-    returns_target = np.zeros(world.n_envs)
-    target_distance = np.zeros(world.n_envs)  # metres flown by the target: how hard it ran
-    results: dict[int, dict] = {}
-    while len(results) < episodes:
-        uav_action = bundle.pursuers.act(obs_uav, world)
-        target_action = target.act(obs_target, world)
-        step = world.step(uav_action, target_action)
-        returns_uav += step.reward_uav
-        returns_target += step.reward_target
-        target_distance += np.linalg.norm(world.target_vel, axis=-1) * world.params.dt
+    ended = 0
+    while ended < episodes:
+        step = world.step(bundle.pursuers.act(obs_uav, world), target.act(obs_target, world))
+        for hook in watchers:
+            hook.on_step(world, step)
         obs_uav, obs_target = step.obs_uav, step.obs_target
         finished = np.flatnonzero(step.done)
         for env in finished:
-            episode = int(world.episode_id[env])
-            results[episode] = _episode_record(world, env, episode, returns_uav[env], returns_target[env],
-                                               target_distance[env])
+            for hook in watchers:
+                hook.on_episode_end(world, int(env), int(world.episode_id[env]))
+        ended += len(finished)
         if progress is not None and len(finished):
             progress(len(finished))
         restart = finished[: max(episodes - next_episode, 0)]
@@ -57,28 +119,6 @@ def run_episodes(scenario: Scenario, bundle: PolicyBundle, episodes: int, seed: 
             ids = np.arange(next_episode, next_episode + len(restart))
             next_episode += len(restart)
             obs_uav, obs_target = world.restart(restart, obs_uav, obs_target, ids)
-            returns_uav[restart] = 0.0
-            returns_target[restart] = 0.0
-            target_distance[restart] = 0.0
-    return [results[j] for j in range(episodes)]
-
-
-def _episode_record(world: VecWorld, env: int, episode: int, return_uav: np.ndarray, return_target: float,
-                    target_distance: float) -> dict:
-    success = bool(world.success[env])
-    end_cause = CAUSES[int(world.cause[env])]
-    record = {
-        "episode": episode,
-        "seed": world.episode_seed(episode),
-        "outcome": "success" if success else "failure",
-        "failure_cause": None if success else end_cause,
-        "end_cause": end_cause,
-        "steps": int(world.steps[env]),
-        "longest_capture_run": int(world.best_run[env]),
-    }
-    for k in SUCCESS_KS:
-        record[f"success@{k}"] = bool(world.best_run[env] >= k)
-    record["return_pursuers"] = [float(r) for r in return_uav]
-    record["return_target"] = float(return_target)
-    record["target_mean_speed"] = float(target_distance / (world.steps[env] * world.params.dt))
-    return record
+            for hook in watchers:
+                hook.on_reset(world, restart)
+    return [summaries.results[j] for j in range(episodes)]

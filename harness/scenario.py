@@ -29,21 +29,30 @@ class ScenarioError(ValueError):
     """A scenario file that cannot be used; the message is one line naming file and field."""
 
 
+RewardForms = Literal["paper", "shaped"]
+TargetKinematics = Literal["paper", "norm-clip"]
+
+
 class RewardParams(BaseModel):
-    """Reward coefficients of the paper's section 3.3 (pursuers first, then the target)."""
+    """Reward coefficients of the paper's section 3.3 (pursuers first, then the target), and which
+    functional forms they multiply: ``paper`` (section 3.3 as written) or ``shaped`` (the project's
+    earlier forms, with which the shipped policies were trained). ``harness.world`` states both."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
 
+    forms: RewardForms = Field("paper", description="paper: section 3.3's forms; shaped: the project's earlier ones")
     mu_c: float = Field(60.0, description="pursuer collision penalty")
-    mu_d: float = Field(0.1, description="pursuer distance-to-target penalty (per unit of normalised distance)")
+    mu_d: float = Field(0.1, description="pursuer distance term (paper: reward 1 - clip(2d/D); shaped: penalty d/D)")
     mu_dd: float = Field(0.1, description="pursuer closing-rate reward (per unit of V_max * dt closed)")
     mu_enc: float = Field(0.1, description="pursuer encirclement reward, times S0/(S1+S2+S3)")
-    mu_t: float = Field(0.3, description="pursuer time penalty per step, times t/T_max")
+    mu_t: float = Field(0.3, description="pursuer time penalty per step (paper: constant; shaped: times t/T_max)")
     mu_suc: float = Field(0.5, description="pursuer reward per step inside the capture radius")
     mu_comp: float = Field(80.0, description="pursuer completion reward (sparse, at success)")
     gamma: float = Field(0.99, gt=0.0, lt=1.0, description="discount used by the terminal reward R_final")
-    target_mu_cap: float = Field(1.0, description="target penalty per capture step")
-    target_mu_cen: float = Field(1.0, description="target reward for distance from the pursuers' centroid")
+    target_mu_cap: float = Field(1.0, description="target capture term (paper: times the pursuers' mean closing "
+                                                  "reward; shaped: per capture step)")
+    target_mu_cen: float = Field(1.0, description="target centre term (paper: 1 - clip(2 d_centre/D), its distance "
+                                                  "to the arena centre; shaped: its spread from the pursuers)")
     target_mu_c: float = Field(5.0, description="target collision penalty: a refused obstacle or wall move, "
                                                 "or a UAV within r_safe")
     target_mu_contact: Optional[float] = Field(
@@ -54,7 +63,7 @@ class RewardParams(BaseModel):
 class WorldParams(BaseModel):
     """Every number the world uses, resolved from preset, level and overrides. Units: m, s, rad."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
 
     # Table 1: arena and time
     arena_width: float = Field(1000.0, gt=0)
@@ -68,6 +77,9 @@ class WorldParams(BaseModel):
     # Table 1: multirotor target (speed limit comes from Table 3 per level)
     target_accel_max: float = Field(3.0, ge=0)
     target_speed_max: float = Field(0.0, ge=0)
+    target_kinematics: TargetKinematics = Field(
+        "paper", description="paper: eq. 4, each acceleration axis limited to target_accel_max; norm-clip: the "
+                             "vector's length (the shipped policies' training rule)")
     # Table 1: sensing and safety
     laser_count: int = Field(16, ge=1, le=360)
     laser_range: float = Field(200.0, gt=0)
@@ -131,7 +143,7 @@ def _optional_model(model: type[BaseModel], name: str) -> type[BaseModel]:
         if annotation is RewardParams:
             annotation = _RewardOverrides  # nested overrides are partial too
         fields[field_name] = (Optional[annotation], Field(None, description=info.description))
-    return create_model(name, __config__=ConfigDict(extra="forbid"), **fields)
+    return create_model(name, __config__=ConfigDict(extra="forbid", allow_inf_nan=False), **fields)
 
 
 _RewardOverrides = _optional_model(RewardParams, "RewardOverrides")
@@ -141,7 +153,7 @@ ParamOverrides = _optional_model(WorldParams, "ParamOverrides")
 class VehicleState(BaseModel):
     """Initial state of one vehicle: arena-frame metres, heading counter-clockwise from +x."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
     x: float
     y: float
@@ -150,7 +162,7 @@ class VehicleState(BaseModel):
 
 
 class InitialState(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
     uav_0: VehicleState
     uav_1: VehicleState
@@ -159,7 +171,7 @@ class InitialState(BaseModel):
 
 
 class Obstacle(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
     x: float
     y: float
@@ -169,7 +181,7 @@ class Obstacle(BaseModel):
 class TargetSpec(BaseModel):
     """Who flies the target: the policy's learned actor, a scripted evader, or nobody."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
     behaviour: Literal["learned", "evader", "stationary"] = Field(
         "learned",
@@ -181,7 +193,7 @@ class TargetSpec(BaseModel):
 class HomePosition(BaseModel):
     """Where the arena sits on the earth: its origin (x = 0, y = 0) and the flight altitude."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
     lat_deg: float = Field(40.0, ge=-85, le=85)
     lon_deg: float = Field(-105.0, ge=-180, le=180)
@@ -191,7 +203,7 @@ class HomePosition(BaseModel):
 class Wind(BaseModel):
     """Steady wind and turbulence, applied after trim (JSBSim wipes wind written before it)."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
     north_mps: float = Field(0.0, ge=-20, le=20, description="wind blowing towards the north")
     east_mps: float = Field(0.0, ge=-20, le=20, description="wind blowing towards the east")
@@ -204,7 +216,7 @@ class Wind(BaseModel):
 class UpsetLimits(BaseModel):
     """States that end a JSBSim episode with the cause 'upset'."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
     bank_deg: float = Field(75.0, gt=0, le=180)
     pitch_deg: float = Field(40.0, gt=0, le=90)
@@ -215,11 +227,10 @@ class UpsetLimits(BaseModel):
 class JSBSimSettings(BaseModel):
     """The JSBSim backend: airframe, rates, frame, wind and upset limits (ignored by the point mass)."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
     aircraft: str = Field("aerosonde-uav", description="folder name under aircraft/")
     rate_hz: int = Field(60, ge=60, le=120, description="JSBSim and autopilot rate inside each decision step")
-    home: HomePosition = Field(default_factory=HomePosition)
     wind: Wind = Field(default_factory=Wind)
     upset: UpsetLimits = Field(default_factory=UpsetLimits)
     bank_limit_deg: float = Field(50.0, gt=0, lt=75, description="autopilot bank command limit")
@@ -237,7 +248,7 @@ def frames_per_step(rate_hz: int, dt: float) -> int:
 class Scenario(BaseModel):
     """One scenario file."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
     name: Optional[str] = None
     description: Optional[str] = None
@@ -250,7 +261,16 @@ class Scenario(BaseModel):
     target: TargetSpec = Field(default_factory=TargetSpec)
     initial_state: Optional[InitialState] = None
     obstacles: Optional[list[Obstacle]] = Field(None, max_length=16)
+    home: HomePosition = Field(default_factory=HomePosition,
+                               description="the arena's origin on the earth and the flight altitude (both backends)")
     jsbsim: JSBSimSettings = Field(default_factory=JSBSimSettings)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _home_moved(cls, data: Any) -> Any:
+        if isinstance(data, dict) and isinstance(data.get("jsbsim"), dict) and "home" in data["jsbsim"]:
+            raise ValueError("jsbsim.home: moved to the top-level key 'home' (it places point-mass runs too)")
+        return data
 
     @model_validator(mode="after")
     def _geometry_in_arena(self) -> "Scenario":

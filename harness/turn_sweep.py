@@ -53,7 +53,7 @@ def pointmass_turn_sweep(params: WorldParams, speeds: Sequence[float], lateral: 
 
 
 def jsbsim_turn_sweep(settings, speeds: Sequence[float], lateral: Sequence[float], hold_s: float = 60.0,
-                      fit_s: float = 20.0, step_s: float = 10.0) -> list[dict[str, Any]]:
+                      fit_s: float = 20.0, step_s: float = 10.0, home=None) -> list[dict[str, Any]]:
     """Fly every (speed, a_y) pair through one JSBSim aircraft and its autopilot.
 
     Each point starts trimmed in level flight at ``speed`` and holds a_y with the airspeed reference
@@ -75,9 +75,11 @@ def jsbsim_turn_sweep(settings, speeds: Sequence[float], lateral: Sequence[float
     """
     import math
 
-    from harness.dynamics.jsbsim_fleet import ArenaFrame, FlyingAircraft
+    from harness.dynamics.jsbsim_fleet import FlyingAircraft
+    from harness.geodetic import ArenaFrame
+    from harness.scenario import HomePosition
 
-    frame = ArenaFrame(settings.home.lat_deg, settings.home.lon_deg)
+    frame = ArenaFrame.from_home(home if home is not None else HomePosition())
     craft = FlyingAircraft(settings, frame)
     rate = settings.rate_hz
     results = []
@@ -102,7 +104,7 @@ def jsbsim_turn_sweep(settings, speeds: Sequence[float], lateral: Sequence[float
             _, _, radius = fit_circle(np.array(track))
             mean = {key: float(np.mean([s[key] for s in samples]))
                     for key in ("bank_deg", "roll_deg", "load_factor", "sideslip_deg", "airspeed", "alpha_deg")}
-            altitude_error = max(abs(s["altitude"] - settings.home.altitude_m) for s in samples)
+            altitude_error = max(abs(s["altitude"] - frame.altitude_m) for s in samples)
             theory = speed**2 / ay
             trace = np.array(ay_trace)
             final = abs(ay)

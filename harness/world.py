@@ -2,16 +2,11 @@
 
 This module owns every rule: initial geometry, multirotor target kinematics, lasers, observations,
 collisions with their causes, the capture counter and success, and the rewards of section 3.3.
-The fixed-wing motion is delegated to a dynamics backend (``harness.dynamics``) with the interface
-
-    reset(env_index, pos, vel, seeds)               -> None   (seeds: each new episode's seed)
-    step(pos, vel, accel, active)                    -> (pos, vel)
-
-and optionally an ``upset`` (N, 3) bool array, read after each step: aircraft that departed controlled
-flight end their episode with the cause "upset" (a collision in the same step takes precedence).
-
-where ``accel`` holds (a_x, a_y) in m/s^2 in the trajectory frame, shape (N, 3, 2). The point mass and
-the JSBSim fleet differ only there; everything the metrics read comes from here.
+The fixed-wing motion is delegated to a dynamics backend (``harness.dynamics.FixedWingBackend``):
+the world hands it (a_x, a_y) in m/s^2 in the trajectory frame, shape (N, 3, 2), and reads back
+positions, velocities and ``upset`` (aircraft that departed controlled flight end their episode
+with the cause "upset"; a collision in the same step takes precedence). The point mass and the
+JSBSim fleet differ only there; everything the metrics read comes from here.
 
 Arrays: N environments, 3 UAVs, M obstacles (the same M in every environment of a world).
 """
@@ -158,6 +153,11 @@ def encirclement_ratio(uav_pos: np.ndarray, target_pos: np.ndarray) -> np.ndarra
     return np.where(parts > 1e-9, s0 / np.maximum(parts, 1e-9), 0.0)
 
 
+def closing_rate(distance: np.ndarray, prev_distance: np.ndarray, params: WorldParams) -> np.ndarray:
+    """r_dd: how far each pursuer closed on the target this step, per V_max dt (N, 3)."""
+    return (prev_distance - distance) / (params.v_max * params.dt)
+
+
 def target_inside(uav_pos: np.ndarray, target_pos: np.ndarray) -> np.ndarray:
     return encirclement_ratio(uav_pos, target_pos) >= 1.0 - 1e-9
 
@@ -172,25 +172,49 @@ def clip_norm(vectors: np.ndarray, limit: float) -> np.ndarray:
     return vectors * scale[..., None]
 
 
+def near_walls_or_obstacles(pos: np.ndarray, obstacles: np.ndarray, params: WorldParams
+                            ) -> tuple[np.ndarray, np.ndarray]:
+    """Which points lie within r_safe of a wall, and which within r_safe of an obstacle surface.
+
+    ``pos`` (N, A, 2) for A vehicles per environment, ``obstacles`` (N, M, 3); returns two (N, A) bool
+    arrays. The one proximity rule of the world: UAV collisions and the target's refused moves.
+    """
+    r_safe = params.safe_radius
+    hit_wall = ((pos[..., 0] < r_safe) | (pos[..., 0] > params.arena_width - r_safe)
+                | (pos[..., 1] < r_safe) | (pos[..., 1] > params.arena_height - r_safe))
+    if obstacles.shape[1] == 0:
+        return hit_wall, np.zeros_like(hit_wall)
+    gap = (np.sqrt(((pos[:, :, None, :] - obstacles[:, None, :, :2]) ** 2).sum(-1)) - obstacles[:, None, :, 2])
+    return hit_wall, (gap < r_safe).any(axis=2)
+
+
+def target_acceleration(action: np.ndarray, params: WorldParams) -> np.ndarray:
+    """The target's world-frame acceleration (N, 2) from actions in [-1, 1].
+
+    ``paper`` kinematics (eq. 4): each axis limited to a_tar_max, as for the fixed wing's two axes;
+    ``norm-clip``: the vector's length limited to a_tar_max (the project's earlier rule).
+    """
+    accel = np.clip(action, -1.0, 1.0) * params.target_accel_max
+    if params.target_kinematics == "norm-clip":
+        accel = clip_norm(accel, params.target_accel_max)
+    return accel
+
+
 def target_step(pos: np.ndarray, vel: np.ndarray, action: np.ndarray, obstacles: np.ndarray,
-                params: WorldParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """World-frame acceleration |a| <= a_tar_max, speed <= V_tar_max.
+                params: WorldParams) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """World-frame acceleration (``target_acceleration``), speed |v| <= V_tar_max.
 
     A move that would bring the target within r_safe of an obstacle surface or a wall is refused:
     the target stays put and stops (it is a multirotor), and the step counts as a target collision.
-    Returns (pos, vel, blocked).
+    Returns (pos, vel, blocked, accel): accel as applied.
     """
-    accel = clip_norm(np.clip(action, -1.0, 1.0) * params.target_accel_max, params.target_accel_max)
+    accel = target_acceleration(action, params)
     new_vel = clip_norm(vel + accel * params.dt, params.target_speed_max)
     new_pos = pos + new_vel * params.dt
-    r_safe = params.safe_radius
-    blocked = ((new_pos[:, 0] < r_safe) | (new_pos[:, 0] > params.arena_width - r_safe)
-               | (new_pos[:, 1] < r_safe) | (new_pos[:, 1] > params.arena_height - r_safe))
-    if obstacles.shape[1] > 0:
-        gap = np.sqrt(((new_pos[:, None, :] - obstacles[..., :2]) ** 2).sum(-1)) - obstacles[..., 2]
-        blocked |= (gap < r_safe).any(axis=1)
+    hit_wall, hit_obstacle = near_walls_or_obstacles(new_pos[:, None, :], obstacles, params)
+    blocked = (hit_wall | hit_obstacle)[:, 0]
     moving = ~blocked[:, None]
-    return np.where(moving, new_pos, pos), np.where(moving, new_vel, 0.0), blocked
+    return np.where(moving, new_pos, pos), np.where(moving, new_vel, 0.0), blocked, accel
 
 
 # --------------------------------------------------------------------------------------------------
@@ -346,6 +370,10 @@ class StepResult:
     capture: np.ndarray  # (N,) bool: this step was a capture step
     capture_run: np.ndarray  # (N,) int: consecutive capture steps so far
     active: np.ndarray  # (N,) bool: the env was running at the start of this step
+    uav_cause: np.ndarray  # (N, 3) int: each UAV's own CAUSES code at this step (collision or upset), 0 if none
+    target_hit: np.ndarray  # (N,) bool: a UAV came within r_safe of the target (its collision too)
+    uav_accel: np.ndarray  # (N, 3, 2) m/s^2: (a_x, a_y) as applied, after scaling and clipping
+    target_accel: np.ndarray  # (N, 2) m/s^2: the target's world-frame acceleration as applied
 
     @property
     def truncated(self) -> np.ndarray:
@@ -384,15 +412,9 @@ class VecWorld:
         self.capture_steps = scenario.capture_steps
         self.end_run = max(int(end_run), 1) if end_run is not None else self.capture_steps
         self.seed = scenario.seed if seed is None else int(seed)
-        if backend == "pointmass":
-            from harness.dynamics.pointmass import PointMassFleet
-            backend = PointMassFleet(self.params, self.n_envs)
-        elif backend == "jsbsim":
-            from harness.dynamics.jsbsim_fleet import JSBSimFleet
-            backend = JSBSimFleet(self.params, self.n_envs, scenario.jsbsim)
-        elif isinstance(backend, str):
-            raise ValueError(f"unknown backend {backend!r}; this world knows 'pointmass' and 'jsbsim'")
-        self.backend = backend
+        from harness.dynamics import make_backend
+
+        self.backend = make_backend(backend, self.params, self.n_envs, scenario)
         self.directions = laser_directions(self.params.laser_count)
         self.sampler = GeometrySampler(scenario, self.params)
         n = self.n_envs
@@ -503,14 +525,7 @@ class VecWorld:
         delta = pos[:, :, None, :] - pos[:, None, :, :]
         pair = np.sqrt((delta ** 2).sum(-1)) + np.eye(N_UAVS) * 1e9
         hit_teammate = (pair < r_safe).any(axis=2)
-        hit_wall = ((pos[..., 0] < r_safe) | (pos[..., 0] > p.arena_width - r_safe)
-                    | (pos[..., 1] < r_safe) | (pos[..., 1] > p.arena_height - r_safe))
-        if self.obstacles.shape[1] > 0:
-            gap = (np.sqrt(((pos[:, :, None, :] - self.obstacles[:, None, :, :2]) ** 2).sum(-1))
-                   - self.obstacles[:, None, :, 2])
-            hit_obstacle = (gap < r_safe).any(axis=2)
-        else:
-            hit_obstacle = np.zeros_like(hit_wall)
+        hit_wall, hit_obstacle = near_walls_or_obstacles(pos, self.obstacles, p)
         # Highest priority last so it wins.
         codes[hit_target] = CAUSE["target"]
         codes[hit_teammate] = CAUSE["teammate"]
@@ -530,13 +545,20 @@ class VecWorld:
         return capture
 
     def dense_pursuer_reward(self, distance: np.ndarray, prev_distance: np.ndarray, steps: np.ndarray) -> np.ndarray:
-        """Per-step pursuer reward (N, 3): distance, closing, encirclement, time and in-range terms."""
+        """Per-step pursuer reward (N, 3): distance, closing, encirclement, time and in-range terms.
+
+        ``paper`` forms (section 3.3): mu_d (1 - clip(2 d / D, 0, 1)) + mu_dd r_dd + mu_enc S0/(S1+S2+S3)
+        - mu_t + mu_suc [d <= r_cap], with D the arena diagonal and r_dd = (d(t-1) - d(t)) / (V_max dt)
+        the closing rate. ``shaped`` forms: the distance as a penalty -mu_d d / D and the time
+        penalty as a ramp -mu_t t / T_max; the other terms alike.
+        """
         p, r = self.params, self.params.rewards
-        closing = (prev_distance - distance) / (p.v_max * p.dt)
         ratio = encirclement_ratio(self.uav_pos, self.target_pos)[:, None]
         in_range = distance <= p.capture_radius
-        return (-r.mu_d * distance / p.diagonal + r.mu_dd * closing + r.mu_enc * ratio
-                - r.mu_t * (steps / p.max_steps)[:, None] + r.mu_suc * in_range)
+        shared = r.mu_dd * closing_rate(distance, prev_distance, p) + r.mu_enc * ratio + r.mu_suc * in_range
+        if r.forms == "paper":
+            return shared + r.mu_d * (1.0 - np.clip(2.0 * distance / p.diagonal, 0.0, 1.0)) - r.mu_t
+        return shared - r.mu_d * distance / p.diagonal - r.mu_t * (steps / p.max_steps)[:, None]
 
     def terminal_reward(self, dense: np.ndarray, steps: np.ndarray) -> np.ndarray:
         """R_final = gamma^T R_sparse + (1 - gamma^T) / (1 - gamma) R_dense, T the steps left to the horizon.
@@ -549,21 +571,33 @@ class VecWorld:
         discount = gamma ** remaining
         return discount * self.params.rewards.mu_comp + (1.0 - discount) / (1.0 - gamma) * dense
 
-    def target_reward(self, distance: np.ndarray, capture: np.ndarray, blocked: np.ndarray) -> np.ndarray:
-        """Per-step target reward (N,): spread from the pursuers, minus capture and collision penalties.
+    def target_reward(self, distance: np.ndarray, prev_distance: np.ndarray, capture: np.ndarray,
+                      blocked: np.ndarray) -> np.ndarray:
+        """Per-step target reward (N,).
+
+        ``paper`` forms (section 3.3): mu_cen (1 - clip(2 d_centre / D, 0, 1)) - mu_cap r_cap - mu_c
+        [collision], with d_centre the target's distance to the arena centre and r_cap the mean over
+        the pursuers of their closing rate r_dd (the encirclement tendency). ``shaped`` forms: mu_cen
+        min(1, mean d / (2 r_cap)) (its spread from the pursuers) - mu_cap [capture step] - mu_c
+        [collision].
 
         The target's collision is a refused move (``blocked``) or a UAV within r_safe of it: a
         multirotor struck by a fixed wing is lost too, so ramming a pursuer to end a losing episode
-        costs it ``target_mu_c`` (README, "Resolved ambiguities"), or ``target_mu_contact`` where that
-        is set: under the paper's coefficients a collision (5) is cheaper than a capture held to
-        success (5 to 10), so ramming still pays at the moment of capture.
+        costs it ``target_mu_c``, or ``target_mu_contact`` where that is set (a departure: under the
+        paper's coefficients a collision is cheaper than a capture held to success).
         """
         r, p = self.params.rewards, self.params
-        spread = np.minimum(distance.mean(axis=1) / (2.0 * p.capture_radius), 1.0)
         contact = self.target_contact(distance).any(axis=1)
         contact_cost = r.target_mu_c if r.target_mu_contact is None else r.target_mu_contact
         # One collision penalty a step, the larger that applies (with one price: mu_c if either).
         penalty = np.maximum(r.target_mu_c * blocked, contact_cost * contact)
+        if r.forms == "paper":
+            centre = np.array([p.arena_width, p.arena_height]) / 2.0
+            d_centre = np.sqrt(((self.target_pos - centre) ** 2).sum(-1))
+            r_cen = 1.0 - np.clip(2.0 * d_centre / p.diagonal, 0.0, 1.0)
+            r_cap = closing_rate(distance, prev_distance, p).mean(axis=1)
+            return r.target_mu_cen * r_cen - r.target_mu_cap * r_cap - penalty
+        spread = np.minimum(distance.mean(axis=1) / (2.0 * p.capture_radius), 1.0)
         return r.target_mu_cen * spread - r.target_mu_cap * capture - penalty
 
     # ---- step -----------------------------------------------------------------------------------
@@ -580,7 +614,7 @@ class VecWorld:
         target_action = np.asarray(target_action, dtype=float).reshape(self.n_envs, 2)
         accel = uav_action * np.array([p.ax_max, p.ay_max])
         new_pos, new_vel = self.backend.step(self.uav_pos, self.uav_vel, accel, active)
-        new_tpos, new_tvel, blocked = target_step(self.target_pos, self.target_vel, target_action, self.obstacles, p)
+        new_tpos, new_tvel, blocked, target_accel = target_step(self.target_pos, self.target_vel, target_action, self.obstacles, p)
         keep = active[:, None, None]
         self.uav_pos = np.where(keep, new_pos, self.uav_pos)
         self.uav_vel = np.where(keep, new_vel, self.uav_vel)
@@ -590,9 +624,7 @@ class VecWorld:
 
         distance = self._target_distances()
         uav_codes = self.collisions()
-        upset = getattr(self.backend, "upset", None)  # (N, 3) from a 6-DoF backend: departed aircraft
-        if upset is not None:
-            uav_codes = np.where((uav_codes == 0) & upset & active[:, None], CAUSE["upset"], uav_codes)
+        uav_codes = np.where((uav_codes == 0) & self.backend.upset & active[:, None], CAUSE["upset"], uav_codes)
         collided = uav_codes > 0
         crash = collided.any(axis=1)
         # The env's failure cause: the highest-priority cause among its UAVs (obstacle < wall < ...).
@@ -608,7 +640,7 @@ class VecWorld:
         dense = self.dense_pursuer_reward(distance, self.prev_distance, self.steps)
         reward_uav = dense - p.rewards.mu_c * collided
         reward_uav = np.where(reached_k[:, None], dense + self.terminal_reward(dense, self.steps), reward_uav)
-        reward_target = self.target_reward(distance, capture, blocked)
+        reward_target = self.target_reward(distance, self.prev_distance, capture, blocked)
         reward_uav = np.where(active[:, None], reward_uav, 0.0)
         reward_target = np.where(active, reward_target, 0.0)
         self.prev_distance = np.where(active[:, None], distance, self.prev_distance)
@@ -622,4 +654,5 @@ class VecWorld:
         self.done = self.done | done_now
         obs_uav, obs_target = self.observe()
         return StepResult(obs_uav, obs_target, reward_uav, reward_target, done_now, cause, capture,
-                          self.capture_run.copy(), active)
+                          self.capture_run.copy(), active, np.where(active[:, None], uav_codes, 0),
+                          self.target_contact(distance).any(axis=1) & active, accel, target_accel)

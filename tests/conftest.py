@@ -1,8 +1,17 @@
+import shutil
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from harness.scenario import Scenario, load_scenario
 from harness.world import VecWorld
+
+
+# The installed console script, as a user runs it (beside this interpreter in a venv, or on PATH).
+_BESIDE = Path(sys.executable).with_name("harness")
+HARNESS = str(_BESIDE) if _BESIDE.is_file() else shutil.which("harness")
 
 
 def fixed_scenario(uavs, target, obstacles=(), level=0, **extra) -> Scenario:

@@ -42,9 +42,9 @@ def test_velocity_bank_matches_euler_roll_at_zero_incidence():
 
 
 def test_arena_frame_round_trip_and_orientation():
-    from harness.dynamics.jsbsim_fleet import ArenaFrame
+    from harness.geodetic import ArenaFrame
 
-    frame = ArenaFrame(40.0, -105.0)
+    frame = ArenaFrame(40.0, -105.0, 300.0)
     lat, lon = frame.to_geodetic(1000.0, 500.0)
     assert lat > 40.0 and lon > -105.0  # +y is north, +x is east
     x, y = frame.to_arena(lat, lon)
@@ -139,12 +139,13 @@ def test_bench_and_design_cli(tmp_path):
 
 
 def test_wind_and_turbulence_are_applied_after_trim_and_stay_deterministic():
-    from harness.dynamics.jsbsim_fleet import ArenaFrame, FlyingAircraft
+    from harness.dynamics.jsbsim_fleet import FlyingAircraft
+    from harness.geodetic import ArenaFrame
 
     settings = JSBSimSettings(wind={"east_mps": 6.0, "turbulence": "milspec", "turbulence_severity": 3})
     runs = []
     for _ in range(2):
-        craft = FlyingAircraft(settings, ArenaFrame(40.0, -105.0))
+        craft = FlyingAircraft(settings, ArenaFrame(40.0, -105.0, 300.0))
         craft.start(0.0, 0.0, 90.0, 25.0, seed=7)  # heading north, wind from the west
         craft.command(0.0, 0.0, 5.0)
         craft.advance(300)

@@ -112,10 +112,66 @@ def test_encirclement_ratio():
     assert encirclement_ratio(tri, np.array([[100.0, 100.0]]))[0] == pytest.approx(1.0 / 3.0)
 
 
-def test_dense_reward_terms_by_hand():
-    """Each term of the pursuers' dense reward against a hand computation."""
+SHAPED = {"rewards": {"forms": "shaped"}}
+
+
+def test_paper_dense_reward_terms_by_hand():
+    """Section 3.3 as written: r_d = 1 - clip(2d/D, 0, 1), r_t = -1 a step, with the paper's coefficients."""
     uavs = [(400.0, 500.0, 0.0, 20.0), (600.0, 500.0, 180.0, 20.0), (500.0, 700.0, 270.0, 20.0)]
     w = VecWorld(fixed_scenario(uavs, (500.0, 500.0)), 1)
+    w.reset()
+    assert w.params.rewards.forms == "paper"  # the default
+    distance = np.array([[100.0, 100.0, 900.0]])
+    prev = np.array([[110.0, 100.0, 890.0]])
+    got = w.dense_pursuer_reward(distance, prev, np.array([25]))[0]
+    diag = np.hypot(1000.0, 1000.0)  # 1414.21 m
+    # mu_d 0.1, mu_dd 0.1 per V_max dt = 16 m, mu_enc 0.1 (ratio 1: the target lies on an edge),
+    # mu_t 0.3 every step whatever t, mu_suc 0.5 within r_cap = 120 m (level 0)
+    r_d_near = 1.0 - 2.0 * 100.0 / diag  # 0.858579
+    expected = [0.1 * r_d_near + 0.1 * 10 / 16 + 0.1 - 0.3 + 0.5,
+                0.1 * r_d_near + 0.0 + 0.1 - 0.3 + 0.5,
+                0.1 * 0.0 - 0.1 * 10 / 16 + 0.1 - 0.3 + 0.0]  # 2 * 900 > D: r_d clipped to 0
+    np.testing.assert_allclose(got, expected)
+    np.testing.assert_allclose(got, [0.448358, 0.385858, -0.2625], atol=5e-7)
+    later = w.dense_pursuer_reward(distance, prev, np.array([90]))[0]
+    np.testing.assert_array_equal(later, got)  # the paper's time penalty does not ramp
+
+
+def test_paper_target_reward_terms_by_hand():
+    """r_cen = 1 - clip(2 d_centre / D, 0, 1), r_cap = the pursuers' mean closing rate, mu_c 5."""
+    w = VecWorld(Scenario(level=2), 1)
+    w.reset()
+    w.target_pos[0] = (800.0, 900.0)  # 500 m from the centre (500, 500)
+    distance = np.array([[100.0, 150.0, 500.0]])
+    prev = np.array([[116.0, 150.0, 492.0]])  # closing 16, 0 and -8 m: r_dd 1, 0, -0.5
+    r_cen = 1.0 - 2.0 * 500.0 / np.hypot(1000.0, 1000.0)  # 0.292893
+    r_cap = (1.0 + 0.0 - 0.5) / 3.0
+    got = w.target_reward(distance, prev, np.array([True]), np.array([False]))[0]
+    assert got == pytest.approx(1.0 * r_cen - 1.0 * r_cap)  # a capture step alone costs nothing extra
+    assert got == pytest.approx(0.126227, abs=5e-7)
+    refused = w.target_reward(distance, prev, np.array([False]), np.array([True]))[0]
+    assert refused == pytest.approx(r_cen - r_cap - 5.0)
+    rammed = np.array([[w.params.safe_radius - 1.0, 150.0, 500.0]])
+    struck = w.target_reward(rammed, prev, np.array([False]), np.array([True]))[0]
+    r_cap_rammed = ((116.0 - 9.0) / 16.0 + 0.0 - 0.5) / 3.0
+    assert struck == pytest.approx(r_cen - r_cap_rammed - 5.0)  # one collision penalty a step
+
+
+def test_target_kinematics_paper_clips_each_axis():
+    """Eq. 4: each axis of the multirotor's acceleration limited alike; norm-clip limits the length."""
+    from harness.world import target_acceleration
+
+    action = np.array([[1.0, 1.0], [2.0, -0.5]])
+    paper = target_acceleration(action, VecWorld(Scenario(level=3), 1).params)
+    np.testing.assert_allclose(paper, [[3.0, 3.0], [3.0, -1.5]])
+    norm = target_acceleration(action, VecWorld(Scenario(level=3, params={"target_kinematics": "norm-clip"}), 1).params)
+    np.testing.assert_allclose(norm, [[3.0 / np.sqrt(2), 3.0 / np.sqrt(2)], [3.0 * 2 / np.sqrt(5), -3.0 / np.sqrt(5)]])
+
+
+def test_dense_reward_terms_by_hand():
+    """Each term of the pursuers' dense reward (the shaped forms) against a hand computation."""
+    uavs = [(400.0, 500.0, 0.0, 20.0), (600.0, 500.0, 180.0, 20.0), (500.0, 700.0, 270.0, 20.0)]
+    w = VecWorld(fixed_scenario(uavs, (500.0, 500.0), params=SHAPED), 1)
     w.reset()
     p, rw = w.params, w.params.rewards
     distance = np.array([[100.0, 100.0, 200.0]])
@@ -155,37 +211,37 @@ def test_success_step_pays_dense_plus_terminal(ring_world):
 
 
 def test_target_reward_terms():
-    w = VecWorld(Scenario(level=2), 1)
+    w = VecWorld(Scenario(level=2, params=SHAPED), 1)
     w.reset()
     rw, p = w.params.rewards, w.params
     distance = np.array([[100.0, 150.0, 500.0]])
-    got = w.target_reward(distance, np.array([True]), np.array([True]))[0]
+    got = w.target_reward(distance, distance, np.array([True]), np.array([True]))[0]
     spread = min(np.mean([100.0, 150.0, 500.0]) / (2 * p.capture_radius), 1.0)
     assert got == pytest.approx(rw.target_mu_cen * spread - rw.target_mu_cap - rw.target_mu_c)
-    free = w.target_reward(distance, np.array([False]), np.array([False]))[0]
+    free = w.target_reward(distance, distance, np.array([False]), np.array([False]))[0]
     assert free == pytest.approx(rw.target_mu_cen * spread)
     rammed = np.array([[p.safe_radius - 1.0, 150.0, 500.0]])  # a UAV inside r_safe: the target collides too
-    got = w.target_reward(rammed, np.array([False]), np.array([False]))[0]
+    got = w.target_reward(rammed, rammed, np.array([False]), np.array([False]))[0]
     spread = min(np.mean(rammed) / (2 * p.capture_radius), 1.0)
     assert got == pytest.approx(rw.target_mu_cen * spread - rw.target_mu_c)
-    both = w.target_reward(rammed, np.array([False]), np.array([True]))[0]
+    both = w.target_reward(rammed, rammed, np.array([False]), np.array([True]))[0]
     assert both == pytest.approx(got)  # one collision penalty a step, whatever it hit
 
 
 def test_target_contact_cost_prices_being_struck_apart_from_refused_moves():
-    priced = Scenario(level=2, params={"rewards": {"target_mu_contact": 20.0}})
+    priced = Scenario(level=2, params={"rewards": {"forms": "shaped", "target_mu_contact": 20.0}})
     w = VecWorld(priced, 1)
     w.reset()
     rw, p = w.params.rewards, w.params
     rammed = np.array([[p.safe_radius - 1.0, 150.0, 500.0]])
     spread = min(np.mean(rammed) / (2 * p.capture_radius), 1.0)
-    struck = w.target_reward(rammed, np.array([False]), np.array([False]))[0]
+    struck = w.target_reward(rammed, rammed, np.array([False]), np.array([False]))[0]
     assert struck == pytest.approx(rw.target_mu_cen * spread - 20.0)
-    both = w.target_reward(rammed, np.array([False]), np.array([True]))[0]
+    both = w.target_reward(rammed, rammed, np.array([False]), np.array([True]))[0]
     assert both == pytest.approx(struck)  # still one penalty a step: the larger
     clear = np.array([[100.0, 150.0, 500.0]])
     spread = min(np.mean(clear) / (2 * p.capture_radius), 1.0)
-    refused = w.target_reward(clear, np.array([False]), np.array([True]))[0]
+    refused = w.target_reward(clear, clear, np.array([False]), np.array([True]))[0]
     assert refused == pytest.approx(rw.target_mu_cen * spread - rw.target_mu_c)  # walls keep target_mu_c
     with pytest.raises(ValueError, match="target_mu_contact"):
         Scenario(level=2, params={"rewards": {"target_mu_contact": -1.0}})
@@ -194,7 +250,7 @@ def test_target_contact_cost_prices_being_struck_apart_from_refused_moves():
 def test_a_uav_striking_the_target_costs_both():
     # uav_0 flies east into the stationary target 15 m ahead; the others orbit far away.
     uavs = [(485.0, 500.0, 0.0, 20.0), (200.0, 200.0, 0.0, 20.0), (800.0, 800.0, 180.0, 20.0)]
-    w = VecWorld(fixed_scenario(uavs, (500.0, 500.0), [], level=2), 1)
+    w = VecWorld(fixed_scenario(uavs, (500.0, 500.0), [], level=2, params=SHAPED), 1)
     w.reset()
     r = w.step(HOLD, STILL)
     rw, p = w.params.rewards, w.params

@@ -1,2 +1,67 @@
-"""Fixed-wing dynamics backends. Each advances the three UAVs over one decision step; the world
-(``harness.world``) owns everything else. See ``VecWorld`` for the interface."""
+"""Fixed-wing dynamics backends. Each advances the three UAVs of N environments over one decision
+step; the world (``harness.world``) owns everything else (target, lasers, collisions, capture,
+rewards).
+
+A backend implements :class:`FixedWingBackend`; :func:`make_backend` builds one by name, and
+:data:`BACKENDS` lists the names every command accepts.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Optional, Protocol, Sequence, runtime_checkable
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from harness.scenario import Scenario, WorldParams
+
+BACKENDS = ("pointmass", "jsbsim")
+
+# Per-aircraft quantities a 6-DoF backend reports after each step (float arrays (N, 3), SI units and
+# degrees); the run record stores them as columns of the same names. A backend without attitude
+# (the point mass) reports none of them.
+TELEMETRY_COLUMNS = ("altitude_m", "altitude_error_m", "airspeed", "bank_deg", "roll_deg", "pitch_deg",
+                     "load_factor", "sideslip_deg", "alpha_deg", "stall_margin_deg")
+
+
+@runtime_checkable
+class FixedWingBackend(Protocol):
+    """What the world needs from a fixed-wing dynamics backend.
+
+    Arrays: N environments, 3 UAVs. ``accel`` holds (a_x, a_y) in m/s^2 in the trajectory frame
+    (along the velocity, and its left normal: a positive a_y turns left), already limited.
+    """
+
+    name: str
+    upset: np.ndarray  # (N, 3) bool after each step: aircraft that departed controlled flight
+    upset_reason: np.ndarray  # (N, 3) str: why ('' where none): stall, bank, pitch, altitude, non-finite state
+
+    def reset(self, env_index: np.ndarray, pos: np.ndarray, vel: np.ndarray,
+              seeds: Optional[Sequence[int]] = None) -> None:
+        """Start the UAVs of ``env_index`` at arena positions and velocities (len(env_index), 3, 2);
+        ``seeds`` are each new episode's seed (for turbulence)."""
+
+    def step(self, pos: np.ndarray, vel: np.ndarray, accel: np.ndarray,
+             active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Advance the ``active`` environments by one decision step; returns new (pos, vel) arrays."""
+
+    def telemetry(self) -> dict[str, np.ndarray]:
+        """The latest state beyond position and velocity: ``TELEMETRY_COLUMNS`` -> (N, 3) floats and
+        ``saturated`` -> (N, 3) comma-joined limiter flags; empty for a backend without them."""
+
+
+def make_backend(backend, params: "WorldParams", n_envs: int, scenario: "Scenario") -> FixedWingBackend:
+    """A backend by name (one of :data:`BACKENDS`), or an already built backend passed through."""
+    if backend == "pointmass":
+        from harness.dynamics.pointmass import PointMassFleet
+
+        return PointMassFleet(params, n_envs)
+    if backend == "jsbsim":
+        from harness.dynamics.jsbsim_fleet import JSBSimFleet
+
+        return JSBSimFleet(params, n_envs, scenario.jsbsim, scenario.home)
+    if isinstance(backend, str):
+        raise ValueError(f"unknown backend {backend!r}; available: {', '.join(BACKENDS)}")
+    if not isinstance(backend, FixedWingBackend):
+        raise TypeError(f"{type(backend).__name__} is not a fixed-wing backend (see harness.dynamics.FixedWingBackend)")
+    return backend

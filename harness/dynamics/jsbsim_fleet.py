@@ -4,12 +4,10 @@ Each UAV is one ``jsbsim.FGFDMExec`` with the airframe from ``aircraft/<name>/``
 control laws are a JSBSim system (``Systems/autopilot.xml``) that runs inside the C++ step, so Python
 only writes the commands once per decision step and reads the state back at its end.
 
-Frame convention (documented in the README): the arena's x axis points east, y north, its origin
-is the scenario's ``jsbsim.home`` (latitude, longitude), and the UAVs fly at ``home.altitude_m``.
-Positions map to geodetic coordinates on a flat earth about home (WGS-84 radii of curvature at
-the home latitude); arena headings are counter-clockwise from +x (east), JSBSim's psi clockwise
-from north: psi = 90 deg - heading. A positive arena a_y turns left (counter-clockwise), which is a
-negative (left-wing-down) bank.
+Frame convention: ``harness.geodetic`` maps arena metres to geodetic degrees about the scenario's
+``home``, and the UAVs fly at ``home.altitude_m``; arena headings are counter-clockwise from +x
+(east), JSBSim's psi clockwise from north: psi = 90 deg - heading. A positive arena a_y turns left
+(counter-clockwise), which is a negative (left-wing-down) bank.
 
 Command mapping: the point mass's speed update v' = sat(|v + (a_x t + a_y n) dt|) is kept as the
 airspeed reference: each decision the reference ramps from its value to the point mass's next
@@ -26,38 +24,12 @@ from typing import Optional
 import numpy as np
 
 from harness.airframe import FT, STALL_ALPHA_DEG, TrimError, load_aircraft, trim
+from harness.dynamics import TELEMETRY_COLUMNS
 from harness.dynamics.pointmass import next_speed
-from harness.scenario import JSBSimSettings, WorldParams, frames_per_step
+from harness.geodetic import ArenaFrame, compass_heading_deg
+from harness.scenario import HomePosition, JSBSimSettings, WorldParams, frames_per_step
 
-EARTH_A = 6378137.0  # WGS-84 semi-major axis, m
-EARTH_E2 = 6.69437999014e-3  # WGS-84 first eccentricity squared
 PREROLL_FRAMES = 15  # frames flown on the trim path so the servo lags settle before engaging
-
-
-def radii_of_curvature(lat_deg: float) -> tuple[float, float]:
-    """Meridian and prime-vertical radii (m) at a latitude: metres per radian north and east."""
-    s = math.sin(math.radians(lat_deg))
-    w = math.sqrt(1.0 - EARTH_E2 * s * s)
-    return EARTH_A * (1.0 - EARTH_E2) / w**3, EARTH_A / w
-
-
-@dataclass
-class ArenaFrame:
-    """Flat-earth mapping between arena metres (x east, y north) and geodetic degrees about home."""
-
-    lat0: float
-    lon0: float
-
-    def __post_init__(self) -> None:
-        meridian, normal = radii_of_curvature(self.lat0)
-        self._north_per_deg = math.radians(1.0) * meridian
-        self._east_per_deg = math.radians(1.0) * normal * math.cos(math.radians(self.lat0))
-
-    def to_geodetic(self, x: float, y: float) -> tuple[float, float]:
-        return self.lat0 + y / self._north_per_deg, self.lon0 + x / self._east_per_deg
-
-    def to_arena(self, lat: float, lon: float) -> tuple[float, float]:
-        return (lon - self.lon0) * self._east_per_deg, (lat - self.lat0) * self._north_per_deg
 
 
 def velocity_bank_deg(phi: float, theta: float, psi: float, alpha: float, beta: float) -> float:
@@ -98,6 +70,7 @@ class FlyingAircraft:
     def __init__(self, settings: JSBSimSettings, frame: ArenaFrame, params: Optional[WorldParams] = None):
         self.settings = settings
         self.frame = frame
+        self.altitude_m = frame.altitude_m
         self.dt = 1.0 / settings.rate_hz
         self.fdm = None  # loaded afresh by each start()
         self.stall_alpha_deg = STALL_ALPHA_DEG.get(settings.aircraft, math.inf)
@@ -125,13 +98,13 @@ class FlyingAircraft:
         heading = math.radians(heading_deg)
         lat, lon = self.frame.to_geodetic(x - lead * math.cos(heading), y - lead * math.sin(heading))
         try:
-            trim(fdm, speed, 0.0, altitude=s.home.altitude_m, heading_deg=(90.0 - heading_deg) % 360.0,
+            trim(fdm, speed, 0.0, altitude=self.altitude_m, heading_deg=compass_heading_deg(heading_deg),
                  lat_deg=lat, lon_deg=lon, aircraft=s.aircraft)
         except TrimError as error:
             raise TrimError(f"{s.aircraft}: {error}") from None
         self.speed_ref = speed
         self.command(0.0, 0.0)
-        fdm["ap/altitude-cmd-m"] = s.home.altitude_m
+        fdm["ap/altitude-cmd-m"] = self.altitude_m
         fdm["ap/limit/bank-deg"] = s.bank_limit_deg
         for _ in range(PREROLL_FRAMES):
             fdm.run()
@@ -186,7 +159,7 @@ class FlyingAircraft:
             return "bank"
         if abs(state["pitch_deg"]) > limits.pitch_deg:
             return "pitch"
-        if state["altitude"] < self.settings.home.altitude_m - limits.altitude_floor_m:
+        if state["altitude"] < self.altitude_m - limits.altitude_floor_m:
             return "altitude"
         return None
 
@@ -195,22 +168,39 @@ class JSBSimFleet:
     """The backend the world plugs in: ``n_envs`` x 3 aircraft, advanced by one decision step at a time.
 
     After each ``step``, ``upset`` (N, 3) marks aircraft that departed (the world ends those episodes
-    with the cause 'upset'), ``upset_reason`` names why, and ``telemetry`` holds per-aircraft bank,
-    roll, load factor, sideslip, altitude error, angle of attack and saturation flags for the sinks.
+    with the cause 'upset'), ``upset_reason`` names why, and ``telemetry()`` gives per-aircraft
+    altitude, airspeed, bank, roll, pitch, load factor, sideslip, angle of attack, stall margin and
+    saturation flags for the run record.
     """
 
     name = "jsbsim"
 
-    def __init__(self, params: WorldParams, n_envs: int, settings: JSBSimSettings, n_uavs: int = 3):
+    def __init__(self, params: WorldParams, n_envs: int, settings: JSBSimSettings,
+                 home: Optional[HomePosition] = None, n_uavs: int = 3):
         self.params = params
         self.settings = settings
         self.n_envs = n_envs
         self.frames = frames_per_step(settings.rate_hz, params.dt)
-        frame = ArenaFrame(settings.home.lat_deg, settings.home.lon_deg)
+        frame = ArenaFrame.from_home(home if home is not None else HomePosition())
         self.aircraft = [[FlyingAircraft(settings, frame, params) for _ in range(n_uavs)] for _ in range(n_envs)]
         self.upset = np.zeros((n_envs, n_uavs), dtype=bool)
         self.upset_reason = np.full((n_envs, n_uavs), "", dtype=object)
-        self.telemetry: list[list[dict]] = [[{} for _ in range(n_uavs)] for _ in range(n_envs)]
+        self._telemetry = {name: np.full((n_envs, n_uavs), np.nan) for name in TELEMETRY_COLUMNS}
+        self._saturated = np.full((n_envs, n_uavs), "", dtype=object)
+
+    def telemetry(self) -> dict[str, np.ndarray]:
+        return {**{name: values.copy() for name, values in self._telemetry.items()},
+                "saturated": self._saturated.copy()}
+
+    def _store(self, env: int, i: int, state: dict) -> None:
+        craft, t = self.aircraft[env][i], self._telemetry
+        t["altitude_m"][env, i] = state["altitude"]
+        t["altitude_error_m"][env, i] = state["altitude"] - craft.altitude_m
+        t["airspeed"][env, i] = state["airspeed"]
+        for name in ("bank_deg", "roll_deg", "pitch_deg", "load_factor", "sideslip_deg", "alpha_deg"):
+            t[name][env, i] = state[name]
+        t["stall_margin_deg"][env, i] = craft.stall_alpha_deg - state["alpha_deg"]
+        self._saturated[env, i] = ",".join(state["saturated"])
 
     def reset(self, env_index: np.ndarray, pos: np.ndarray, vel: np.ndarray, seeds=None) -> None:
         """Trim and start the aircraft of ``env_index``; turbulence is seeded from each episode's seed,
@@ -222,7 +212,7 @@ class JSBSimFleet:
                 heading = math.degrees(math.atan2(vel[k, i, 1], vel[k, i, 0]))
                 craft.start(float(pos[k, i, 0]), float(pos[k, i, 1]), heading, speed,
                             seed=3 * episode_seed + i)
-                self.telemetry[env][i] = craft.read()
+                self._store(env, i, craft.read())
             self.upset[env] = False
             self.upset_reason[env] = ""
 
@@ -235,7 +225,7 @@ class JSBSimFleet:
                 craft.command(float(accel[env, i, 0]), float(accel[env, i, 1]), duration)
                 craft.advance(self.frames)
                 state = craft.read()
-                self.telemetry[env][i] = state
+                self._store(env, i, state)
                 new_pos[env, i] = (state["x"], state["y"])
                 new_vel[env, i] = (state["vx"], state["vy"])
                 reason = craft.upset(state)

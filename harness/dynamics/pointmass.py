@@ -69,6 +69,8 @@ class PointMassFleet:
     def __init__(self, params: WorldParams, n_envs: int):
         self.params = params
         self.n_envs = n_envs
+        self.upset = np.zeros((n_envs, 3), dtype=bool)  # a point mass never departs
+        self.upset_reason = np.full((n_envs, 3), "", dtype=object)
 
     def reset(self, env_index: np.ndarray, pos: np.ndarray, vel: np.ndarray, seeds=None) -> None:
         """Nothing to do: the point mass holds no state of its own."""
@@ -76,3 +78,7 @@ class PointMassFleet:
     def step(self, pos: np.ndarray, vel: np.ndarray, accel: np.ndarray,
              active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return pointmass_step(pos, vel, accel, self.params)
+
+    def telemetry(self) -> dict[str, np.ndarray]:
+        """No attitude, altitude or airspeed: the point mass is 2-D."""
+        return {}

@@ -64,6 +64,11 @@ class TrainConfig:
     # single collision term, target_mu_c = 5). A departure named in the card: at 5 a collision costs
     # the target less than a capture held to success (5 to 10), so a learned target learns to ram.
     target_contact_cost: Optional[float] = None
+    # The world's rules the run trains under: the paper's reward forms and target kinematics (section
+    # 3.3, eq. 4), or the project's earlier ones ("shaped", "norm-clip"; the shipped policies'), so a
+    # run's rewards stay what they were when the defaults change.
+    reward_forms: str = "paper"
+    target_kinematics: str = "paper"
     # The run's episode count after which the target's actor stops learning (None: it learns
     # throughout, as in the paper's Algorithm 1). A departure named in the card: from there the
     # pursuers train against one fixed target, a best response to it (cross-play against other
@@ -95,8 +100,8 @@ class TrainConfig:
     def from_dict(cls, data: dict) -> "TrainConfig":
         """The inverse of ``to_dict``. Raises ``ValueError`` naming the first missing or unknown field."""
         data = dict(data)
-        for name in FIELDS_ABSENT_MEANS_OFF:
-            data.setdefault(name, None)
+        for name, value in FIELDS_ABSENT_DEFAULTS.items():
+            data.setdefault(name, value)
         missing = sorted(f.name for f in fields(cls) if f.name not in data)
         unknown = sorted(set(data) - {f.name for f in fields(cls)})
         if missing:
@@ -122,9 +127,10 @@ class TrainConfig:
         return float(cfg.noise_start * (cfg.noise_end / cfg.noise_start) ** frac)
 
 
-# Fields added after runs were recorded whose absence means the paper's behaviour (None), so an older
-# run resumes exactly as it trained; any other missing field is refused (see TrainConfig.from_dict).
-FIELDS_ABSENT_MEANS_OFF = ("target_frozen_after_episodes", "last_level_eval_every_episodes")
+# Fields added after runs were recorded, with the value that means what an older run did, so it resumes
+# exactly as it trained; any other missing field is refused (see TrainConfig.from_dict).
+FIELDS_ABSENT_DEFAULTS = {"target_frozen_after_episodes": None, "last_level_eval_every_episodes": None,
+                          "reward_forms": "shaped", "target_kinematics": "norm-clip"}
 
 EPISODE_FIELDS = ["episode", "level", "env_steps", "updates", "wall_s", "steps", "reward_pursuers",
                   "reward_target", "success", "cause", "noise"]
@@ -132,11 +138,12 @@ EVAL_FIELDS = ["episode", "level", "env_steps", "wall_s"] + [f"L{lv}_success@{k}
 
 
 def level_scenario(config: TrainConfig, level: int) -> Scenario:
-    """The scenario a run trains and evaluates on at ``level``: the preset's, with the run's reward changes."""
-    params = {}
+    """The scenario a run trains and evaluates on at ``level``: the preset's, under the run's rules."""
+    rewards: dict = {"forms": config.reward_forms}
     if config.target_contact_cost is not None:
-        params = {"rewards": {"target_mu_contact": config.target_contact_cost}}
-    return Scenario(preset=config.preset, level=level, capture_steps=config.capture_steps, params=params)
+        rewards["target_mu_contact"] = config.target_contact_cost
+    return Scenario(preset=config.preset, level=level, capture_steps=config.capture_steps,
+                    params={"rewards": rewards, "target_kinematics": config.target_kinematics})
 
 
 def _atomic_json(path: Path, data: dict) -> None:

@@ -1,0 +1,72 @@
+"""Writing results so that a reader never sees half a file, and a run's files appear together.
+
+Every output of the harness goes through here: results, run records, configs, cards. Files get
+the usual permissions (0644 less the umask), not the 0600 of a bare ``mkstemp``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Iterator
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+@contextlib.contextmanager
+def atomic_path(path: Path) -> Iterator[Path]:
+    """A temporary path beside ``path`` to write to; moved onto ``path`` when the block ends without error.
+
+    The folder is created if needed. On error the temporary file is removed and ``path`` is untouched.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    tmp_path = Path(tmp)
+    try:
+        yield tmp_path
+        os.chmod(tmp_path, 0o666 & ~_umask())
+        os.replace(tmp_path, path)
+    except BaseException:
+        tmp_path.unlink(missing_ok=True)
+        raise
+
+
+def write_text(path: Path, text: str) -> None:
+    """Write ``text`` (UTF-8) to ``path`` atomically."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+
+
+def write_json(path: Path, data) -> None:
+    """Strict JSON (no NaN or infinity: ``ValueError``), indented, atomically."""
+    write_text(path, json.dumps(data, indent=2, allow_nan=False) + "\n")
+
+
+def check_output_folder(folder: Path, option: str = "--out") -> Path:
+    """Refuse, before any work is done, a folder the results could not be written to.
+
+    Returns the folder, created if missing. Raises ``ValueError`` with a one-line message naming
+    ``option``: an empty path, an existing file, or a folder that cannot be written.
+    """
+    if str(folder) == "":
+        raise ValueError(f"{option}: empty path")
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise ValueError(f"{option}: {folder} exists and is not a folder")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(dir=folder, prefix=".write-probe-")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as error:
+        raise ValueError(f"{option}: {folder} cannot be written ({error.strerror or error})") from None
+    return folder

@@ -1,0 +1,241 @@
+"""The run record: what happened at every step of every episode, one row per (episode, step, vehicle).
+
+Written by :class:`StepRecorder`, a hook on the episode runner (``harness.rollout``), as Parquet
+(``steps.parquet``); metrics, reports, MAVLink and rerun read this one table. :data:`COLUMNS`
+declares every column once (name, type, unit, meaning); ``docs/record.md`` prints the same table.
+
+Rows: step 0 is the initial state; an episode's last row is its final state (never the next
+episode's first). Rows are sorted by episode, step and vehicle (``uav_0``..``uav_2``, ``target``)
+and do not depend on the batch size the episodes were flown in. Columns a backend does not have
+(the point mass has no attitude; the kinematic target none of the aircraft's) are null.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from harness.dynamics import TELEMETRY_COLUMNS
+from harness.rollout import EpisodeHook
+from harness.scenario import AGENT_NAMES
+from harness.world import CAUSE, CAUSES, N_UAVS, StepResult, VecWorld
+
+SCHEMA = "harness-record/1"  # in the file's metadata; readers refuse another
+VEHICLES = AGENT_NAMES  # uav_0, uav_1, uav_2, target
+EVENTS = ("",) + CAUSES[1:]  # '' or what ended the episode at that step for that vehicle
+
+# name, Arrow type, unit, meaning
+COLUMNS: tuple[tuple[str, str, str, str], ...] = (
+    ("episode", "int64", "", "episode index in the run (seed = run seed + episode)"),
+    ("seed", "int64", "", "the seed the episode was drawn from"),
+    ("step", "int32", "", "decision step; 0 is the initial state"),
+    ("time_s", "float64", "s", "step x dt"),
+    ("vehicle", "string", "", "uav_0, uav_1, uav_2 or target"),
+    ("x", "float64", "m", "arena position, east of the arena origin"),
+    ("y", "float64", "m", "arena position, north of the arena origin"),
+    ("vx", "float64", "m/s", "velocity east"),
+    ("vy", "float64", "m/s", "velocity north"),
+    ("speed", "float64", "m/s", "|v|"),
+    ("heading_deg", "float64", "deg", "direction of v, counter-clockwise from +x (east); null at rest"),
+    ("ax_cmd", "float64", "m/s^2", "commanded a_x as the world applied it (scaled and clipped) over the step "
+                                   "that ended here; UAVs: along the velocity; target: world-frame east"),
+    ("ay_cmd", "float64", "m/s^2", "commanded a_y likewise; UAVs: the velocity's left normal (turn); "
+                                   "target: world-frame north; null at step 0"),
+    ("ax_achieved", "float64", "m/s^2", "(v(t) - v(t-1)) / dt along v(t-1): the step's mean acceleration in the "
+                                        "trajectory frame of the previous velocity; null at step 0 or at rest"),
+    ("ay_achieved", "float64", "m/s^2", "the same along the left normal of v(t-1): the path's lateral acceleration"),
+    ("capture", "bool", "", "this step was a capture step (all UAVs within r_cap, no collision)"),
+    ("event", "string", "", "'' or what ended the episode at this step for this vehicle: success and timeout for "
+                            "all four; obstacle, wall, teammate, target, upset for the UAVs involved (the target "
+                            "row says target when a UAV struck it)"),
+    ("altitude_m", "float64", "m", "JSBSim: height above sea level"),
+    ("altitude_error_m", "float64", "m", "JSBSim: altitude minus the held home altitude"),
+    ("airspeed", "float64", "m/s", "JSBSim: true airspeed"),
+    ("bank_deg", "float64", "deg", "JSBSim: bank of the lift vector about the velocity (sets the turn)"),
+    ("roll_deg", "float64", "deg", "JSBSim: Euler roll (positive right wing down)"),
+    ("pitch_deg", "float64", "deg", "JSBSim: Euler pitch"),
+    ("load_factor", "float64", "g", "JSBSim: |specific force| / g"),
+    ("sideslip_deg", "float64", "deg", "JSBSim: sideslip angle"),
+    ("alpha_deg", "float64", "deg", "JSBSim: angle of attack"),
+    ("stall_margin_deg", "float64", "deg", "JSBSim: the airframe's stall angle minus alpha"),
+    ("saturated", "string", "", "JSBSim: comma-joined autopilot limits that clipped (bank, aileron, rudder, "
+                                "throttle, elevator, pitch), '' if none"),
+    ("upset", "string", "", "JSBSim: why the aircraft departed (stall, bank, pitch, altitude, non-finite state) "
+                            "or ''"),
+)
+COLUMN_NAMES = tuple(c[0] for c in COLUMNS)
+_FLOATS = [c[0] for c in COLUMNS if c[1] == "float64"]
+
+
+class RecordError(ValueError):
+    """A file that is not a run record this harness can read (one-line message naming the file)."""
+
+
+class StepRecorder(EpisodeHook):
+    """Collects the run record while the runner flies; :meth:`table` and :meth:`write` give it.
+
+    Each step keeps only copies of the world's raw arrays; speeds, headings, achieved accelerations
+    and the columns' layout are computed once, over the whole run, in :meth:`table`.
+    """
+
+    def __init__(self) -> None:
+        self._steps: list[dict[str, np.ndarray]] = []
+        self._started = False
+        self.metadata: dict = {}
+
+    # ---- hooks ----------------------------------------------------------------------------------
+
+    def on_reset(self, world: VecWorld, envs: np.ndarray) -> None:
+        if not self._started:
+            self._started = True
+            scenario, home, p = world.scenario, world.scenario.home, world.params
+            self.metadata = {"schema": SCHEMA, "scenario": scenario.name, "backend": world.backend.name,
+                             "dt": p.dt, "base_seed": world.seed,
+                             "home": {"lat_deg": home.lat_deg, "lon_deg": home.lon_deg,
+                                      "altitude_m": home.altitude_m},
+                             "arena": [p.arena_width, p.arena_height], "capture_radius": p.capture_radius,
+                             "safe_radius": p.safe_radius}
+        envs = np.asarray(envs)
+        n = len(envs)
+        self._keep(world, envs, np.full((n, N_UAVS + 1, 2), np.nan), np.zeros(n, dtype=bool),
+                   np.zeros((n, N_UAVS + 1), dtype=np.int8))
+
+    def on_step(self, world: VecWorld, result: StepResult) -> None:
+        envs = np.flatnonzero(result.active)
+        if not len(envs):
+            return
+        cmd = np.concatenate((result.uav_accel[envs], result.target_accel[envs][:, None]), axis=1)
+        events = np.zeros((len(envs), N_UAVS + 1), dtype=np.int8)
+        done = result.done[envs]
+        if done.any():
+            cause = result.cause[envs]
+            everyone = done & ((cause == CAUSE["success"]) | (cause == CAUSE["timeout"]))
+            events[everyone] = cause[everyone, None]
+            crash = done & ~everyone
+            events[crash, :N_UAVS] = result.uav_cause[envs][crash]
+            events[crash & result.target_hit[envs], N_UAVS] = CAUSE["target"]
+        self._keep(world, envs, cmd, result.capture[envs], events)
+
+    def _keep(self, world: VecWorld, envs: np.ndarray, cmd: np.ndarray, capture: np.ndarray,
+              events: np.ndarray) -> None:
+        row = {"episode": world.episode_id[envs], "step": world.steps[envs],
+               "uav_pos": world.uav_pos[envs], "uav_vel": world.uav_vel[envs],
+               "target_pos": world.target_pos[envs], "target_vel": world.target_vel[envs],
+               "cmd": cmd, "capture": capture, "event": events}
+        telemetry = world.backend.telemetry()
+        if telemetry:
+            row.update({name: values[envs] for name, values in telemetry.items()})
+            row["upset"] = world.backend.upset_reason[envs]
+        self._steps.append(row)
+
+    # ---- output ---------------------------------------------------------------------------------
+
+    def _columns(self, dt: float, base_seed: int) -> dict[str, np.ndarray]:
+        """Every column as a flat array in row order (episode, step, vehicle); NaN / None for null."""
+        if not self._steps:
+            raise ValueError("nothing recorded")
+        keys = self._steps[0].keys()
+        raw = {key: np.concatenate([row[key] for row in self._steps]) for key in keys}
+        order = np.lexsort((raw["step"], raw["episode"]))  # one entry per (episode, step)
+        raw = {key: values[order] for key, values in raw.items()}
+        n, v = len(order), N_UAVS + 1
+        pos = np.concatenate((raw["uav_pos"], raw["target_pos"][:, None]), axis=1)  # (n, 4, 2)
+        vel = np.concatenate((raw["uav_vel"], raw["target_vel"][:, None]), axis=1)
+        speed = np.sqrt(vel[..., 0] ** 2 + vel[..., 1] ** 2)
+        # The step's mean acceleration in the trajectory frame of the previous velocity: one
+        # definition for both backends and for the target. Entries are sorted by episode then step,
+        # so the previous state of an entry is the one before it in the same episode.
+        prev = np.roll(vel, 1, axis=0)
+        prev_speed = np.roll(speed, 1, axis=0)
+        has_prev = (raw["step"] > 0)[:, None] & (prev_speed > 1e-9)
+        delta = (vel - prev) / dt
+        with np.errstate(invalid="ignore", divide="ignore"):
+            tx, ty = prev[..., 0] / prev_speed, prev[..., 1] / prev_speed
+            along = np.where(has_prev, delta[..., 0] * tx + delta[..., 1] * ty, np.nan)
+            left = np.where(has_prev, -delta[..., 0] * ty + delta[..., 1] * tx, np.nan)
+            heading = np.where(speed > 1e-9, np.degrees(np.arctan2(vel[..., 1], vel[..., 0])), np.nan)
+        columns = {"episode": np.repeat(raw["episode"], v), "seed": np.repeat(raw["episode"] + base_seed, v),
+                   "step": np.repeat(raw["step"], v).astype(np.int32), "time_s": np.repeat(raw["step"] * dt, v),
+                   "vehicle": np.tile(np.arange(v, dtype=np.int8), n),
+                   "x": pos[..., 0], "y": pos[..., 1], "vx": vel[..., 0], "vy": vel[..., 1], "speed": speed,
+                   "heading_deg": heading, "ax_cmd": raw["cmd"][..., 0], "ay_cmd": raw["cmd"][..., 1],
+                   "ax_achieved": along, "ay_achieved": left, "capture": np.repeat(raw["capture"], v),
+                   "event": raw["event"]}
+        for name in TELEMETRY_COLUMNS:
+            values = np.full((n, v), np.nan)
+            if name in raw:
+                values[:, :N_UAVS] = raw[name]
+            columns[name] = values
+        for name in ("saturated", "upset"):
+            if name in raw:  # a 6-DoF backend: its UAVs have flags ('' when none); the target has none
+                values = np.full((n, v), None, dtype=object)
+                values[:, :N_UAVS] = raw[name]
+                columns[name] = values
+            else:
+                columns[name] = None  # null throughout
+        return {name: (values.reshape(-1) if values is not None else None) for name, values in columns.items()}
+
+    def table(self):
+        """The record as a ``pyarrow.Table``, rows sorted by episode, step, vehicle."""
+        import pyarrow as pa
+
+        columns = self._columns(self.metadata["dt"], self.metadata["base_seed"])
+        rows = len(columns["episode"])
+        types = {"int64": pa.int64(), "int32": pa.int32(), "bool": pa.bool_(), "float64": pa.float64()}
+        arrays = []
+        for name, kind, _, _ in COLUMNS:
+            values = columns[name]
+            if name in ("vehicle", "event"):
+                labels = VEHICLES if name == "vehicle" else EVENTS
+                arrays.append(pa.DictionaryArray.from_arrays(pa.array(values, pa.int8()), pa.array(labels)))
+            elif kind == "string":
+                arrays.append(pa.nulls(rows, pa.string()) if values is None else pa.array(values.tolist(), pa.string()))
+            elif kind == "float64":
+                arrays.append(pa.array(values, pa.float64(), from_pandas=True))  # NaN -> null
+            else:
+                arrays.append(pa.array(values, types[kind]))
+        table = pa.Table.from_arrays(arrays, names=list(COLUMN_NAMES))
+        return table.replace_schema_metadata({b"harness": json.dumps(self.metadata, allow_nan=False).encode()})
+
+    def write(self, path: Path) -> None:
+        """Write the record as Parquet, atomically."""
+        import pyarrow.parquet as pq
+
+        from harness.atomic import atomic_path
+
+        table = self.table()
+        with atomic_path(Path(path)) as tmp:
+            # Dictionary pages only for the two label columns: for floats they cost 3x the write time.
+            pq.write_table(table, tmp, use_dictionary=["vehicle", "event"], write_statistics=False)
+
+
+def read_record(path: Path):
+    """A run record written by :class:`StepRecorder`: (``pyarrow.Table``, metadata dict).
+
+    Raises
+    ------
+    RecordError
+        One line naming the file: unreadable, not Parquet, or another schema.
+    """
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    path = Path(path)
+    try:
+        table = pq.read_table(path)
+    except (OSError, pa.ArrowException) as error:
+        raise RecordError(f"{path}: not a readable Parquet run record ({error.__class__.__name__})") from None
+    raw = (table.schema.metadata or {}).get(b"harness")
+    try:
+        metadata = json.loads(raw) if raw is not None else {}
+    except ValueError:
+        metadata = {}
+    if metadata.get("schema") != SCHEMA:
+        raise RecordError(f"{path}: schema {metadata.get('schema')!r} is not {SCHEMA!r} (written by another harness?)")
+    missing = [name for name in COLUMN_NAMES if name not in table.column_names]
+    if missing:
+        raise RecordError(f"{path}: column {missing[0]!r} missing")
+    return table, metadata
