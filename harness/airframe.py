@@ -106,9 +106,9 @@ def load_aircraft(name: str = "aerosonde-uav", dt: float = 1.0 / 120.0, root=Non
         try:
             loaded = fdm.load_model(name)
         except Exception as error:  # JSBSim raises BaseError subclasses on malformed XML
-            raise AircraftError(f"aircraft {name!r}: JSBSim cannot load {folder / (name + '.xml')}: "
-                                f"{str(error).strip().splitlines()[0] if str(error).strip() else error.__class__.__name__}"
-                                ) from None
+            text = str(error).strip()
+            reason = text.splitlines()[0] if text else error.__class__.__name__
+            raise AircraftError(f"aircraft {name!r}: JSBSim cannot load {folder / (name + '.xml')}: {reason}") from None
     if not loaded:
         raise AircraftError(f"aircraft {name!r}: JSBSim cannot load {folder / (name + '.xml')} (see its messages "
                             "on stderr)")

@@ -535,7 +535,8 @@ def train(
                                           "(the shipped policies'); default paper."),
     target_kinematics: Optional[str] = typer.Option(None, "--target-kinematics",
                                           help="paper: eq. 4's per-axis acceleration limit for the target; "
-                                               "norm-clip: the vector's length (the shipped policies'); default paper."),
+                                               "norm-clip: the vector's length (the shipped policies'); "
+                                               "default paper."),
     target_contact_cost: Optional[float] = typer.Option(
         None, "--target-contact-cost", min=0.0, metavar="COST",
         help="The target's penalty for a UAV within r_safe while training (the paper's single collision "

@@ -260,6 +260,18 @@ class Stationary:
 # Learned actors
 # --------------------------------------------------------------------------------------------------
 
+ROW_CHUNK = 64
+
+
+def mlp_forward(x: np.ndarray, weights: list[np.ndarray], biases: list[np.ndarray]) -> np.ndarray:
+    """The actors' network in numpy: ReLU hidden layers, tanh output; ``weights[k]`` is (out, in)."""
+    h = x
+    for k, (w, b) in enumerate(zip(weights, biases)):
+        h = h @ w.T + b
+        h = np.maximum(h, 0.0) if k < len(weights) - 1 else np.tanh(h)
+    return h
+
+
 @dataclass
 class MLPActor:
     """A feed-forward actor: ReLU hidden layers, tanh output, evaluated with numpy (float32)."""
@@ -275,10 +287,15 @@ class MLPActor:
         if self.features is not None:
             f = self.features
             h = with_features(h, f["name"], tuple(f["arena"]), f["length_scale"], np).astype(np.float32)
-        for k, (w, b) in enumerate(zip(self.weights, self.biases)):
-            h = h @ w.T + b
-            h = np.maximum(h, 0.0) if k < len(self.weights) - 1 else np.tanh(h)
-        return h
+        # BLAS rounds the rows of a last, partial block of a matrix product differently, so a row's
+        # action would depend on how many rows the batch has. Products over zero-padded chunks of
+        # ROW_CHUNK rows give every row the same arithmetic: results independent of the batch size.
+        rows = len(h)
+        pad = (-rows) % ROW_CHUNK
+        if pad:
+            h = np.concatenate((h, np.zeros((pad, h.shape[1]), dtype=h.dtype)))
+        chunks = [mlp_forward(h[i:i + ROW_CHUNK], self.weights, self.biases) for i in range(0, len(h), ROW_CHUNK)]
+        return (chunks[0] if len(chunks) == 1 else np.concatenate(chunks))[:rows]
 
     @property
     def input_size(self) -> int:

@@ -78,6 +78,25 @@ def _features_module(spec: dict):
     return Features()
 
 
+def torch_mlp(layers: list[tuple[np.ndarray, np.ndarray]], out_activation: str = "tanh", dtype=None):
+    """The actors' network (ReLU hidden layers, tanh or linear output) as a ``torch.nn.Sequential``
+    of ``Linear`` layers holding copies of ``layers`` ((weight (out, in), bias (out,)) arrays)."""
+    import torch
+
+    modules = []
+    for k, (w, b) in enumerate(layers):
+        linear = torch.nn.Linear(w.shape[1], w.shape[0], dtype=dtype)
+        with torch.no_grad():
+            linear.weight.copy_(torch.as_tensor(np.asarray(w)))
+            linear.bias.copy_(torch.as_tensor(np.asarray(b)))
+        modules.append(linear)
+        if k < len(layers) - 1:
+            modules.append(torch.nn.ReLU())
+    if out_activation == "tanh":
+        modules.append(torch.nn.Tanh())
+    return torch.nn.Sequential(*modules)
+
+
 def export_onnx(folder: Path, out: Path) -> list[Path]:
     """Write each network of a policy folder as ``<net>.onnx`` (observation -> action in [-1, 1])."""
     import torch
@@ -99,19 +118,13 @@ def export_onnx(folder: Path, out: Path) -> list[Path]:
     written = []
     for net in nets:
         actor = load_actor(tensors, net, weights)
-        layers = []
-        for w, b in zip(actor.weights, actor.biases):
-            linear = torch.nn.Linear(w.shape[1], w.shape[0])
-            with torch.no_grad():
-                linear.weight.copy_(torch.from_numpy(w))
-                linear.bias.copy_(torch.from_numpy(b))
-            layers += [linear, torch.nn.ReLU()]
+        model = torch_mlp(list(zip(actor.weights, actor.biases)))
         spec = (networks.get(net) or {}).get("features")
-        inputs = layers[0].in_features
+        inputs = actor.weights[0].shape[1]
         if spec is not None:  # the features are part of the actor: the ONNX model takes the observation
-            layers.insert(0, _features_module(spec))
+            model = torch.nn.Sequential(_features_module(spec), *model)
             inputs -= feature_count(spec["name"])
-        model = torch.nn.Sequential(*layers[:-1], torch.nn.Tanh()).eval()
+        model = model.eval()
         path = out / f"{net}.onnx"
         example = torch.zeros(1, inputs)
         torch.onnx.export(model, (example,), str(path), input_names=["observation"], output_names=["action"],

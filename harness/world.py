@@ -614,7 +614,8 @@ class VecWorld:
         target_action = np.asarray(target_action, dtype=float).reshape(self.n_envs, 2)
         accel = uav_action * np.array([p.ax_max, p.ay_max])
         new_pos, new_vel = self.backend.step(self.uav_pos, self.uav_vel, accel, active)
-        new_tpos, new_tvel, blocked, target_accel = target_step(self.target_pos, self.target_vel, target_action, self.obstacles, p)
+        new_tpos, new_tvel, blocked, target_accel = target_step(self.target_pos, self.target_vel, target_action,
+                                                                self.obstacles, p)
         keep = active[:, None, None]
         self.uav_pos = np.where(keep, new_pos, self.uav_pos)
         self.uav_vel = np.where(keep, new_vel, self.uav_vel)

@@ -8,7 +8,6 @@ import pytest
 from harness.scenario import Scenario, load_scenario
 from harness.world import VecWorld
 
-
 # The installed console script, as a user runs it (beside this interpreter in a venv, or on PATH).
 _BESIDE = Path(sys.executable).with_name("harness")
 HARNESS = str(_BESIDE) if _BESIDE.is_file() else shutil.which("harness")

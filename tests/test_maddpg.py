@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 import torch
 
-from harness.bench import NaiveMADDPG, random_batch
 from harness.train.curriculum import Curriculum, CurriculumConfig
 from harness.train.maddpg import MADDPG, MADDPGConfig, ReplayBuffer
+from harness.train.reference import NaiveMADDPG, random_batch
 
 
 @pytest.mark.parametrize("shared", [True, False])

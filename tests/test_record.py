@@ -9,13 +9,12 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
+from conftest import HARNESS
 
 from harness.policy import load_policy
 from harness.record import COLUMN_NAMES, RecordError, StepRecorder, read_record
 from harness.rollout import run_episodes
 from harness.scenario import load_scenario
-
-from conftest import HARNESS
 
 
 def _evaluate(tmp_path: Path, name: str, *extra: str) -> Path:

@@ -18,7 +18,6 @@ command, and the altitude command is home's.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
