@@ -174,6 +174,7 @@ def evaluate(
     """Run episodes of a scenario and report success@1/5/10 with Wilson 95 % intervals."""
     from harness.metrics import summarise
     from harness.rollout import run_episodes
+    from harness.scenario import resolve_params
 
     check_backend(backend)
     check_episodes(episodes)
@@ -204,9 +205,11 @@ def evaluate(
     except KeyboardInterrupt:
         fail(f"interrupted after {done[0]} of {episodes} episodes; nothing written (rerun to start over)", code=130)
     summary = summarise(results, time.perf_counter() - start)
+    params = resolve_params(loaded)
     summary = {"scenario": loaded.name, "preset": loaded.preset, "level": loaded.level, "policy": bundle.name,
                "target": loaded.target.behaviour, "backend": backend, "seed": base_seed,
-               "capture_steps": loaded.capture_steps, **summary}
+               "capture_steps": loaded.capture_steps, "target_kinematics": params.target_kinematics,
+               "reward_forms": params.rewards.forms, **summary}
     if policy == "scripted":
         summary["scripted_settings"] = settings
     if target_from is not None:

@@ -27,8 +27,11 @@ def test_steady_turns_up_to_46_deg_across_20_to_32():
         assert p.trimmed, (p.speed, p.bank_deg)
         assert p.load_factor == pytest.approx(1.0 / math.cos(math.radians(p.bank_deg)), abs=0.03)
         assert p.stall_margin_deg > 0.0
-    # The paper's tightest turn: 10 m/s^2 at 20 m/s is tan(bank) = 10 / g.
-    assert math.degrees(math.atan(10.0 / G)) < 46.0
+    # The paper's tightest turn, 10 m/s^2 at 20 m/s (bank atan(10 / g) = 45.56 deg), trims with
+    # stall margin to spare.
+    (paper,) = trim_grid("aerosonde-uav", [20.0], [math.degrees(math.atan(10.0 / G))])
+    assert paper.trimmed and paper.stall_margin_deg > 1.0
+    assert paper.load_factor == pytest.approx(math.hypot(1.0, 10.0 / G), abs=0.03)  # body-axis Nz
 
 
 def test_beyond_the_envelope_trim_fails():

@@ -34,6 +34,7 @@ def test_actuator_model_lags_and_delays():
     assert np.angle(response, deg=True) < -45.0  # lag plus the sample delay's phase
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("speed", [20.0, 32.0])
 def test_sideslip_loop_margins_with_roll_loop_closed(speed):
     from harness.autopilot.design import design_sideslip

@@ -1,8 +1,9 @@
 import json
+import os
 import subprocess
-import sys
 
 import pytest
+from conftest import HARNESS
 from typer.testing import CliRunner
 
 from harness.cli import app
@@ -27,7 +28,8 @@ def test_evaluate_writes_episodes_and_summary(tmp_path):
         assert set(entry) == {"rate", "ci_low", "ci_high", "n"} and entry["n"] == 12
         assert entry["ci_low"] <= entry["rate"] <= entry["ci_high"]
     assert set(summary["failure_causes"]) == {"obstacle", "wall", "teammate", "target", "timeout", "upset"}
-    assert summary["episodes_per_s"] > 0
+    assert summary["episodes_per_s"] == pytest.approx(12 / summary["wall_time_s"])
+    assert summary["target_kinematics"] == "paper" and summary["reward_forms"] == "paper"
     lines = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
     assert [line["seed"] for line in lines] == list(range(7, 19))
     for line in lines:
@@ -72,16 +74,23 @@ def test_turn_sweep_json_keys_and_accuracy():
         assert abs(row["radius"] / row["radius_theory"] - 1.0) < 0.01
 
 
-def test_bench_world_json():
+def test_bench_world_json_and_the_process_keeps_its_cpus():
+    before = os.sched_getaffinity(0)
     result = run("bench", "world", "--batches", "1,8", "--seconds", "0.05", "--json")
+    assert os.sched_getaffinity(0) == before  # the benchmark ran on one core and gave the others back
     assert result.exit_code == 0
     report = json.loads(result.stdout)
     assert [r["batch"] for r in report["results"]] == [1, 8]
-    assert all(r["env_steps_per_s"] > 0 for r in report["results"])
+    for row in report["results"]:
+        assert row["env_steps_per_s"] == pytest.approx(row["env_steps"] / row["seconds"])
+        assert 2.0 < row["mean_episode_steps"] < 100.0  # random actions end level-3 episodes early
+    assert report["core"] in before
+    assert run("bench", "world", "--batches", "0").exit_code == 2
 
 
+@pytest.mark.skipif(HARNESS is None, reason="the installed harness script is not on PATH")
 def test_console_script_entry_point():
-    proc = subprocess.run([sys.executable, "-m", "harness.cli", "scenario", "list"], capture_output=True, text=True)
+    proc = subprocess.run([HARNESS, "scenario", "list"], capture_output=True, text=True)
     assert proc.returncode == 0 and "level3-table" in proc.stdout
 
 

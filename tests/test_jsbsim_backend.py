@@ -7,7 +7,7 @@ import re
 import numpy as np
 import pytest
 
-from harness.scenario import JSBSimSettings, load_scenario
+from harness.scenario import JSBSimSettings, load_scenario, resolve_params
 
 SWEEP = {}
 
@@ -52,7 +52,7 @@ def test_arena_frame_round_trip_and_orientation():
     assert (lat - 40.0) * 111_000 == pytest.approx(500.0, rel=0.01)
 
 
-@pytest.mark.parametrize("speed", [20.0, 32.0])
+@pytest.mark.parametrize("speed", [20.0, pytest.param(32.0, marks=pytest.mark.slow)])
 def test_every_loop_meets_the_margins(speed):
     from harness.autopilot.design import MIN_GAIN_MARGIN_DB, MIN_PHASE_MARGIN_DEG, design_copy, design_speed
 
@@ -63,6 +63,7 @@ def test_every_loop_meets_the_margins(speed):
         assert loop.gain_margin_db >= MIN_GAIN_MARGIN_DB and loop.phase_margin_deg >= MIN_PHASE_MARGIN_DEG, loop
 
 
+@pytest.mark.slow  # the whole design, ~40 s
 def test_shipped_gains_and_design_json_come_from_the_design():
     """The committed data file is what `harness autopilot design` writes today."""
     from harness.autopilot.design import design_aircraft, gains_xml
@@ -113,8 +114,13 @@ def test_make_env_runs_on_jsbsim():
     obs, _ = env.reset(seed=3)
     for _ in range(5):
         obs, rewards, terminations, truncations, _ = env.step({a: env.action_space(a).sample() * 0 for a in env.agents})
-    assert all(np.all(np.isfinite(o)) for o in obs.values())
     assert env.world.backend.name == "jsbsim"
+    # Flying straight at 20 m/s: 5 steps of 0.5 s move each UAV 50 m along its heading (within the
+    # speed hold's error), and the observation says where it is.
+    start = env.world.sampler.draw([np.random.default_rng(3)])
+    moved = np.hypot(*(env.world.uav_pos[0] - start.uav_pos[0]).T)
+    np.testing.assert_allclose(moved, 50.0, atol=2.0)
+    np.testing.assert_allclose(obs["uav_0"][:2], env.world.uav_pos[0, 0] / 1000.0, atol=1e-6)
 
 
 def test_rate_that_does_not_divide_the_step_is_refused():
@@ -133,7 +139,9 @@ def test_bench_and_design_cli(tmp_path):
                                       "--scenario", "level0"])
     assert result.exit_code == 0, result.output
     report = json.loads(result.output)
-    assert report["ratio_vs_bare_run"] > 0 and report["aircraft_steps"] > 0
+    assert report["ratio_vs_bare_run"] == pytest.approx(report["aircraft_steps_per_s"] / report["bare_run_steps_per_s"])
+    assert report["aircraft_steps"] == report["decision_steps"] * 3 * 30  # 3 aircraft, 30 frames a step at 60 Hz
+    assert report["episodes"] >= 4
     bad = CliRunner().invoke(app, ["autopilot", "design", "--speeds", "20"])
     assert bad.exit_code == 2 and "--speeds" in bad.output
 
@@ -164,7 +172,11 @@ def test_every_shipped_scenario_runs_on_jsbsim():
     for path in shipped_scenarios():
         scenario = load_scenario(path)
         record = run_episodes(scenario, load_policy("scripted", scenario), 1, backend="jsbsim")[0]
-        assert record["steps"] >= 1 and record["end_cause"] is not None, path.name
+        assert record["steps"] >= 1, path.name
+        # An episode ends by success, a named failure, or its step limit; never in an upset here.
+        assert record["end_cause"] in ("success", "obstacle", "wall", "teammate", "target", "timeout"), path.name
+        if record["end_cause"] == "timeout":
+            assert record["steps"] == resolve_params(scenario).max_steps, path.name
 
 
 def test_turbulent_episodes_do_not_depend_on_the_batch():

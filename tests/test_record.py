@@ -113,3 +113,16 @@ def test_read_record_refuses_other_files(tmp_path):
     (tmp_path / "text.parquet").write_text("not parquet")
     with pytest.raises(RecordError, match="text.parquet: not a readable Parquet"):
         read_record(tmp_path / "text.parquet")
+
+
+def test_learned_actors_fly_the_same_whatever_the_batch():
+    """Actors evaluate in fixed row chunks, so a learned policy's episodes (and record) do not depend
+    on the batch either."""
+    scenario = load_scenario("level3")
+    bundle = load_policy("policies/maddpg-cl", scenario)
+    tables = []
+    for batch in (3, 7):
+        recorder = StepRecorder()
+        run_episodes(scenario, bundle, 7, seed=11, batch=batch, hooks=[recorder])
+        tables.append(recorder.table())
+    assert tables[0].equals(tables[1])

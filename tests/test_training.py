@@ -11,9 +11,10 @@ import yaml
 from typer.testing import CliRunner
 
 from harness.cli import app
+from harness.scenario import resolve_params
 from harness.train.curriculum import CurriculumConfig
 from harness.train.maddpg import MADDPGConfig
-from harness.train.trainer import TrainConfig, Trainer, evaluate_policy_folder, finish_run
+from harness.train.trainer import TrainConfig, Trainer, evaluate_policy_folder, finish_run, level_scenario
 
 
 def tiny_config(**overrides) -> TrainConfig:
@@ -320,6 +321,14 @@ def test_freeze_target_after_on_resume_is_recorded_and_old_configs_still_resume(
     older = dict(saved["config"])
     del older["target_frozen_after_episodes"]
     assert TrainConfig.from_dict(older).target_frozen_after_episodes is None
+    # A new run trains under the paper's rules; one recorded before the rules were a setting trained
+    # under the project's shaped rewards and norm-clipped target, and resumes under them.
+    assert saved["config"]["reward_forms"] == "paper" and saved["config"]["target_kinematics"] == "paper"
+    del older["reward_forms"], older["target_kinematics"]
+    resumed = TrainConfig.from_dict(older)
+    assert (resumed.reward_forms, resumed.target_kinematics) == ("shaped", "norm-clip")
+    params = resolve_params(level_scenario(resumed, 2))
+    assert (params.rewards.forms, params.target_kinematics) == ("shaped", "norm-clip")
     del older["teacher"]
     with pytest.raises(ValueError, match="teacher"):
         TrainConfig.from_dict(older)

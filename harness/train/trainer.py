@@ -535,7 +535,8 @@ def evaluate_policy_folder(folder: Path, config: TrainConfig, episodes: int, see
     from harness.policy import load_policy
     from harness.rollout import run_episodes
 
-    out = {"episodes_per_level": episodes, "seed": seed, "backend": "pointmass", "levels": {}}
+    out = {"episodes_per_level": episodes, "seed": seed, "backend": "pointmass",
+           "target_kinematics": config.target_kinematics, "levels": {}}
     for level in config.curriculum.levels:
         scenario = level_scenario(config, level)
         level_seed = seed + 1_000_000 * level

@@ -64,6 +64,8 @@ training:
     --actor-hidden 256,256 --target-actor-hidden 128,128 --actor-features teammates-heading-frame --teacher
     orbit_exponent=5 --teacher orbit_steep_from=70 --target-contact-cost 20 --eval-every 500 --last-level-eval-every
     20 --eval-episodes 1000
+  reproduce: the command above with --reward-forms shaped --target-kinematics norm-clip (the rules it
+    trained under, config.reward_forms and config.target_kinematics; the defaults became the paper's)
   resumes: []
   seed: 1
   wall_time_s: 1481.9
@@ -101,6 +103,8 @@ training:
     critic_warmup_updates: 4000
     target_imitation: true
     target_contact_cost: 20.0
+    reward_forms: shaped
+    target_kinematics: norm-clip
     target_frozen_after_episodes: null
     eval_every_episodes: 500
     last_level_eval_every_episodes: 20
@@ -168,6 +172,7 @@ evaluation:
   episodes_per_level: 1000
   seed: 0
   backend: pointmass
+  target_kinematics: norm-clip
   levels:
     level0:
       seed: 0
