@@ -30,13 +30,16 @@ def fail(message: str, code: int = 2) -> None:
     raise typer.Exit(code)
 
 
-def _floats(text: str, option: str) -> list[float]:
+def _floats(text: str, option: str, low: float = -math.inf, high: float = math.inf) -> list[float]:
+    """Comma-separated finite numbers within [low, high]; a one-line error naming ``option`` otherwise."""
     try:
         values = [float(part) for part in text.split(",") if part.strip()]
     except ValueError:
         fail(f"{option}: expected comma-separated numbers, got {text!r}")
     if not values:
         fail(f"{option}: no values given")
+    if not all(math.isfinite(v) and low <= v <= high for v in values):
+        fail(f"{option}: expected finite numbers from {low:g} to {high:g}, got {text!r}")
     return values
 
 
@@ -55,13 +58,13 @@ def check_episodes(episodes: int, option: str = "--episodes") -> None:
         fail(f"{option}: {episodes} is more than {MAX_EPISODES}; split the run (seeds are per episode)")
 
 
-def _output_folder(out: Path, results: tuple[str, ...] = ("summary.json",)) -> Path:
+def _output_folder(out: str, results: tuple[str, ...] = ("summary.json",)) -> Path:
     """Check --out before any work; remove the previous run's completion marker (``summary.json``)
     so that an interrupted rerun never leaves old results looking current."""
     from harness.atomic import check_output_folder
 
     try:
-        folder = check_output_folder(out)
+        folder = check_output_folder(Path(out) if out else "")
     except ValueError as error:
         fail(str(error))
     for name in results:
@@ -73,10 +76,11 @@ def _fly(run, *args, **kwargs):
     """Run episodes; a failure the inputs caused (an aircraft that will not load or trim) becomes a
     one-line error."""
     from harness.airframe import AircraftError, TrimError
+    from harness.scenario import ScenarioError
 
     try:
         return run(*args, **kwargs)
-    except (AircraftError, TrimError) as error:
+    except (AircraftError, TrimError, ScenarioError) as error:
         fail(str(error))
 
 
@@ -154,7 +158,7 @@ def evaluate(
     episodes: int = typer.Option(100, "--episodes", min=1, help="Number of episodes."),
     seed: Optional[int] = typer.Option(None, "--seed", min=0,
                                        help="Base seed (default: the scenario's); episode j uses seed+j."),
-    out: Optional[Path] = typer.Option(None, "--out", help="Folder for episodes.jsonl and summary.json."),
+    out: Optional[str] = typer.Option(None, "--out", help="Folder for episodes.jsonl and summary.json."),
     batch: int = typer.Option(256, "--batch", min=1,
                               help="Environments stepped at once (scripted results do not depend on it)."),
     as_json: bool = typer.Option(False, "--json", help="Print summary.json to stdout."),
@@ -261,7 +265,7 @@ def crossplay(
                                        help="Base seed (default: the scenario's); every pair flies the same seeds."),
     backend: str = typer.Option("pointmass", "--backend", help="Dynamics backend for the fixed-wing UAVs."),
     batch: int = typer.Option(256, "--batch", min=1, help="Environments stepped at once."),
-    out: Optional[Path] = typer.Option(None, "--out", help="Folder for crossplay.json and crossplay.md."),
+    out: Optional[str] = typer.Option(None, "--out", help="Folder for crossplay.json and crossplay.md."),
     as_json: bool = typer.Option(False, "--json", help="Print crossplay.json to stdout."),
 ) -> None:
     """Fly every pursuers against every target on the same episodes; a table of success@10 per pair.
@@ -269,10 +273,9 @@ def crossplay(
     Success against a bundle's own target measures the pair; crossing pursuers and targets tells
     which side a figure owes to (the README's shipped cross-play table is this command's output).
     """
-    from harness.metrics import summarise
-    from harness.rollout import run_episodes
 
     check_backend(backend)
+    check_episodes(episodes * len(pursuers) * len(targets), option="--episodes (times the pairs)")
     base = _load_scenario(scenario)
     rows = []
     for spec in pursuers:
@@ -297,8 +300,32 @@ def crossplay(
             target_from = None if column == "own" or column in CROSSPLAY_BEHAVIOURS else column
             matchups[-1].append(_matchup(base, policy, settings, target, target_from,
                                          options=("--pursuers", "--targets", "--targets")))
+    out_folder = _output_folder(out, ("crossplay.json",)) if out is not None else None
+    try:
+        cells = _fly_crossplay(pursuers, targets, matchups, episodes, seed, backend, batch, base.name)
+    except KeyboardInterrupt:
+        fail("interrupted; nothing written (rerun to start over)", code=130)
+    report = {"scenario": base.name, "preset": base.preset, "level": base.level, "backend": backend,
+              "seed": seed, "episodes": episodes, "capture_steps": base.capture_steps,
+              "pursuers": list(pursuers), "targets": list(targets),
+              "success@10": [[None if c is None else c["success@10"]["rate"] for c in row] for row in cells],
+              "cells": cells}
+    table = _crossplay_table(report)
+    if out_folder is not None:
+        from harness.atomic import write_json, write_text
+
+        write_text(out_folder / "crossplay.md", table)
+        write_json(out_folder / "crossplay.json", report)  # last: it marks the folder complete
+    typer.echo(json.dumps(report, indent=2, allow_nan=False) if as_json else table.rstrip("\n"))
+
+
+def _fly_crossplay(pursuers, targets, matchups, episodes, seed, backend, batch, name) -> list[list[Optional[dict]]]:
+    """Every pair's summary, rows of pursuers by columns of targets (None where a pair does not exist)."""
+    from harness.metrics import summarise
+    from harness.rollout import run_episodes
+
     cells: list[list[Optional[dict]]] = []
-    with _progress(episodes * len(rows) * len(targets), f"{base.name or 'scenario'} crossplay [{backend}]") as bar:
+    with _progress(episodes * len(pursuers) * len(targets), f"{name or 'scenario'} crossplay [{backend}]") as bar:
         for row_spec, row_matchups in zip(pursuers, matchups):
             cells.append([])
             for column, matchup in zip(targets, row_matchups):
@@ -307,23 +334,12 @@ def crossplay(
                     continue
                 loaded, bundle, donor = matchup
                 start = time.perf_counter()
-                results = run_episodes(loaded, bundle, episodes, seed=seed, backend=backend, batch=batch,
-                                       progress=bar.update)
+                results = _fly(run_episodes, loaded, bundle, episodes, seed=seed, backend=backend, batch=batch,
+                               progress=bar.update)
                 summary = summarise(results, time.perf_counter() - start)
                 cells[-1].append({"pursuers": row_spec, "target": column, "policy": bundle.name,
                                   "target_behaviour": loaded.target.behaviour, "target_policy": donor, **summary})
-    report = {"scenario": base.name, "preset": base.preset, "level": base.level, "backend": backend,
-              "seed": seed, "episodes": episodes, "capture_steps": base.capture_steps,
-              "pursuers": list(pursuers), "targets": list(targets),
-              "success@10": [[None if c is None else c["success@10"]["rate"] for c in row] for row in cells],
-              "cells": cells}
-    table = _crossplay_table(report)
-    if out is not None:
-        from harness.atomic import write_json, write_text
-
-        write_text(out / "crossplay.md", table)
-        write_json(out / "crossplay.json", report)
-    typer.echo(json.dumps(report, indent=2) if as_json else table.rstrip("\n"))
+    return cells
 
 
 def _crossplay_table(report: dict) -> str:
@@ -355,9 +371,7 @@ def turn_sweep(
     from harness.turn_sweep import pointmass_turn_sweep
 
     check_backend(backend)
-    speed_values, ay_values = _floats(speeds, "--speeds"), _floats(ay, "--ay")
-    if any(a <= 0 for a in ay_values) or any(v <= 0 for v in speed_values):
-        fail("--speeds and --ay must be positive")
+    speed_values, ay_values = _floats(speeds, "--speeds", 1.0, 200.0), _floats(ay, "--ay", 0.01, 100.0)
     loaded = _load_scenario(scenario)
     if backend == "jsbsim":
         from harness.turn_sweep import jsbsim_turn_sweep
@@ -389,15 +403,20 @@ def turn_sweep(
 
 @scenario_app.command("check")
 def scenario_check(files: list[str] = typer.Argument(..., help="Scenario files to validate.")) -> None:
-    """Validate scenario files; one line per file, exit 2 if any is bad."""
+    """Validate scenario files and build what an evaluation would (initial geometry, the JSBSim
+    airframe); one line per file, exit 2 if any is bad."""
+    from harness.airframe import AircraftError
     from harness.scenario import ScenarioError, load_scenario, resolve_params
+    from harness.world import check_buildable
 
     bad = 0
     for name in files:
         try:
             loaded = load_scenario(name)
-        except ScenarioError as error:
-            typer.echo(f"harness: error: {error}", err=True)
+            check_buildable(loaded)
+        except (ScenarioError, AircraftError) as error:
+            where = "" if str(error).startswith(str(name)) else f"{name}: "
+            typer.echo(f"harness: error: {where}{error}", err=True)
             bad += 1
             continue
         params = resolve_params(loaded)
@@ -740,10 +759,13 @@ def tqdm_write(message: str) -> None:
 @policy_app.command("info")
 def policy_info(folder: Path = typer.Argument(..., help="Policy folder.")) -> None:
     """Print a policy's card."""
-    card = folder / "card.yaml"
-    if not card.is_file():
-        fail(f"{folder}: not a policy folder (no card.yaml)")
-    typer.echo(card.read_text(encoding="utf-8").rstrip())
+    from harness.policy import PolicyError, read_card
+
+    try:
+        read_card(folder)
+    except PolicyError as error:
+        fail(str(error))
+    typer.echo((folder / "card.yaml").read_text(encoding="utf-8").rstrip())
 
 
 @policy_app.command("export-onnx")
@@ -770,18 +792,18 @@ def autopilot_design(
     as_json: bool = typer.Option(False, "--json", help="Print design.json to stdout as well."),
 ) -> None:
     """Design every autopilot loop from JSBSim's linearisation; write gains, design.json and a report."""
-    from harness.airframe import TrimError
+    from harness.airframe import AircraftError, TrimError
     from harness.autopilot.design import design_aircraft
     from harness.autopilot.report import all_margins_met, design_json, write_design
     from harness.paths import data_dir
 
-    grid = _floats(speeds, "--speeds")
+    grid = _floats(speeds, "--speeds", 5.0, 100.0)
     if len(grid) < 2 or sorted(grid) != grid or len(set(grid)) != len(grid):
         fail("--speeds: give at least two increasing airspeeds")
     folder = data_dir("aircraft") / aircraft
     try:
         design = design_aircraft(aircraft, grid)
-    except (FileNotFoundError, TrimError) as error:
+    except (AircraftError, TrimError) as error:
         fail(f"--aircraft {aircraft}: {error}")
     command = f"harness autopilot design --aircraft {aircraft} --speeds {','.join(f'{v:g}' for v in grid)}"
     written = write_design(design, folder, command)
@@ -805,12 +827,15 @@ def airframe_envelope(
     as_json: bool = typer.Option(False, "--json"),
 ) -> None:
     """Largest steady level-turn bank, load factor and R_min that trim at each speed."""
-    from harness.airframe import turn_envelope
+    from harness.airframe import AircraftError, turn_envelope
 
     try:
-        rows = turn_envelope(aircraft, _floats(speeds, "--speeds"))
-    except FileNotFoundError as error:
+        rows = turn_envelope(aircraft, _floats(speeds, "--speeds", low=1.0, high=200.0))
+    except AircraftError as error:
         fail(str(error))
+    for row in rows:  # strict JSON: no bank trims at that speed -> no minimum radius
+        if not math.isfinite(row["radius_min"]):
+            row["radius_min"] = None
     if as_json:
         typer.echo(json.dumps(rows, indent=2))
         return
@@ -820,7 +845,14 @@ def airframe_envelope(
                    f"{r['alpha_deg']:6.1f}° {r['stall_margin_deg']:12.1f}°")
 
 
+def _terminate(signum, frame) -> None:
+    raise KeyboardInterrupt  # SIGTERM stops a command the way Ctrl-C does: it says what was kept
+
+
 def main() -> None:
+    import signal
+
+    signal.signal(signal.SIGTERM, _terminate)
     app()
 
 

@@ -329,12 +329,29 @@ class PolicyBundle:
     card: dict = field(default_factory=dict)
 
 
+MAX_CARD_BYTES = 1 << 20  # a card is a page of YAML; anything larger is refused before parsing
+
+
 def load_actor(tensors: dict[str, np.ndarray], prefix: str, source: Path) -> MLPActor:
+    """The layers ``<prefix>.<k>.weight`` (out, in) and ``.bias`` (out,) of one actor, checked: shapes
+    that chain, two actions out, finite values."""
     weights, biases = [], []
     k = 0
     while f"{prefix}.{k}.weight" in tensors:
-        weights.append(tensors[f"{prefix}.{k}.weight"].astype(np.float32))
-        biases.append(tensors[f"{prefix}.{k}.bias"].astype(np.float32))
+        name = f"{prefix}.{k}"
+        if f"{name}.bias" not in tensors:
+            raise PolicyError(f"{source}: tensor {name}.bias missing")
+        w, b = tensors[f"{name}.weight"], tensors[f"{name}.bias"]
+        if w.ndim != 2:
+            raise PolicyError(f"{source}: tensor {name}.weight: expected 2 dimensions (out, in), got shape {w.shape}")
+        if b.shape != (w.shape[0],):
+            raise PolicyError(f"{source}: tensor {name}.bias: expected shape ({w.shape[0]},), got {b.shape}")
+        if not (np.issubdtype(w.dtype, np.floating) and np.issubdtype(b.dtype, np.floating)):
+            raise PolicyError(f"{source}: tensors of {name}: expected floating-point values")
+        if not (np.isfinite(w).all() and np.isfinite(b).all()):
+            raise PolicyError(f"{source}: tensors of {name}: NaN or infinite values")
+        weights.append(w.astype(np.float32))
+        biases.append(b.astype(np.float32))
         k += 1
     if not weights:
         raise PolicyError(f"{source}: no tensors named '{prefix}.0.weight' for actor {prefix!r}")
@@ -342,7 +359,43 @@ def load_actor(tensors: dict[str, np.ndarray], prefix: str, source: Path) -> MLP
         if weights[k].shape[1] != weights[k - 1].shape[0]:
             raise PolicyError(f"{source}: actor {prefix!r} layer {k} takes {weights[k].shape[1]} inputs "
                               f"but layer {k - 1} gives {weights[k - 1].shape[0]}")
+    if weights[-1].shape[0] != 2:
+        raise PolicyError(f"{source}: actor {prefix!r} gives {weights[-1].shape[0]} outputs; an action is 2")
     return MLPActor(weights, biases)
+
+
+def read_card(path: Path) -> dict:
+    """A policy folder's ``card.yaml`` as a mapping (one-line ``PolicyError`` naming the file otherwise)."""
+    card_path = path / "card.yaml"
+    if not card_path.is_file():
+        raise PolicyError(f"{path}: not a policy folder (no card.yaml)")
+    if card_path.stat().st_size > MAX_CARD_BYTES:
+        raise PolicyError(f"{card_path}: larger than {MAX_CARD_BYTES} bytes; not a policy card")
+    try:
+        card = yaml.safe_load(card_path.read_text(encoding="utf-8")) or {}
+    except UnicodeDecodeError:
+        raise PolicyError(f"{card_path}: not UTF-8 text") from None
+    except yaml.YAMLError as error:
+        raise PolicyError(f"{card_path}: invalid YAML ({error.__class__.__name__})") from None
+    if not isinstance(card, dict):
+        raise PolicyError(f"{card_path}: expected a mapping")
+    for key, kind in (("name", str), ("action", dict), ("networks", dict), ("actors", dict)):
+        if key in card and not isinstance(card[key], kind):
+            raise PolicyError(f"{card_path}: {key}: expected a {'mapping' if kind is dict else 'string'}")
+    return card
+
+
+def read_tensors(path: Path) -> dict[str, np.ndarray]:
+    """``actors.safetensors`` of a policy folder (plain tensors; never a pickle)."""
+    from safetensors.numpy import load_file
+
+    weights_path = path / "actors.safetensors"
+    if not weights_path.is_file():
+        raise PolicyError(f"{path}: actors.safetensors is missing")
+    try:
+        return load_file(str(weights_path))
+    except Exception as error:  # safetensors raises its own error types for malformed files
+        raise PolicyError(f"{weights_path}: not a safetensors file ({str(error).splitlines()[0][:120]})") from None
 
 
 def expected_layouts(params: WorldParams) -> dict[str, list[list]]:
@@ -352,17 +405,8 @@ def expected_layouts(params: WorldParams) -> dict[str, list[list]]:
 
 def load_policy_dir(path: Path, params: WorldParams) -> PolicyBundle:
     """Load a learned policy folder and check it against the scenario's observation layout."""
-    from safetensors.numpy import load_file
-
     card_path, weights_path = path / "card.yaml", path / "actors.safetensors"
-    if not card_path.is_file():
-        raise PolicyError(f"{path}: not a policy folder (no card.yaml)")
-    try:
-        card = yaml.safe_load(card_path.read_text(encoding="utf-8")) or {}
-    except yaml.YAMLError as error:
-        raise PolicyError(f"{card_path}: invalid YAML ({error.__class__.__name__})") from None
-    if not isinstance(card, dict):
-        raise PolicyError(f"{card_path}: expected a mapping")
+    card = read_card(path)
     expected = expected_layouts(params)
     layout = card.get("observation")
     if layout != expected:
@@ -372,12 +416,7 @@ def load_policy_dir(path: Path, params: WorldParams) -> PolicyBundle:
     actor_map = card.get("actors")
     if not isinstance(actor_map, dict) or not all(name in actor_map for name in UAV_NAMES):
         raise PolicyError(f"{card_path}: actors: must map {', '.join(UAV_NAMES)} (and optionally target) to networks")
-    if not weights_path.is_file():
-        raise PolicyError(f"{path}: actors.safetensors is missing")
-    try:
-        tensors = load_file(str(weights_path))
-    except Exception as error:  # safetensors raises its own error types for malformed files
-        raise PolicyError(f"{weights_path}: unreadable ({error})") from None
+    tensors = read_tensors(path)
     cache: dict[str, MLPActor] = {}
     networks = card.get("networks") if isinstance(card.get("networks"), dict) else {}
 

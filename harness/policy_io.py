@@ -100,19 +100,15 @@ def torch_mlp(layers: list[tuple[np.ndarray, np.ndarray]], out_activation: str =
 def export_onnx(folder: Path, out: Path) -> list[Path]:
     """Write each network of a policy folder as ``<net>.onnx`` (observation -> action in [-1, 1])."""
     import torch
-    from safetensors.numpy import load_file
 
     from harness.actor_features import feature_count
-    from harness.policy import PolicyError, load_actor
+    from harness.policy import load_actor, read_card, read_tensors
 
     folder, out = Path(folder), Path(out)
     weights = folder / "actors.safetensors"
-    if not weights.is_file():
-        raise PolicyError(f"{folder}: not a policy folder (no actors.safetensors)")
-    tensors = load_file(str(weights))
-    card_path = folder / "card.yaml"
-    card = yaml.safe_load(card_path.read_text(encoding="utf-8")) if card_path.is_file() else {}
-    networks = (card or {}).get("networks") or {}
+    card = read_card(folder)
+    tensors = read_tensors(folder)
+    networks = card.get("networks") or {}
     nets = sorted({name.split(".")[0] for name in tensors})
     out.mkdir(parents=True, exist_ok=True)
     written = []

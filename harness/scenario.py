@@ -66,32 +66,32 @@ class WorldParams(BaseModel):
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
 
     # Table 1: arena and time
-    arena_width: float = Field(1000.0, gt=0)
-    arena_height: float = Field(1000.0, gt=0)
-    dt: float = Field(0.5, gt=0)
+    arena_width: float = Field(1000.0, ge=100, le=100_000)
+    arena_height: float = Field(1000.0, ge=100, le=100_000)
+    dt: float = Field(0.5, gt=0, le=10)
     # Table 1: fixed-wing UAVs
-    v_min: float = Field(20.0, gt=0)
-    v_max: float = Field(32.0, gt=0)
-    ax_max: float = Field(2.4, gt=0)
-    ay_max: float = Field(10.0, gt=0)
+    v_min: float = Field(20.0, gt=0, le=200)
+    v_max: float = Field(32.0, gt=0, le=200)
+    ax_max: float = Field(2.4, gt=0, le=100)
+    ay_max: float = Field(10.0, gt=0, le=100)
     # Table 1: multirotor target (speed limit comes from Table 3 per level)
-    target_accel_max: float = Field(3.0, ge=0)
-    target_speed_max: float = Field(0.0, ge=0)
+    target_accel_max: float = Field(3.0, ge=0, le=100)
+    target_speed_max: float = Field(0.0, ge=0, le=200)
     target_kinematics: TargetKinematics = Field(
         "paper", description="paper: eq. 4, each acceleration axis limited to target_accel_max; norm-clip: the "
                              "vector's length (the shipped policies' training rule)")
     # Table 1: sensing and safety
     laser_count: int = Field(16, ge=1, le=360)
-    laser_range: float = Field(200.0, gt=0)
-    safe_radius: float = Field(10.0, ge=0)
-    obstacle_radius_min: float = Field(40.0, gt=0)
-    obstacle_radius_max: float = Field(80.0, gt=0)
+    laser_range: float = Field(200.0, gt=0, le=100_000)
+    safe_radius: float = Field(10.0, ge=0, le=1000)
+    obstacle_radius_min: float = Field(40.0, gt=0, le=10_000)
+    obstacle_radius_max: float = Field(80.0, gt=0, le=10_000)
     # Table 3: curriculum level
-    max_steps: int = Field(100, ge=1)
+    max_steps: int = Field(100, ge=1, le=100_000)
     obstacle_count: int = Field(0, ge=0, le=16)
-    target_init_range: float = Field(640.0, gt=0)
-    uav_init_range: float = Field(640.0, gt=0)
-    capture_radius: float = Field(120.0, gt=0)
+    target_init_range: float = Field(640.0, gt=0, le=100_000)
+    uav_init_range: float = Field(640.0, gt=0, le=100_000)
+    capture_radius: float = Field(120.0, gt=0, le=100_000)
     # Resolved ambiguities of the paper (DESIGN section 2 and README "Resolved ambiguities")
     obstacle_clearance: float = Field(
         30.0, ge=0, description="drawn geometry: least gap between a vehicle and an obstacle surface at start"
@@ -197,7 +197,8 @@ class HomePosition(BaseModel):
 
     lat_deg: float = Field(40.0, ge=-85, le=85)
     lon_deg: float = Field(-105.0, ge=-180, le=180)
-    altitude_m: float = Field(300.0, gt=0, description="altitude the UAVs trim at and hold (above sea level)")
+    altitude_m: float = Field(300.0, gt=0, le=10_000,
+                              description="altitude the UAVs trim at and hold (above sea level)")
 
 
 class Wind(BaseModel):
@@ -234,6 +235,14 @@ class JSBSimSettings(BaseModel):
     wind: Wind = Field(default_factory=Wind)
     upset: UpsetLimits = Field(default_factory=UpsetLimits)
     bank_limit_deg: float = Field(50.0, gt=0, lt=75, description="autopilot bank command limit")
+
+    @model_validator(mode="after")
+    def _aircraft_exists(self) -> "JSBSimSettings":
+        name = self.aircraft
+        folder = data_dir("aircraft") / name
+        if "/" in name or "\\" in name or name in ("", ".", "..") or not (folder / f"{name}.xml").is_file():
+            raise ValueError(f"jsbsim.aircraft: no airframe {name!r} in {folder.parent} (a folder name there)")
+        return self
 
 
 def frames_per_step(rate_hz: int, dt: float) -> int:
@@ -296,7 +305,31 @@ class Scenario(BaseModel):
         for k, obstacle in enumerate(self.obstacles or []):
             if not (0.0 <= obstacle.x <= width and 0.0 <= obstacle.y <= height):
                 raise ValueError(f"obstacles.{k}: centre ({obstacle.x}, {obstacle.y}) lies outside the arena")
+        if self.initial_state is not None:
+            _check_no_collision_at_start(self, params)
         return self
+
+
+def _check_no_collision_at_start(scenario: "Scenario", params: WorldParams) -> None:
+    """An explicit start must not be a collision (every episode would fail at its first step): each
+    vehicle r_safe from the walls, from every obstacle surface (given ones) and from the others."""
+    r_safe = params.safe_radius
+    states = {name: getattr(scenario.initial_state, name) for name in AGENT_NAMES}
+    for name, state in states.items():
+        wall = min(state.x, params.arena_width - state.x, state.y, params.arena_height - state.y)
+        if wall < r_safe:
+            raise ValueError(f"initial_state.{name}: starts {wall:g} m from a wall, inside r_safe ({r_safe:g} m)")
+        for k, obstacle in enumerate(scenario.obstacles or []):
+            gap = math.hypot(state.x - obstacle.x, state.y - obstacle.y) - obstacle.radius
+            if gap < r_safe:
+                raise ValueError(f"initial_state.{name}: starts {gap:g} m from the surface of obstacles.{k}, "
+                                 f"inside r_safe ({r_safe:g} m)")
+    names = list(states)
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            gap = math.hypot(states[a].x - states[b].x, states[a].y - states[b].y)
+            if gap < r_safe:
+                raise ValueError(f"initial_state.{b}: starts {gap:g} m from {a}, inside r_safe ({r_safe:g} m)")
 
 
 def resolve_params(scenario: Scenario) -> WorldParams:
@@ -327,16 +360,43 @@ def shipped_scenarios() -> list[Path]:
     return sorted(data_dir("scenarios").glob("*.yaml"))
 
 
+MAX_SCENARIO_BYTES = 1 << 20  # a scenario is a page of YAML; larger input is refused before parsing
+
+
 def find_scenario_file(name_or_path: str | Path) -> Path:
-    """A path as given, or the name of a shipped scenario (``level0`` or ``level0.yaml``)."""
-    path = Path(name_or_path)
-    if path.exists():
+    """A path as given, or the bare name of a shipped scenario (``level0`` or ``level0.yaml``).
+
+    Anything with a folder in it is a path: ``/no/such/dir/level0.yaml`` is missing, not the shipped
+    ``level0``.
+    """
+    text = str(name_or_path)
+    path = Path(text)
+    if path.exists() or "/" in text or "\\" in text:
+        if not path.exists():
+            raise ScenarioError(f"{text}: no such file")
         return path
     shipped = data_dir("scenarios")
-    for candidate in (shipped / path.name, shipped / f"{path.name}.yaml"):
-        if candidate.exists():
+    for candidate in (shipped / text, shipped / f"{text}.yaml"):
+        if candidate.is_file():
             return candidate
-    raise ScenarioError(f"{name_or_path}: no such file, and no shipped scenario of that name")
+    raise ScenarioError(f"{text}: no such file, and no shipped scenario of that name")
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """Safe YAML that refuses a key given twice in one mapping (YAML keeps the last one silently)."""
+
+
+def _no_duplicate_keys(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bool = False) -> dict:
+    seen = set()
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in seen:
+            raise yaml.constructor.ConstructorError(None, None, f"duplicate key {key!r}", key_node.start_mark)
+        seen.add(key)
+    return loader.construct_mapping(node, deep=deep)
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _no_duplicate_keys)
 
 
 def load_scenario(source: Union[str, Path, Scenario, dict]) -> Scenario:
@@ -355,19 +415,23 @@ def load_scenario(source: Union[str, Path, Scenario, dict]) -> Scenario:
         except ValidationError as error:
             raise ScenarioError(f"<dict>: {_one_line(error)}") from None
     path = find_scenario_file(source)
+    if not path.is_file():
+        raise ScenarioError(f"{path}: not a regular file")
+    if path.stat().st_size > MAX_SCENARIO_BYTES:
+        raise ScenarioError(f"{path}: larger than {MAX_SCENARIO_BYTES} bytes; not a scenario file")
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as error:
         raise ScenarioError(f"{path}: cannot be read ({error.__class__.__name__})") from None
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as error:
         mark = getattr(error, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
         problem = getattr(error, "problem", None) or "syntax error"
         raise ScenarioError(f"{path}: invalid YAML{where}: {problem}") from None
     if data is None:
-        data = {}
+        raise ScenarioError(f"{path}: empty (no keys); a scenario names at least its preset or level")
     if not isinstance(data, dict):
         raise ScenarioError(f"{path}: (top level): expected a mapping of keys, got {type(data).__name__}")
     try:

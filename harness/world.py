@@ -18,7 +18,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from harness.scenario import AGENT_NAMES, Scenario, WorldParams, resolve_params
+from harness.scenario import AGENT_NAMES, Scenario, ScenarioError, WorldParams, resolve_params
 
 N_UAVS = 3
 _TEAMMATES = np.array([[j for j in range(N_UAVS) if j != i] for i in range(N_UAVS)])  # (3, 2)
@@ -237,6 +237,10 @@ def _heading_velocity(heading_deg: float, speed: float) -> np.ndarray:
     return np.array([speed * np.cos(heading), speed * np.sin(heading)])
 
 
+class GeometryError(ScenarioError):
+    """A scenario whose initial geometry cannot be drawn (obstacles that do not fit, say)."""
+
+
 class GeometrySampler:
     """Draws initial geometry for many episodes at once, each from its own generator.
 
@@ -255,6 +259,7 @@ class GeometrySampler:
 
     def __init__(self, scenario: Scenario, params: WorldParams, vehicle_block: int = 8, obstacle_block: int = 16):
         self.params = params
+        self.name = scenario.name or "scenario"
         self.vehicle_block = vehicle_block
         self.obstacle_block = obstacle_block
         self.fixed_state = None
@@ -349,8 +354,9 @@ class GeometrySampler:
             pending = pending[~ok]
             if not len(pending):
                 return out
-        raise RuntimeError(f"could not draw a collision-free initial geometry in {max_attempts} attempts; "
-                           "loosen obstacle_count, obstacle radii or obstacle_clearance")
+        raise GeometryError(f"scenario {self.name!r}: could not draw a collision-free initial geometry in "
+                            f"{max_attempts} attempts; loosen params.obstacle_count, the obstacle radii or "
+                            "obstacle_clearance")
 
 
 # --------------------------------------------------------------------------------------------------
@@ -657,3 +663,13 @@ class VecWorld:
         return StepResult(obs_uav, obs_target, reward_uav, reward_target, done_now, cause, capture,
                           self.capture_run.copy(), active, np.where(active[:, None], uav_codes, 0),
                           self.target_contact(distance).any(axis=1) & active, accel, target_accel)
+
+
+def check_buildable(scenario: Scenario, episodes: int = 8) -> None:
+    """Build what an evaluation of ``scenario`` would build, and raise what it would raise: the
+    initial geometry of a few episodes (``GeometryError``) and the JSBSim airframe it names
+    (``harness.airframe.AircraftError``)."""
+    VecWorld(scenario, episodes).reset()
+    from harness.airframe import load_aircraft
+
+    load_aircraft(scenario.jsbsim.aircraft, dt=1.0 / scenario.jsbsim.rate_hz)

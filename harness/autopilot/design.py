@@ -371,11 +371,12 @@ def design_copy(aircraft: str):
     JSBSim must load the model: a copy keeps the design independent of the file it is about to
     replace (which may be missing or stale), and leaves that file untouched until the end.
     """
+    from harness.airframe import AircraftError
     from harness.paths import data_dir
 
     source = data_dir("aircraft") / aircraft
-    if not (source / f"{aircraft}.xml").is_file():
-        raise FileNotFoundError(f"no airframe {aircraft!r} in {source.parent}")
+    if "/" in aircraft or aircraft in ("", ".", "..") or not (source / f"{aircraft}.xml").is_file():
+        raise AircraftError(f"aircraft {aircraft!r}: no {aircraft}.xml in {source}")
     with tempfile.TemporaryDirectory(prefix="harness-design-") as tmp:
         shutil.copytree(source, Path(tmp) / aircraft)
         (Path(tmp) / aircraft / "Systems" / "autopilot-gains.xml").write_text(neutral_gains_xml())

@@ -1,0 +1,202 @@
+"""Bad input keeps the promise: a one-line error naming the file and field, exit 2, nothing written."""
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from safetensors.numpy import load_file, save_file
+from typer.testing import CliRunner
+
+from harness.cli import app
+
+SHIPPED = Path(__file__).resolve().parents[1] / "policies" / "level0"
+
+
+def run(*args):
+    return CliRunner().invoke(app, [str(a) for a in args])
+
+
+def one_line_error(result, *needles):
+    assert result.exit_code == 2, (result.exit_code, result.output)
+    message = result.stderr.strip()
+    assert message.count("\n") == 0 and message.startswith("harness: error: "), message
+    for needle in needles:
+        assert needle in message, (needle, message)
+    return message
+
+
+SCENARIOS = {
+    "obstacles-too-big.yaml": ("level: 1\nparams: {obstacle_radius_min: 400, obstacle_radius_max: 450}\n",
+                               "collision-free initial geometry"),
+    "tiny-arena.yaml": ("level: 0\nparams: {arena_width: 1.0e-6}\n", "params.arena_width"),
+    "huge-arena.yaml": ("level: 0\nparams: {arena_width: 1.0e300}\n", "params.arena_width"),
+    "inf-arena.yaml": ("level: 0\nparams: {arena_height: .inf}\n", "params.arena_height"),
+    "aircraft-path.yaml": ("level: 0\njsbsim: {aircraft: ../../etc}\n", "jsbsim.aircraft: no airframe '../../etc'"),
+    "aircraft-unknown.yaml": ("level: 0\njsbsim: {aircraft: no-such-plane}\n", "no airframe 'no-such-plane'"),
+    "altitude.yaml": ("level: 0\nhome: {altitude_m: 1.0e9}\n", "home.altitude_m"),
+    "nan-reward.yaml": ("level: 0\nparams:\n  rewards: {mu_c: .nan}\n", "params.rewards.mu_c"),
+    "nan-heading.yaml": ("level: 0\ninitial_state:\n  uav_0: {x: 100, y: 100, heading_deg: .nan, speed: 20}\n"
+                         "  uav_1: {x: 200, y: 100, speed: 20}\n  uav_2: {x: 300, y: 100, speed: 20}\n"
+                         "  target: {x: 500, y: 500}\n", "initial_state.uav_0.heading_deg"),
+    "nan-stall.yaml": ("level: 0\njsbsim:\n  upset: {stall_margin_deg: .nan}\n", "jsbsim.upset.stall_margin_deg"),
+    "inside-obstacle.yaml": ("level: 1\ninitial_state:\n  uav_0: {x: 300, y: 300, speed: 20}\n"
+                             "  uav_1: {x: 100, y: 100, speed: 20}\n  uav_2: {x: 100, y: 200, speed: 20}\n"
+                             "  target: {x: 700, y: 700}\nobstacles:\n  - {x: 310, y: 300, radius: 50}\n",
+                             "initial_state.uav_0: starts"),
+    "same-point.yaml": ("level: 0\ninitial_state:\n  uav_0: {x: 100, y: 100, speed: 20}\n"
+                        "  uav_1: {x: 100, y: 100, speed: 20}\n  uav_2: {x: 300, y: 100, speed: 20}\n"
+                        "  target: {x: 500, y: 500}\n", "initial_state.uav_1: starts 0 m from uav_0"),
+    "empty.yaml": ("# only a comment\n", "empty"),
+    "duplicate.yaml": ("level: 1\nseed: 3\nlevel: 2\n", "duplicate key 'level'"),
+    "home-moved.yaml": ("level: 0\njsbsim:\n  home: {altitude_m: 300}\n", "jsbsim.home: moved"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(SCENARIOS))
+def test_scenario_check_builds_what_evaluate_would(tmp_path, name):
+    text, needle = SCENARIOS[name]
+    path = tmp_path / name
+    path.write_text(text)
+    one_line_error(run("scenario", "check", path), name, needle)
+    out = tmp_path / "out"
+    one_line_error(run("evaluate", path, "--episodes", "2", "--out", out), needle)
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_a_path_is_a_path_and_only_a_bare_name_is_a_shipped_scenario(tmp_path):
+    one_line_error(run("evaluate", "/no/such/dir/pinch-gap.yaml", "--episodes", "1"), "/no/such/dir/pinch-gap.yaml")
+    assert run("evaluate", "pinch-gap", "--episodes", "1").exit_code == 0
+
+
+def test_oversized_and_special_files_are_refused_before_parsing(tmp_path):
+    big = tmp_path / "big.yaml"
+    big.write_text("obstacles:\n" + "  - {x: 1, y: 1, radius: 1}\n" * 60_000)
+    one_line_error(run("scenario", "check", big), "larger than")
+    one_line_error(run("scenario", "check", "/dev/zero"), "/dev/zero: not a regular file")
+
+
+@pytest.mark.parametrize("out", ["", "/dev/null", "FILE"])
+def test_out_is_checked_before_any_work(tmp_path, out):
+    if out == "FILE":
+        out = tmp_path / "a-file"
+        out.write_text("keep me")
+    one_line_error(run("evaluate", "level0", "--episodes", "100000", "--out", out), "--out")
+    if isinstance(out, Path):
+        assert out.read_text() == "keep me"
+    one_line_error(run("crossplay", "level0", "--pursuers", "scripted", "--targets", "stationary",
+                       "--episodes", "100000", "--out", out), "--out")
+
+
+def test_a_rerun_removes_the_old_completion_marker_first(tmp_path):
+    out = tmp_path / "run"
+    assert run("evaluate", "level0", "--episodes", "3", "--out", out).exit_code == 0
+    assert (out / "summary.json").is_file()
+    assert oct((out / "summary.json").stat().st_mode & 0o777) != oct(0o600)  # the usual permissions
+    # A rerun that fails after the folder check leaves no old summary beside it.
+    result = run("evaluate", "level0", "--episodes", "3", "--out", out, "--policy", SHIPPED, "--backend", "jsbsim",
+                 "--scripted", "orbit_exponent=3")
+    assert result.exit_code == 2 and (out / "summary.json").is_file()  # refused before the folder is touched
+    assert run("evaluate", "level0", "--episodes", "3", "--out", out, "--record").exit_code == 0
+    assert (out / "steps.parquet").is_file()
+    assert run("evaluate", "level0", "--episodes", "3", "--out", out).exit_code == 0
+    assert not (out / "steps.parquet").exists()  # no stale record beside a run that recorded none
+    assert json.loads((out / "summary.json").read_text())["record"] is None
+
+
+def test_record_needs_an_out_folder():
+    one_line_error(run("evaluate", "level0", "--episodes", "2", "--record"), "--record")
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["turn-sweep", "--speeds", "nan"], "--speeds"),
+    (["turn-sweep", "--ay", "inf"], "--ay"),
+    (["turn-sweep", "--backend", "jsbsim", "--speeds", "1e9"], "--speeds"),
+    (["bench", "world", "--batches", "0"], "--batches"),
+    (["evaluate", "level0", "--episodes", str(10**30)], "--episodes"),
+    (["airframe", "envelope", "--aircraft", "../etc"], "aircraft '../etc'"),
+    (["autopilot", "design", "--aircraft", "no-such-plane"], "--aircraft no-such-plane"),
+    (["train", "--out", "RUN", "--reward-forms", "sparse"], "--reward-forms"),
+])
+def test_bad_options(tmp_path, args, needle):
+    one_line_error(run(*[tmp_path / "run" if a == "RUN" else a for a in args]), needle)
+
+
+def _policy_copy(tmp_path: Path) -> Path:
+    folder = tmp_path / "policy"
+    shutil.copytree(SHIPPED, folder)
+    return folder
+
+
+def _edit_tensors(folder: Path, edit) -> None:
+    tensors = dict(load_file(str(folder / "actors.safetensors")))
+    edit(tensors)
+    save_file(tensors, str(folder / "actors.safetensors"))
+
+
+def _edit_card(folder: Path, edit) -> None:
+    card = yaml.safe_load((folder / "card.yaml").read_text())
+    edit(card)
+    (folder / "card.yaml").write_text(yaml.safe_dump(card))
+
+
+POLICY_FAULTS = {
+    "missing bias": (lambda f: _edit_tensors(f, lambda t: t.pop("pursuer.1.bias")), "pursuer.1.bias missing"),
+    "bias shape": (lambda f: _edit_tensors(f, lambda t: t.update({"pursuer.0.bias": np.zeros(3, np.float32)})),
+                   "pursuer.0.bias: expected shape"),
+    "1-D weight": (lambda f: _edit_tensors(f, lambda t: t.update({"pursuer.0.weight": np.zeros(34, np.float32)})),
+                   "expected 2 dimensions"),
+    "three outputs": (lambda f: _edit_tensors(f, lambda t: t.update({
+        "pursuer.2.weight": np.zeros((3, t["pursuer.2.weight"].shape[1]), np.float32),
+        "pursuer.2.bias": np.zeros(3, np.float32)})), "3 outputs"),
+    "NaN weight": (lambda f: _edit_tensors(f, lambda t: t["target.0.weight"].__setitem__((0, 0), np.nan)),
+                   "NaN or infinite"),
+    "action list": (lambda f: _edit_card(f, lambda c: c.update({"action": [2]})), "action: expected a mapping"),
+    "name list": (lambda f: _edit_card(f, lambda c: c.update({"name": ["a", "b"]})), "name: expected a string"),
+    "binary card": (lambda f: (f / "card.yaml").write_bytes(b"\xff\xfe\x00\x81" * 50), "not UTF-8"),
+    "pickle weights": (lambda f: (f / "actors.safetensors").write_bytes(b"\x80\x04\x95" + b"\x00" * 64),
+                       "not a safetensors file"),
+}
+
+
+@pytest.mark.parametrize("fault", sorted(POLICY_FAULTS))
+def test_malformed_policy_folders(tmp_path, fault):
+    folder = _policy_copy(tmp_path)
+    make, needle = POLICY_FAULTS[fault]
+    make(folder)
+    one_line_error(run("evaluate", "level0", "--policy", folder, "--episodes", "2"), needle)
+    if fault in ("binary card", "action list", "name list"):
+        one_line_error(run("policy", "info", folder), needle)
+    if fault in ("pickle weights", "binary card", "missing bias"):
+        one_line_error(run("policy", "export-onnx", folder, "--out", tmp_path / "onnx"), needle)
+
+
+@pytest.mark.parametrize("fault, needle", [
+    ("bad xml", "XML parse error"), ("no engine", "see its messages on stderr"),
+    ("no gains", "see its messages on stderr"), ("bad gains", "autopilot-gains.xml"),
+])
+def test_a_broken_aircraft_folder_is_one_error_and_jsbsim_text_stays_off_stdout(tmp_path, capfd, fault, needle):
+    from harness.airframe import AircraftError, load_aircraft
+
+    source = Path(__file__).resolve().parents[1] / "aircraft" / "aerosonde-uav"
+    root = tmp_path / "aircraft"
+    shutil.copytree(source, root / "aerosonde-uav")
+    folder = root / "aerosonde-uav"
+    if fault == "bad xml":
+        path = folder / "aerosonde-uav.xml"
+        path.write_text(path.read_text().replace("</fdm_config>", "</fdm_conf"))
+    elif fault == "no engine":
+        for engine in (folder / "Engines").iterdir():
+            engine.unlink()
+    elif fault == "no gains":
+        (folder / "Systems" / "autopilot-gains.xml").unlink()
+    else:
+        (folder / "Systems" / "autopilot-gains.xml").write_text("<system><broken")
+    with pytest.raises(AircraftError) as error:
+        load_aircraft("aerosonde-uav", root=root)
+    message = str(error.value)
+    assert message.count("\n") == 0 and "aerosonde-uav" in message
+    assert needle in message or needle in capfd.readouterr().err
+    assert capfd.readouterr().out == ""
