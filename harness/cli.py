@@ -101,53 +101,13 @@ def _progress(total: int, description: str):
 
 def _matchup(loaded, policy: str, settings: dict, target: Optional[str], target_from: Optional[str],
              options: tuple[str, str, str] = ("", "--target", "--target-policy")):
-    """The scenario and policy bundle of one evaluation: ``policy`` ('scripted', flown with ``settings``,
-    or a folder) as the pursuers, the target per ``target`` (a behaviour) or ``target_from`` (another
-    folder's learned target). Returns (scenario, bundle, name of the target's folder or None); a bad
-    choice ends the command with a one-line error naming the option (``options``: the names of the
-    pursuers', the target's and the target folder's options as the calling command spells them)."""
-    from harness.policy import PolicyError, load_policy, target_policy
+    from harness.matchup import MatchupError, build_matchup
 
-    pursuers_option, target_option, folder_option = options
-    if target_from is not None:
-        if target not in (None, "learned"):
-            fail(f"{folder_option}: flies the learned target of {target_from}; it cannot be combined with "
-                 f"{target_option} {target}")
-        target = "learned"
-    if target is not None:
-        from typing import get_args
-
-        from harness.scenario import TargetSpec
-
-        behaviours = get_args(TargetSpec.model_fields["behaviour"].annotation)
-        if target not in behaviours:
-            fail(f"{target_option}: unknown behaviour {target!r}; available: {', '.join(behaviours)}")
-        loaded = loaded.model_copy(update={"target": loaded.target.model_copy(update={"behaviour": target})})
-    donor_name = None
     try:
-        try:
-            bundle = load_policy(policy, loaded)
-        except PolicyError as error:
-            raise PolicyError(f"{pursuers_option}: {error}" if pursuers_option else str(error)) from None
-        if target_from is not None:
-            if target_from == "scripted":
-                raise PolicyError(f"{folder_option}: 'scripted' has no learned target; use {target_option} evader")
-            try:
-                donor = load_policy(target_from, loaded)
-            except PolicyError as error:
-                raise PolicyError(f"{folder_option}: {error}") from None
-            if donor.target is None:
-                raise PolicyError(f"{folder_option}: policy {donor.name!r} ({target_from}) has no target actor")
-            bundle.target, donor_name = donor.target, donor.name
-        target_policy(loaded, bundle)
-    except PolicyError as error:
+        matchup = build_matchup(loaded, policy, settings, target, target_from, options)
+    except MatchupError as error:
         fail(str(error))
-    if policy == "scripted":  # the defaults, or what --scripted changed
-        from harness.policy import ScriptedPursuers
-        from harness.scenario import resolve_params
-
-        bundle.pursuers = ScriptedPursuers(resolve_params(loaded), **settings)
-    return loaded, bundle, donor_name
+    return matchup.scenario, matchup.bundle, matchup.target_policy
 
 
 @app.command()
@@ -246,9 +206,6 @@ def evaluate(
                    + (f"; wrote {out}/summary.json" if out is not None else ""))
 
 
-CROSSPLAY_BEHAVIOURS = ("stationary", "evader")
-
-
 @app.command()
 def crossplay(
     scenario: str = typer.Argument(..., help="Scenario YAML file, or the name of a shipped one (e.g. level3)."),
@@ -274,88 +231,31 @@ def crossplay(
     which side a figure owes to (the README's shipped cross-play table is this command's output).
     """
 
+    from harness.matchup import MatchupError, crossplay_matchups, crossplay_table, fly_crossplay
+
     check_backend(backend)
     check_episodes(episodes * len(pursuers) * len(targets), option="--episodes (times the pairs)")
     base = _load_scenario(scenario)
-    rows = []
-    for spec in pursuers:
-        name, _, assignments = spec.partition(":")
-        if name == "scripted":
-            settings = parse_teacher_settings([a for a in assignments.split(",") if a], option="--pursuers")
-            rows.append(("scripted", settings))
-        elif assignments and not Path(spec).exists():
-            fail(f"--pursuers: {spec!r}: settings after ':' belong to 'scripted' only")
-        else:
-            rows.append((spec, {}))
     seed = base.seed if seed is None else seed
-    # Every pair is set up before any flies, so a bad last column fails at once, not after the others.
-    matchups: list[list[Optional[tuple]]] = []
-    for policy, settings in rows:
-        matchups.append([])
-        for column in targets:
-            if column == "own" and policy == "scripted":
-                matchups[-1].append(None)  # the scripted pursuers have no target of their own
-                continue
-            target = "learned" if column == "own" else column if column in CROSSPLAY_BEHAVIOURS else None
-            target_from = None if column == "own" or column in CROSSPLAY_BEHAVIOURS else column
-            matchups[-1].append(_matchup(base, policy, settings, target, target_from,
-                                         options=("--pursuers", "--targets", "--targets")))
+    try:
+        matchups = crossplay_matchups(base, pursuers, targets)
+    except MatchupError as error:
+        fail(str(error))
     out_folder = _output_folder(out, ("crossplay.json",)) if out is not None else None
     try:
-        cells = _fly_crossplay(pursuers, targets, matchups, episodes, seed, backend, batch, base.name)
+        with _progress(episodes * len(pursuers) * len(targets), f"{base.name or 'scenario'} crossplay [{backend}]") \
+                as bar:
+            report = _fly(fly_crossplay, base, pursuers, targets, matchups, episodes, seed, backend, batch,
+                          progress=bar.update)
     except KeyboardInterrupt:
         fail("interrupted; nothing written (rerun to start over)", code=130)
-    report = {"scenario": base.name, "preset": base.preset, "level": base.level, "backend": backend,
-              "seed": seed, "episodes": episodes, "capture_steps": base.capture_steps,
-              "pursuers": list(pursuers), "targets": list(targets),
-              "success@10": [[None if c is None else c["success@10"]["rate"] for c in row] for row in cells],
-              "cells": cells}
-    table = _crossplay_table(report)
+    table = crossplay_table(report)
     if out_folder is not None:
         from harness.atomic import write_json, write_text
 
         write_text(out_folder / "crossplay.md", table)
         write_json(out_folder / "crossplay.json", report)  # last: it marks the folder complete
     typer.echo(json.dumps(report, indent=2, allow_nan=False) if as_json else table.rstrip("\n"))
-
-
-def _fly_crossplay(pursuers, targets, matchups, episodes, seed, backend, batch, name) -> list[list[Optional[dict]]]:
-    """Every pair's summary, rows of pursuers by columns of targets (None where a pair does not exist)."""
-    from harness.metrics import summarise
-    from harness.rollout import run_episodes
-
-    cells: list[list[Optional[dict]]] = []
-    with _progress(episodes * len(pursuers) * len(targets), f"{name or 'scenario'} crossplay [{backend}]") as bar:
-        for row_spec, row_matchups in zip(pursuers, matchups):
-            cells.append([])
-            for column, matchup in zip(targets, row_matchups):
-                if matchup is None:
-                    cells[-1].append(None)
-                    continue
-                loaded, bundle, donor = matchup
-                start = time.perf_counter()
-                results = _fly(run_episodes, loaded, bundle, episodes, seed=seed, backend=backend, batch=batch,
-                               progress=bar.update)
-                summary = summarise(results, time.perf_counter() - start)
-                cells[-1].append({"pursuers": row_spec, "target": column, "policy": bundle.name,
-                                  "target_behaviour": loaded.target.behaviour, "target_policy": donor, **summary})
-    return cells
-
-
-def _crossplay_table(report: dict) -> str:
-    """Markdown: success@10 (%) and, in brackets, the target's mean speed per pursuers (rows) and target (columns)."""
-    def cell(entry: Optional[dict]) -> str:
-        if entry is None:
-            return ""
-        return f"{entry['success@10']['rate'] * 100:.1f} ({entry['mean_target_speed']:.1f} m/s)"
-
-    header = ["pursuers \\ target", *report["targets"]]
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    for spec, row in zip(report["pursuers"], report["cells"]):
-        lines.append("| " + " | ".join([spec, *(cell(c) for c in row)]) + " |")
-    lines.append(f"\nsuccess@10 (%) and the target's mean speed; {report['scenario']}, {report['episodes']} "
-                 f"episodes per pair from seed {report['seed']}, {report['backend']}")
-    return "\n".join(lines) + "\n"
 
 
 @app.command("turn-sweep")
@@ -726,28 +626,13 @@ def _layer_sizes(text: str) -> tuple[int, ...]:
 
 
 def parse_teacher_settings(assignments: list[str], option: str = "--teacher") -> dict:
-    """The scripted pursuers' settings: the defaults, with each ``KEY=VALUE`` applied (one-line errors
-    naming ``option``)."""
-    from harness.policy import scripted_pursuer_settings
+    """The scripted pursuers' settings with each ``KEY=VALUE`` applied (one-line errors naming ``option``)."""
+    from harness.matchup import MatchupError, parse_scripted_settings
 
-    settings = scripted_pursuer_settings()
-    defaults = dict(settings)
-    for assignment in assignments:
-        key, sep, text = assignment.partition("=")
-        if not sep or key not in settings:
-            fail(f"{option}: expected KEY=VALUE with KEY one of {', '.join(settings)}; got {assignment!r}")
-        optional = defaults[key] is None  # None means "derived" (orbit_radius) or "off" (chase_speed)
-        if optional and text.strip().lower() == "none":
-            settings[key] = None
-            continue
-        try:
-            value = float(text)
-        except ValueError:
-            value = float("nan")
-        if not math.isfinite(value) or value <= 0.0:
-            fail(f"{option}: {key} must be a positive number{' or none' if optional else ''}; got {text!r}")
-        settings[key] = value
-    return settings
+    try:
+        return parse_scripted_settings(assignments, option)
+    except MatchupError as error:
+        fail(str(error))
 
 
 def tqdm_write(message: str) -> None:

@@ -4,7 +4,7 @@ A scenario YAML names a preset and a curriculum level, may override any paramete
 Table 1 (vehicles, sensors, arena) or Table 3 (curriculum), and may pin the initial geometry.
 ``resolve_params`` turns it into one flat, frozen :class:`WorldParams` that the world reads.
 
-Two presets exist because the paper contradicts its own data (DESIGN section 2):
+Two presets exist because the paper contradicts its own data (docs/rules.md, "Presets"):
 ``paper-table`` is Table 1 as printed; ``paper-data`` is the run behind the published results.
 """
 
@@ -92,7 +92,7 @@ class WorldParams(BaseModel):
     target_init_range: float = Field(640.0, gt=0, le=100_000)
     uav_init_range: float = Field(640.0, gt=0, le=100_000)
     capture_radius: float = Field(120.0, gt=0, le=100_000)
-    # Resolved ambiguities of the paper (DESIGN section 2 and README "Resolved ambiguities")
+    # Resolved ambiguities of the paper (docs/rules.md, "Resolved ambiguities")
     obstacle_clearance: float = Field(
         30.0, ge=0, description="drawn geometry: least gap between a vehicle and an obstacle surface at start"
     )

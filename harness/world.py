@@ -496,7 +496,7 @@ class VecWorld:
         return np.sqrt(delta[..., 0] ** 2 + delta[..., 1] ** 2)
 
     def observe(self, index: Optional[np.ndarray] = None) -> tuple[np.ndarray, np.ndarray]:
-        """(obs_uav (n, 3, 26), obs_target (n, 23)), float32, normalised as DESIGN section 2 says.
+        """(obs_uav (n, 3, 26), obs_target (n, 23)), float32, normalised as in docs/rules.md.
 
         For all environments, or those in ``index``.
         """

@@ -1,5 +1,5 @@
 # Level 0 with the stricter capture rule: the target must also lie inside the UAVs' triangle.
-# Off by default: the published trajectories contradict it (DESIGN section 2).
+# Off by default: in the paper's logged successes the target is not always inside the triangle.
 description: "Level 0 with the enclosure requirement on every capture step"
 preset: paper-data
 level: 0

@@ -7,8 +7,8 @@ weights, so one ``baddbmm`` per layer evaluates every critic (and every actor) a
 step updates everything.
 
 Agents: the three pursuers share one actor by default (``shared_pursuer_actor``; a named departure
-from the paper, see DESIGN section 7: with three independent actors one stuck actor removes the whole
-capture signal); the target has its own. Observations of the target (23) are zero-padded to the
+from the paper: capture needs all three pursuers, so with three independent actors one actor stuck
+circling in place removes the whole success signal); the target has its own. Observations of the target (23) are zero-padded to the
 pursuers' size (26) so that the actors stack.
 """
 
