@@ -459,6 +459,9 @@ def train(
                                           help="paper: eq. 4's per-axis acceleration limit for the target; "
                                                "norm-clip: the vector's length (the shipped policies'); "
                                                "default paper."),
+    promotion: Optional[str] = typer.Option(
+        None, "--promotion", help="Curriculum promotion rule: project (min episodes and steps per level; default) "
+                                  "or paper (Algorithm 1: 2 x window episodes, 2 x buffer run steps)."),
     target_contact_cost: Optional[float] = typer.Option(
         None, "--target-contact-cost", min=0.0, metavar="COST",
         help="The target's penalty for a UAV within r_safe while training (the paper's single collision "
@@ -505,6 +508,7 @@ def train(
     """Train MADDPG with the curriculum; checkpoints every few minutes, --resume after an interrupt."""
     import shlex
 
+    from harness.train.curriculum import CurriculumConfig
     from harness.train.maddpg import MADDPGConfig, check_target_actor_hidden
     from harness.train.trainer import TrainConfig, Trainer, finish_run
 
@@ -514,6 +518,8 @@ def train(
 
     from harness.scenario import RewardForms, TargetKinematics
 
+    if promotion not in (None, "project", "paper"):
+        fail(f"--promotion: unknown rule {promotion!r}; available: project, paper")
     if reward_forms not in (None, *get_args(RewardForms)):
         fail(f"--reward-forms: unknown forms {reward_forms!r}; available: {', '.join(get_args(RewardForms))}")
     if target_kinematics not in (None, *get_args(TargetKinematics)):
@@ -552,8 +558,9 @@ def train(
             fail("--target-actor-hidden: a resumed run keeps the actors recorded in its config.json")
         if target_contact_cost is not None:
             fail("--target-contact-cost: a resumed run keeps the rewards recorded in its config.json")
-        if reward_forms is not None or target_kinematics is not None:
-            fail("--reward-forms/--target-kinematics: a resumed run keeps the rules recorded in its config.json")
+        if reward_forms is not None or target_kinematics is not None or promotion is not None:
+            fail("--reward-forms/--target-kinematics/--promotion: a resumed run keeps the rules recorded in its "
+                 "config.json")
         config_path = out / "config.json"
         if not config_path.is_file():
             fail(f"{out}: no run to resume (config.json missing)")
@@ -584,6 +591,8 @@ def train(
                                                  shared_pursuer_actor=shared_actor,
                                                  actor_hidden=actor_sizes, target_actor_hidden=target_sizes,
                                                  actor_features=actor_features))
+        if promotion is not None:
+            config.curriculum = CurriculumConfig(rule=promotion, buffer_size=config.maddpg.buffer_size)
     # Periodic evaluations fly fresh seeds on exported copies of the actors and draw nothing from the
     # training RNGs, so their schedule changes which snapshot is kept, never the training itself.
     if eval_every is not None:

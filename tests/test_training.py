@@ -355,3 +355,20 @@ def test_target_actor_hidden_trains_ships_and_loads_a_narrower_target(tmp_path):
     for bad in ("32,6", "8", "a,b"):
         result = CliRunner().invoke(app, [*args[:2], str(tmp_path / "bad"), *args[3:], "--target-actor-hidden", bad])
         assert result.exit_code == 2 and "--target-actor-hidden" in result.stderr, bad
+
+
+def test_the_papers_promotion_rule_waits_for_two_windows_and_two_buffers():
+    from harness.train.curriculum import Curriculum, CurriculumConfig
+
+    paper = Curriculum(CurriculumConfig(rule="paper", window=10, threshold=0.8, buffer_size=1000, max_episodes=0))
+    assert not paper.record([True] * 19, 1900)  # 19 episodes < 2 x window
+    assert not paper.record([True], 99)  # 20 episodes, but 1999 run steps < 2 x buffer_size
+    assert paper.level == 0
+    assert paper.record([True], 1)  # 21 episodes, 2000 steps, all successes
+    assert paper.level == 1
+    # The steps condition counts the whole run: level 1 needs only its 20 episodes.
+    assert paper.record([True] * 20, 20) and paper.level == 2
+    project = Curriculum(CurriculumConfig(window=10, threshold=0.8, min_episodes=30, min_steps=10, max_episodes=0))
+    assert not project.record([True] * 29, 29 * 100) and project.record([True], 100)
+    with pytest.raises(ValueError, match="curriculum rule"):
+        Curriculum(CurriculumConfig(rule="steps"))

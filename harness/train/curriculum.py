@@ -1,10 +1,16 @@
 """Curriculum scheduler: levels 0-3 (Table 3), promotion on a sliding-window success rate.
 
-Algorithm 1's dual condition: a level is left only after at least ``min_episodes`` episodes and
-``min_steps`` env steps in it, and when the success rate over the last ``window`` episodes reaches
-``threshold``. The paper gives neither window nor threshold; these are configuration. A level that
-is not mastered after ``max_episodes`` is left anyway (0: never), so that a run with a fixed time
-budget reaches the last level; the history records which promotions were forced.
+Two promotion rules (``CurriculumConfig.rule``), both requiring the success rate over the last
+``window`` episodes to reach ``threshold`` (the paper gives neither; they are configuration):
+
+- ``project`` (the trainer's default): at least ``min_episodes`` episodes and ``min_steps`` env
+  steps in the level;
+- ``paper`` (Algorithm 1's dual condition as written): at least 2 x ``window`` episodes in the
+  level, and at least 2 x ``buffer_size`` env steps in the run so far (the replay buffer filled
+  twice over).
+
+A level that is not mastered after ``max_episodes`` is left anyway (0: never), so that a run with a
+fixed time budget reaches the last level; the history records which promotions were forced.
 """
 
 from __future__ import annotations
@@ -21,6 +27,8 @@ class CurriculumConfig:
     min_episodes: int = 1000
     min_steps: int = 50_000
     max_episodes: int = 6000
+    rule: str = "project"  # or "paper": Algorithm 1's 2 x window episodes and 2 x buffer_size run steps
+    buffer_size: int = 1_000_000  # the replay buffer's capacity (Table 2), for the paper's rule
 
     def to_dict(self) -> dict:
         data = asdict(self)
@@ -36,6 +44,15 @@ class Curriculum:
     steps_in_level: int = 0
     recent: deque = field(default_factory=deque)
     history: list = field(default_factory=list)  # [(level, episodes, steps, forced)] of finished levels
+
+    def __post_init__(self) -> None:
+        if self.config.rule not in ("project", "paper"):
+            raise ValueError(f"curriculum rule {self.config.rule!r}: expected 'project' or 'paper'")
+
+    @property
+    def run_steps(self) -> int:
+        """Env steps of the whole run so far (every level)."""
+        return sum(h[2] for h in self.history) + self.steps_in_level
 
     @property
     def level(self) -> int:
@@ -58,8 +75,11 @@ class Curriculum:
             while len(self.recent) > self.config.window:
                 self.recent.popleft()
         cfg = self.config
-        mastered = (self.episodes_in_level >= cfg.min_episodes and self.steps_in_level >= cfg.min_steps
-                    and len(self.recent) >= cfg.window and self.success_rate >= cfg.threshold)
+        if cfg.rule == "paper":
+            enough = self.episodes_in_level >= 2 * cfg.window and self.run_steps >= 2 * cfg.buffer_size
+        else:
+            enough = self.episodes_in_level >= cfg.min_episodes and self.steps_in_level >= cfg.min_steps
+        mastered = enough and len(self.recent) >= cfg.window and self.success_rate >= cfg.threshold
         forced = cfg.max_episodes > 0 and self.episodes_in_level >= cfg.max_episodes
         ready = not self.final and (mastered or forced)
         if ready:
