@@ -70,3 +70,27 @@ def check_output_folder(folder: Path, option: str = "--out") -> Path:
     except OSError as error:
         raise ValueError(f"{option}: {folder} cannot be written ({error.strerror or error})") from None
     return folder
+
+
+@contextlib.contextmanager
+def staged_folder(folder: Path) -> Iterator[Path]:
+    """A fresh staging folder beside ``folder`` to fill; it replaces ``folder`` as a whole when the
+    block ends without error (the old one is moved aside first, then removed). On error the staging
+    folder is removed and ``folder`` is untouched."""
+    import shutil
+
+    folder = Path(folder)
+    staging = folder.with_name(folder.name + ".tmp")
+    old = folder.with_name(folder.name + ".old")
+    shutil.rmtree(staging, ignore_errors=True)
+    staging.mkdir(parents=True)
+    try:
+        yield staging
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    shutil.rmtree(old, ignore_errors=True)
+    if folder.exists():
+        os.replace(folder, old)
+    os.replace(staging, folder)
+    shutil.rmtree(old, ignore_errors=True)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import shutil
 from pathlib import Path
 from typing import Optional
 
@@ -11,6 +9,7 @@ import numpy as np
 import yaml
 from safetensors.numpy import save_file
 
+from harness.atomic import staged_folder
 from harness.policy import expected_layouts
 from harness.scenario import UAV_NAMES, WorldParams
 
@@ -50,17 +49,9 @@ def write_policy(folder: Path, nets: dict[str, list[tuple[np.ndarray, np.ndarray
         "training": training or {},
         "evaluation": evaluation or {},
     }
-    tmp = folder.with_name(folder.name + ".tmp")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
-    save_file(tensors, str(tmp / "actors.safetensors"))
-    (tmp / "card.yaml").write_text(yaml.safe_dump(card, sort_keys=False, width=100))
-    old = folder.with_name(folder.name + ".old")
-    shutil.rmtree(old, ignore_errors=True)
-    if folder.exists():
-        os.replace(folder, old)
-    os.replace(tmp, folder)
-    shutil.rmtree(old, ignore_errors=True)
+    with staged_folder(folder) as tmp:
+        save_file(tensors, str(tmp / "actors.safetensors"))
+        (tmp / "card.yaml").write_text(yaml.safe_dump(card, sort_keys=False, width=100))
     return folder
 
 

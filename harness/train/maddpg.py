@@ -8,8 +8,8 @@ step updates everything.
 
 Agents: the three pursuers share one actor by default (``shared_pursuer_actor``; a named departure
 from the paper: capture needs all three pursuers, so with three independent actors one actor stuck
-circling in place removes the whole success signal); the target has its own. Observations of the target (23) are zero-padded to the
-pursuers' size (26) so that the actors stack.
+circling in place removes the whole success signal); the target has its own. Observations of the
+target (23) are zero-padded to the pursuers' size (26) so that the actors stack.
 """
 
 from __future__ import annotations

@@ -29,6 +29,7 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 import torch
 
+from harness.atomic import staged_folder, write_json, write_text
 from harness.policy import ScriptedEvader, ScriptedPursuers, scripted_pursuer_settings
 from harness.scenario import Scenario, resolve_params
 from harness.train.curriculum import Curriculum, CurriculumConfig
@@ -146,12 +147,6 @@ def level_scenario(config: TrainConfig, level: int) -> Scenario:
                     params={"rewards": rewards, "target_kinematics": config.target_kinematics})
 
 
-def _atomic_json(path: Path, data: dict) -> None:
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2) + "\n")
-    os.replace(tmp, path)
-
-
 def machine_description() -> str:
     """CPU model and core count, for policy cards."""
     model = platform.processor() or platform.machine()
@@ -211,13 +206,13 @@ class Trainer:
         if resume:
             self._load_checkpoint()
             # A resume may change the budget or end with a frozen target: config.json says what runs now.
-            _atomic_json(self.run_dir / "config.json",
+            write_json(self.run_dir / "config.json",
                          {"config": config.to_dict(), "command": command, "resumes": self.resumes})
         else:
             if (self.run_dir / "checkpoint").exists():
                 raise FileExistsError(f"{self.run_dir}: holds a run already; pass --resume or another --out")
             self.run_dir.mkdir(parents=True, exist_ok=True)
-            _atomic_json(self.run_dir / "config.json",
+            write_json(self.run_dir / "config.json",
                          {"config": config.to_dict(), "command": command, "resumes": self.resumes})
             for name, header in (("episodes.csv", EPISODE_FIELDS), ("evaluations.csv", EVAL_FIELDS)):
                 with open(self.run_dir / name, "w", newline="") as handle:
@@ -457,10 +452,11 @@ class Trainer:
     def save_checkpoint(self) -> None:
         from safetensors.torch import save_file
 
-        final = self.run_dir / "checkpoint"
-        tmp = self.run_dir / "checkpoint.tmp"
-        shutil.rmtree(tmp, ignore_errors=True)
-        tmp.mkdir(parents=True)
+        with staged_folder(self.run_dir / "checkpoint") as tmp:
+            self._write_checkpoint(tmp, save_file)
+        self._truncate_logs(self.episodes)
+
+    def _write_checkpoint(self, tmp: Path, save_file) -> None:
         save_file(self.learner.tensors(), str(tmp / "learner.safetensors"))
         for name, value in self.buffer.arrays().items():
             np.save(tmp / f"buffer_{name}.npy", value)
@@ -475,14 +471,7 @@ class Trainer:
                  "warm_started": self.warm_started, "buffer_cursor": self.buffer.cursor,
                  "curriculum": self.curriculum.state(), "rng": self.rng.bit_generator.state,
                  "buffer_rng": self.buffer.generator.bit_generator.state}
-        _atomic_json(tmp / "state.json", state)
-        old = self.run_dir / "checkpoint.old"
-        shutil.rmtree(old, ignore_errors=True)
-        if final.exists():
-            os.replace(final, old)
-        os.replace(tmp, final)
-        shutil.rmtree(old, ignore_errors=True)
-        self._truncate_logs(self.episodes)
+        write_json(tmp / "state.json", state)
 
     def _truncate_logs(self, episodes: int) -> None:
         """On resume, drop log rows written after the checkpoint (they will be produced again)."""
@@ -575,9 +564,7 @@ def finish_run(trainer: Trainer, export: Optional[Path] = None, log: Callable[[s
             card_path = folder / "card.yaml"
             card = yaml.safe_load(card_path.read_text())
             card["evaluation"] = evaluation
-            tmp = card_path.with_suffix(".tmp")
-            tmp.write_text(yaml.safe_dump(card, sort_keys=False, width=100))
-            os.replace(tmp, card_path)
+            write_text(card_path, yaml.safe_dump(card, sort_keys=False, width=100))
             rates = " ".join(f"{name} {v['success@10']['rate'] * 100:.1f}%" for name, v in evaluation["levels"].items())
             log(f"{folder.name}: success@10 {rates}")
         if export is not None:
