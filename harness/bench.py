@@ -75,7 +75,7 @@ def bench_world(scenario: Scenario, batches: Sequence[int] = (1, 64, 256, 1024),
     return rows
 
 
-def bench_record(scenario: Scenario, episodes: int = 200, rounds: int = 3, seed: int = 0) -> dict:
+def bench_record(scenario: Scenario, episodes: int = 500, rounds: int = 5, seed: int = 0) -> dict:
     """What the run record costs: ``harness evaluate``'s point-mass loop (scripted pursuers) with and
     without the recorder hook, the Parquet file written, in alternating rounds of one run (the
     fastest round of each counts). ``recording_overhead`` = 1 - recorded rate / plain rate."""

@@ -374,8 +374,8 @@ def bench_world_cmd(
 @bench_app.command("record")
 def bench_record_cmd(
     scenario: str = typer.Option("level3", "--scenario", help="Scenario flown by the scripted pursuers."),
-    episodes: int = typer.Option(200, "--episodes", min=1, max=100_000, help="Episodes per round."),
-    rounds: int = typer.Option(3, "--rounds", min=1, max=100),
+    episodes: int = typer.Option(500, "--episodes", min=1, max=100_000, help="Episodes per round."),
+    rounds: int = typer.Option(5, "--rounds", min=1, max=100),
     as_json: bool = typer.Option(False, "--json"),
 ) -> None:
     """What --record costs: evaluate's point-mass loop with and without the run record, one core."""

@@ -164,10 +164,12 @@ class StepRecorder(EpisodeHook):
                    "ax_achieved": along, "ay_achieved": left, "capture": np.repeat(raw["capture"], v),
                    "event": raw["event"]}
         for name in TELEMETRY_COLUMNS:
-            values = np.full((n, v), np.nan)
             if name in raw:
+                values = np.full((n, v), np.nan)
                 values[:, :N_UAVS] = raw[name]
-            columns[name] = values
+                columns[name] = values
+            else:
+                columns[name] = None  # null throughout: this backend has no such quantity
         for name in ("saturated", "upset"):
             if name in raw:  # a 6-DoF backend: its UAVs have flags ('' when none); the target has none
                 values = np.full((n, v), None, dtype=object)
@@ -190,8 +192,10 @@ class StepRecorder(EpisodeHook):
             if name in ("vehicle", "event"):
                 labels = VEHICLES if name == "vehicle" else EVENTS
                 arrays.append(pa.DictionaryArray.from_arrays(pa.array(values, pa.int8()), pa.array(labels)))
+            elif values is None:
+                arrays.append(pa.nulls(rows, types.get(kind, pa.string())))
             elif kind == "string":
-                arrays.append(pa.nulls(rows, pa.string()) if values is None else pa.array(values.tolist(), pa.string()))
+                arrays.append(pa.array(values.tolist(), pa.string()))
             elif kind == "float64":
                 arrays.append(pa.array(values, pa.float64(), from_pandas=True))  # NaN -> null
             else:

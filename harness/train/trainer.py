@@ -77,9 +77,8 @@ class TrainConfig:
     target_frozen_after_episodes: Optional[int] = None
     eval_every_episodes: int = 2000
     # The evaluation interval once in the last level, where maddpg-cl is chosen (None: eval_every_episodes).
-    # The level-3 figure moves by several points within a few hundred episodes, so a finer schedule there
-    # looks at more snapshots (on seed 0 it kept the same actors as a 100-episode one); evaluations never
-    # change the training.
+    # The last level's figure moves quickly between evaluations, so a finer schedule there looks at
+    # more snapshots; evaluations never change the training.
     last_level_eval_every_episodes: Optional[int] = None
     eval_episodes: int = 200
     checkpoint_minutes: float = 5.0
