@@ -136,7 +136,7 @@ def evaluate(
                                 help="Also write the run record DIR/steps.parquet (one row per vehicle per step)."),
 ) -> None:
     """Run episodes of a scenario and report success@1/5/10 with Wilson 95 % intervals."""
-    from harness.metrics import summarise
+    from harness.metrics import SUCCESS_KS, summarise
     from harness.rollout import run_episodes
     from harness.scenario import resolve_params
 
@@ -198,7 +198,7 @@ def evaluate(
             return (f"success@{k} {entry['rate'] * 100:5.1f}% "
                     f"[{entry['ci_low'] * 100:.1f}, {entry['ci_high'] * 100:.1f}]")
 
-        rates = "  ".join(rate(k) for k in (1, 5, 10))
+        rates = "  ".join(rate(k) for k in SUCCESS_KS)
         causes = ", ".join(f"{c} {n}" for c, n in summary["failure_causes"].items() if n) or "none"
         typer.echo(f"{loaded.name}: {episodes} episodes, {rates}")
         typer.echo(f"failures: {causes}; target mean speed {summary['mean_target_speed']:.1f} m/s; "

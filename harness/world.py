@@ -400,7 +400,7 @@ class VecWorld:
     scenario : Scenario
     n_envs : int
     backend : str or backend object
-        ``"pointmass"`` (default) or an object with the dynamics interface described above.
+        ``"pointmass"`` (default), ``"jsbsim"``, or a ``harness.dynamics.FixedWingBackend``.
     end_run : int, optional
         Consecutive capture steps after which an episode ends. Defaults to the scenario's K; an
         evaluation sets it to max(K, 10) so one episode yields success@1/5/10 at once. The episode's

@@ -200,3 +200,28 @@ def test_a_broken_aircraft_folder_is_one_error_and_jsbsim_text_stays_off_stdout(
     assert message.count("\n") == 0 and "aerosonde-uav" in message
     assert needle in message or needle in capfd.readouterr().err
     assert capfd.readouterr().out == ""
+
+
+@pytest.mark.parametrize("signal_name", ["SIGINT", "SIGTERM"])
+def test_an_interrupted_evaluation_says_what_was_kept(tmp_path, signal_name):
+    import signal
+    import subprocess
+    import time
+
+    from conftest import HARNESS
+
+    if HARNESS is None:
+        pytest.skip("the installed harness script is not on PATH")
+    out = tmp_path / "run"
+    proc = subprocess.Popen([HARNESS, "evaluate", "level3", "--episodes", "1000000", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while not out.exists() and time.monotonic() < deadline:  # the folder is checked (made) before flying
+        time.sleep(0.1)
+    time.sleep(1.0)
+    proc.send_signal(getattr(signal, signal_name))
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    last = stderr.strip().splitlines()[-1]
+    assert last.startswith("harness: error: interrupted after ") and "nothing written" in last
+    assert not (out / "summary.json").exists() and not (out / "episodes.jsonl").exists()

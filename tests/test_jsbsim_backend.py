@@ -30,7 +30,7 @@ def test_turn_sweep_point_is_a_coordinated_level_turn(index):
     assert row["altitude_error_m"] <= 5.0, row
     assert row["stall_margin_deg"] > 0.0 and not row["saturated"], row
     # The a_y step response is reported (the fast roll-in transient overshoots; see design.md).
-    assert 0.0 < row["rise_time_s"] < 2.0 and math.isfinite(row["overshoot_pct"])
+    assert 0.0 < row["rise_time_s"] < 2.0 and 0.0 <= row["overshoot_pct"] < 250.0
 
 
 def test_velocity_bank_matches_euler_roll_at_zero_incidence():

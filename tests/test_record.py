@@ -126,3 +126,19 @@ def test_learned_actors_fly_the_same_whatever_the_batch():
         run_episodes(scenario, bundle, 7, seed=11, batch=batch, hooks=[recorder])
         tables.append(recorder.table())
     assert tables[0].equals(tables[1])
+
+
+@pytest.mark.skipif(HARNESS is None, reason="the installed harness script is not on PATH")
+def test_evaluate_record_on_jsbsim(tmp_path):
+    out = tmp_path / "js"
+    subprocess.run([HARNESS, "evaluate", "level0", "--policy", "scripted", "--episodes", "1", "--seed", "3",
+                    "--backend", "jsbsim", "--record", "--out", str(out)], check=True, capture_output=True)
+    table, metadata = read_record(out / "steps.parquet")
+    assert metadata["backend"] == "jsbsim" and metadata["policy"] == "scripted"
+    frame = table.to_pandas()
+    (episode,) = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
+    assert len(frame) == 4 * (episode["steps"] + 1)
+    uavs = frame[frame["vehicle"] != "target"]
+    assert uavs["bank_deg"].notna().all() and (uavs["saturated"].notna()).all()
+    checked = achieved_from_velocities(frame, 0.5).dropna(subset=["ax_check", "ax_achieved"])
+    np.testing.assert_allclose(checked["ax_achieved"], checked["ax_check"], atol=1e-9)

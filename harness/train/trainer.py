@@ -30,6 +30,7 @@ import numpy as np
 import torch
 
 from harness.atomic import staged_folder, write_json, write_text
+from harness.metrics import SUCCESS_KS
 from harness.policy import ScriptedEvader, ScriptedPursuers, scripted_pursuer_settings
 from harness.scenario import Scenario, resolve_params
 from harness.train.curriculum import Curriculum, CurriculumConfig
@@ -534,8 +535,8 @@ def evaluate_policy_folder(folder: Path, config: TrainConfig, episodes: int, see
         out["levels"][f"level{level}"] = {
             "seed": level_seed,
             **{f"success@{k}": {key: round(float(v), 4) for key, v in summary[f"success@{k}"].items()}
-               for k in (1, 5, 10)},
-            "paper": {f"success@{k}": PAPER_SUCCESS[level][i] for i, k in enumerate((1, 5, 10))},
+               for k in SUCCESS_KS},
+            "paper": {f"success@{k}": PAPER_SUCCESS[level][i] for i, k in enumerate(SUCCESS_KS)},
             "failure_causes": summary["failure_causes"],
         }
     return out
