@@ -13,6 +13,7 @@ No pickle is ever loaded: safetensors holds plain tensors.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, Optional, Protocol
@@ -454,7 +455,7 @@ def check_feature_spec(spec: Any, params: WorldParams, where: str) -> dict:
         raise PolicyError(f"{where}: arena: trained on a {arena[0]} x {arena[1]} m arena, the scenario's is "
                           f"{params.arena_width} x {params.arena_height} m")
     length = spec["length_scale"]
-    if not isinstance(length, (int, float)) or not length > 0:
+    if not isinstance(length, (int, float)) or not (length > 0 and math.isfinite(length)):
         raise PolicyError(f"{where}: length_scale: expected a positive number of metres")
     return {"name": spec["name"], "arena": [float(v) for v in arena], "length_scale": float(length)}
 
