@@ -103,6 +103,9 @@ def load_aircraft(name: str = "aerosonde-uav", dt: float = 1.0 / 120.0, root=Non
         fdm.set_aircraft_path(str(root))
         fdm.set_engine_path(str(folder / "Engines"))
         fdm.set_systems_path(str(folder / "Systems"))
+        # FCS components (pid, lag filters, integrators, actuators) take the time step when they are
+        # built: set it before loading, or they run at JSBSim's default 1/120 s whatever the model's rate.
+        fdm.set_dt(dt)
         try:
             loaded = fdm.load_model(name)
         except Exception as error:  # JSBSim raises BaseError subclasses on malformed XML
@@ -112,7 +115,6 @@ def load_aircraft(name: str = "aerosonde-uav", dt: float = 1.0 / 120.0, root=Non
     if not loaded:
         raise AircraftError(f"aircraft {name!r}: JSBSim cannot load {folder / (name + '.xml')} (see its messages "
                             "on stderr)")
-    fdm.set_dt(dt)
     return fdm
 
 

@@ -5,6 +5,7 @@ import math
 import pytest
 
 from harness.airframe import G, load_aircraft, trim, trim_grid
+from harness.paths import data_dir
 
 
 def test_loads_quietly_and_is_the_published_size():
@@ -67,3 +68,43 @@ def test_linearised_modes_are_those_of_a_conventional_aircraft(speed):
     assert modes["short_period"].real < -2.0 and modes["dutch_roll"].real < -0.5
     assert modes["roll"].real < -10.0 and -0.2 < modes["phugoid"].real < 0.0
     assert modes["spiral"].real < 0.15  # mildly unstable at most: time to double > 4.6 s
+
+
+def _probe_aircraft(root):
+    """A copy of the airframe with a probe system: a pid integrating 1 and a 50 ms lag filter on 1."""
+    import shutil
+
+    source = data_dir("aircraft") / "aerosonde-uav"
+    shutil.copytree(source, root / "aerosonde-uav")
+    xml = root / "aerosonde-uav" / "aerosonde-uav.xml"
+    xml.write_text(xml.read_text().replace('<system file="autopilot"/>',
+                                           '<system file="autopilot"/>\n  <system file="probe"/>'))
+    (root / "aerosonde-uav" / "Systems" / "probe.xml").write_text(
+        '<?xml version="1.0"?>\n<system name="probe">\n  <property value="1"> probe/one </property>\n'
+        '  <channel name="probe">\n'
+        '    <pid name="probe/integral"> <input> probe/one </input> <kp> 0 </kp> <ki> 1 </ki> <kd> 0 </kd> </pid>\n'
+        '    <lag_filter name="probe/lag"> <input> probe/one </input> <c1> 20.0 </c1> </lag_filter>\n'
+        '  </channel>\n</system>\n')
+    return root
+
+
+def test_control_laws_run_at_the_rate_the_model_flies(tmp_path):
+    """FCS components take their time step when built: at every allowed jsbsim.rate_hz an integrator
+    of 1 reads the simulated time and a 50 ms lag filter its analytic response."""
+    from harness.scenario import frames_per_step
+
+    root = _probe_aircraft(tmp_path)
+    rates = [rate for rate in range(60, 121) if rate * 0.5 == int(rate * 0.5)]
+    assert len(rates) == 31
+    for rate in rates:
+        frames_per_step(rate, 0.5)  # an allowed rate
+        fdm = load_aircraft("aerosonde-uav", dt=1.0 / rate, root=root)
+        fdm["ic/h-sl-ft"], fdm["ic/vt-fps"] = 1000.0, 70.0
+        fdm.run_ic()
+        start = fdm["simulation/sim-time-sec"]
+        while fdm["simulation/sim-time-sec"] - start < 0.3 - 1e-9:
+            fdm.run()
+        elapsed = fdm["simulation/sim-time-sec"] - start
+        # the integrator starts a few frames early (run_ic runs the FCS once; Adams-Bashforth start)
+        assert abs(fdm["probe/integral"] - elapsed) <= 3.0 / rate, rate
+        assert fdm["probe/lag"] == pytest.approx(1.0 - math.exp(-20.0 * elapsed), abs=0.003), rate
