@@ -281,13 +281,15 @@ def turn_sweep(
             typer.echo(json.dumps(rows, indent=2))
             return
         typer.echo(f"{'speed':>6} {'ay':>6} {'radius':>8} {'V^2/ay':>8} {'error':>7} {'bank':>6} {'atan':>6} "
-                   f"{'n':>6} {'1/cos':>6} {'beta':>6} {'dh_m':>6} {'stall':>6} {'rise_s':>6} {'os%':>6}  saturated")
+                   f"{'n':>6} {'1/cos':>6} {'beta':>6} {'dh_m':>6} {'stall':>6} {'rise_s':>6} {'os%':>6} {'T_eq':>6} "
+                   f"{'beta_max':>8}  saturated")
         for r in rows:
             typer.echo(f"{r['speed']:6.1f} {r['ay']:6.2f} {r['radius']:8.2f} {r['radius_theory']:8.2f} "
                        f"{r['radius_error'] * 100:6.2f}% {r['bank_deg']:6.2f} {r['bank_theory_deg']:6.2f} "
                        f"{r['load_factor']:6.3f} {r['load_factor_theory']:6.3f} {r['sideslip_deg']:6.2f} "
                        f"{r['altitude_error_m']:6.2f} {r['stall_margin_deg']:6.1f} {r['rise_time_s']:6.2f} "
-                       f"{r['overshoot_pct']:6.0f}  {','.join(r['saturated']) or '-'}")
+                       f"{r['overshoot_pct']:6.0f} {r['equivalent_lag_s']:6.2f} {r['max_sideslip_deg']:8.1f}  "
+                       f"{','.join(r['saturated']) or '-'}")
         return
     params = resolve_params(loaded)
     rows = pointmass_turn_sweep(params, speed_values, ay_values)
@@ -687,8 +689,8 @@ def autopilot_design(
 ) -> None:
     """Design every autopilot loop from JSBSim's linearisation; write gains, design.json and a report."""
     from harness.airframe import AircraftError, TrimError
-    from harness.autopilot.design import design_aircraft
-    from harness.autopilot.report import all_margins_met, design_json, write_design
+    from harness.autopilot.design import design_aircraft, fly_design
+    from harness.autopilot.report import all_margins_met, design_json, flown_agrees, write_design
     from harness.paths import data_dir
 
     grid = _floats(speeds, "--speeds", 5.0, 100.0)
@@ -700,6 +702,7 @@ def autopilot_design(
     except (AircraftError, TrimError) as error:
         fail(f"--aircraft {aircraft}: {error}")
     command = f"harness autopilot design --aircraft {aircraft} --speeds {','.join(f'{v:g}' for v in grid)}"
+    design["flown"] = fly_design(design, command)  # the gains as JSBSim flies them, beside the prediction
     written = write_design(design, folder, command)
     if as_json:
         typer.echo(json.dumps(design_json(design), indent=2))
@@ -712,6 +715,9 @@ def autopilot_design(
         typer.echo(f"wrote {path}")
     if not all_margins_met(design):
         fail("some loop misses GM >= 6 dB or PM >= 45 deg (see the report)", code=1)
+    if not flown_agrees(design):
+        bad = [f"{c['loop']} at {c['speed']:g} m/s" for c in design["flown"]["checks"] if not c["agrees"]]
+        fail(f"the flown responses disagree with the design: {', '.join(bad)} (see the report)", code=1)
 
 
 @airframe_app.command("envelope")

@@ -59,9 +59,9 @@ def jsbsim_turn_sweep(settings, speeds: Sequence[float], lateral: Sequence[float
     Each point starts trimmed in level flight at ``speed`` and holds a_y with the airspeed reference
     pinned at ``speed`` (the point mass would speed up in a turn with a_x = 0; the sweep asks for a
     steady turn at the given speed). After ``hold_s`` seconds the last ``fit_s`` seconds are fitted
-    with a circle and averaged. The first ``step_s`` seconds give the a_y step response: 10-90 % rise
-    time and overshoot of the measured lateral acceleration (ground speed times heading rate, the
-    autopilot's feedback).
+    with a circle and averaged. The first ``step_s`` seconds give the a_y step response of the ground
+    track's lateral acceleration (the autopilot's feedback, the point mass's a_y):
+    ``harness.autopilot.flight_tests.step_metrics`` and the largest sideslip.
 
     Returns
     -------
@@ -71,10 +71,12 @@ def jsbsim_turn_sweep(settings, speeds: Sequence[float], lateral: Sequence[float
         ``roll_deg`` (Euler roll), ``load_factor`` (|specific force| / g), ``load_factor_theory``
         (1 / cos(bank_deg)), ``sideslip_deg``, ``altitude_error_m`` (largest |h - h_c| over the fit
         window), ``speed_flown``, ``alpha_deg``, ``stall_margin_deg``, ``rise_time_s``,
-        ``overshoot_pct``, ``saturated`` (autopilot limits that clipped during the fit window).
+        ``overshoot_pct``, ``settling_time_s``, ``equivalent_lag_s`` (T_eq) and ``max_sideslip_deg``
+        of the a_y step, ``saturated`` (autopilot limits that clipped during the fit window).
     """
     import math
 
+    from harness.autopilot.flight_tests import step_metrics
     from harness.dynamics.jsbsim_fleet import FlyingAircraft
     from harness.geodetic import ArenaFrame
     from harness.scenario import HomePosition
@@ -90,12 +92,13 @@ def jsbsim_turn_sweep(settings, speeds: Sequence[float], lateral: Sequence[float
             frames = int(round(hold_s * rate))
             fit_from = frames - int(round(fit_s * rate))
             step_frames = int(round(step_s * rate))
-            track, ay_trace, samples, saturated = [], [], [], set()
+            track, ay_trace, beta_trace, samples, saturated = [], [], [], [], set()
             craft.command(0.0, float(ay), hold_s)
             for k in range(frames):
                 craft.advance(1)
                 if k < step_frames:
-                    ay_trace.append(abs(craft.fdm["ap/ay-mps2"]))
+                    ay_trace.append(abs(craft.fdm["ap/ay-mps2"]))  # the ground track's a_y
+                    beta_trace.append(abs(craft.fdm["aero/beta-deg"]))
                 if k >= fit_from:
                     state = craft.read()
                     track.append((state["x"], state["y"]))
@@ -106,10 +109,7 @@ def jsbsim_turn_sweep(settings, speeds: Sequence[float], lateral: Sequence[float
                     for key in ("bank_deg", "roll_deg", "load_factor", "sideslip_deg", "airspeed", "alpha_deg")}
             altitude_error = max(abs(s["altitude"] - frame.altitude_m) for s in samples)
             theory = speed**2 / ay
-            trace = np.array(ay_trace)
-            final = abs(ay)
-            t = np.arange(len(trace)) / rate
-            rise = float(t[np.argmax(trace >= 0.9 * final)] - t[np.argmax(trace >= 0.1 * final)])
+            step = step_metrics(np.arange(1, len(ay_trace) + 1) / rate, np.array(ay_trace), 0.0, abs(ay))
             bank = abs(mean["bank_deg"])
             results.append({
                 "speed": float(speed), "ay": float(ay), "radius": float(radius), "radius_theory": theory,
@@ -118,7 +118,7 @@ def jsbsim_turn_sweep(settings, speeds: Sequence[float], lateral: Sequence[float
                 "load_factor": mean["load_factor"], "load_factor_theory": 1.0 / math.cos(math.radians(bank)),
                 "sideslip_deg": mean["sideslip_deg"], "altitude_error_m": float(altitude_error),
                 "speed_flown": mean["airspeed"], "alpha_deg": mean["alpha_deg"],
-                "stall_margin_deg": craft.stall_alpha_deg - mean["alpha_deg"], "rise_time_s": rise,
-                "overshoot_pct": float(max(0.0, (trace.max() - final) / final * 100.0)),
+                "stall_margin_deg": craft.stall_alpha_deg - mean["alpha_deg"], **step,
+                "max_sideslip_deg": float(max(beta_trace)),
                 "saturated": sorted(saturated)})
     return results

@@ -47,3 +47,46 @@ def test_sideslip_loop_margins_with_roll_loop_closed(speed):
     assert design.phase_margin_deg >= MIN_PHASE_MARGIN_DEG
     assert design.gains["k_int"] > 0.0 and design.gains["k_beta"] > 0.0
     assert design.overshoot_pct < 10.0 and design.rise_time_s < 5.0
+
+
+def _shipped_design() -> dict:
+    import json
+
+    from harness.paths import data_dir
+
+    return json.loads((data_dir("aircraft") / "aerosonde-uav" / "design" / "design.json").read_text())
+
+
+def test_design_json_holds_the_design_as_flown():
+    """design.json carries, beside each prediction, the same step flown in JSBSim, and the a_y
+    figures of merit at every design speed (the closing numbers of `harness autopilot design`)."""
+    flown = _shipped_design()["flown"]
+    assert flown["rate_hz"] == 60
+    assert {(c["loop"], c["speed"]) for c in flown["checks"]} == {
+        (loop, speed) for loop in ("lateral_accel", "speed", "altitude") for speed in (20.0, 32.0)}
+    for check in flown["checks"]:
+        for side in ("predicted", "flown"):
+            assert 0.0 < check[side]["rise_time_s"] < 10.0 and check[side]["overshoot_pct"] >= 0.0, check
+    assert [row["speed"] for row in flown["lateral"]] == [20.0, 24.0, 28.0, 32.0]
+    for row in flown["lateral"]:
+        # The autopilot can reverse no faster than the airframe rolls with full aileron.
+        assert row["reversal"]["equivalent_lag_s"] >= row["reversal_bound"]["equivalent_lag_s"] - 0.02, row
+        assert row["step"]["max_sideslip_deg"] > 0.0
+
+
+@pytest.mark.xfail(strict=True, reason="issue 19: the lateral-acceleration loop at 20 m/s and the speed loop "
+                                       "fly unlike their linear designs; a strict xfail fails once they agree")
+def test_the_autopilot_as_flown_is_the_autopilot_as_designed():
+    flown = _shipped_design()["flown"]
+    assert all(check["agrees"] for check in flown["checks"]), [
+        (c["loop"], c["speed"]) for c in flown["checks"] if not c["agrees"]]
+
+
+@pytest.mark.slow
+def test_the_flown_figures_in_design_json_are_reproduced_by_flying_the_shipped_gains():
+    from harness.autopilot.flight_tests import lateral_figures
+    from harness.scenario import JSBSimSettings
+
+    stored = _shipped_design()["flown"]["lateral"]
+    fresh = lateral_figures(JSBSimSettings(), [row["speed"] for row in stored])
+    assert fresh == stored  # bitwise: JSBSim runs are deterministic

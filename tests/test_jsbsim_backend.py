@@ -157,10 +157,13 @@ def test_wind_and_turbulence_are_applied_after_trim_and_stay_deterministic():
         craft.start(0.0, 0.0, 90.0, 25.0, seed=7)  # heading north, wind from the west
         craft.command(0.0, 0.0, 5.0)
         craft.advance(300)
-        runs.append(craft.read())
+        runs.append({**craft.read(), "psi_deg": craft.fdm["attitude/psi-deg"]})
     state = runs[0]
     assert state == runs[1]
-    assert state["vx"] == pytest.approx(6.0, abs=1.5)  # drifting east with the wind
+    # The autopilot holds the ground track's lateral acceleration at the commanded zero: the track
+    # stays north and the aircraft crabs into the wind by about asin(6 / 25) = 14 deg (west of north).
+    assert state["vx"] == pytest.approx(0.0, abs=1.0) and state["vy"] > 20.0
+    assert (state["psi_deg"] - 360.0) == pytest.approx(-13.9, abs=4.0)
     assert abs(state["airspeed"] - 25.0) < 2.0 and abs(state["altitude"] - 300.0) < 10.0
 
 

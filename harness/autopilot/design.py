@@ -224,8 +224,10 @@ def lateral_closed_loop(lin: Linearisation, speed: float, roll: LoopDesign,
                         sideslip: LoopDesign) -> control.StateSpace:
     """phi_c -> a_y with the roll and sideslip loops closed through their actuators.
 
-    a_y is the measured lateral acceleration the autopilot feeds back: V times the yaw rate (the
-    heading rate in a level turn). States: beta, phi, p, r, int(beta), then the actuators.
+    a_y is the lateral acceleration of the ground track the autopilot feeds back, V times the course
+    rate: V (r + beta') in level flight (the course is the heading plus the sideslip). The body's yaw
+    rate alone is not the path's turn: on a roll-in it first swings the wrong way (adverse yaw).
+    States: beta, phi, p, r, int(beta), then the actuators.
     """
     model = lateral_model(lin)
     a_aug = np.zeros((5, 5))
@@ -240,9 +242,10 @@ def lateral_closed_loop(lin: Linearisation, speed: float, roll: LoopDesign,
     rudder = np.zeros(a.shape[0])
     rudder[:5] = [-sideslip.gains[k] for k in ("k_beta", "k_phi", "k_p", "k_r", "k_int")]
     a = a + feed[:, [0]] @ aileron[None, :] + feed[:, [1]] @ rudder[None, :]
-    c = np.zeros((1, a.shape[0]))
-    c[0, i_r] = speed
-    return control.ss(a, feed[:, [0]] * kp, c, [[0.0]])
+    b = feed[:, [0]] * kp
+    c = speed * a[[i_beta], :]  # V beta' ...
+    c[0, i_r] += speed  # ... + V r
+    return control.ss(a, b, c, speed * b[[i_beta], :])
 
 
 def design_lateral_accel(lin: Linearisation, speed: float, roll: LoopDesign, sideslip: LoopDesign,
@@ -517,3 +520,24 @@ def gains_xml(design: dict, command: str) -> str:
     parts.append(_table("ap/ff/throttle-per-ax", ff_fps, ff["throttle_per_ax"]))
     parts.append("  </channel>\n</system>\n")
     return "".join(parts)
+
+
+def fly_design(design: dict, command: str, settings=None) -> dict:
+    """Fly the design's gains in JSBSim (a copy of the aircraft with the new gains file) and return
+    the ``flown`` section of design.json: ``checks`` (small steps of each commanded loop at the
+    lowest and highest design speeds, flown beside the linear prediction, ``agrees``), ``lateral``
+    (the a_y figures of merit at every design speed) and ``all_agree``."""
+    from harness.autopilot.flight_tests import flown_checks, lateral_figures
+    from harness.paths import data_dir
+    from harness.scenario import JSBSimSettings
+
+    aircraft = design["aircraft"]
+    settings = settings or JSBSimSettings(aircraft=aircraft)
+    with tempfile.TemporaryDirectory(prefix="harness-fly-") as tmp:
+        shutil.copytree(data_dir("aircraft") / aircraft, Path(tmp) / aircraft)
+        (Path(tmp) / aircraft / "Systems" / "autopilot-gains.xml").write_text(gains_xml(design, command))
+        speeds = design["speeds"]
+        checks = flown_checks(settings, design["loops"], (speeds[0], speeds[-1]), root=Path(tmp))
+        lateral = lateral_figures(settings, speeds, root=Path(tmp))
+    return {"rate_hz": settings.rate_hz, "checks": checks, "all_agree": all(c["agrees"] for c in checks),
+            "lateral": lateral}

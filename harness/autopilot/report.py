@@ -4,7 +4,9 @@ Layout under ``aircraft/<name>/``::
 
     Systems/autopilot-gains.xml   gain schedule and feed-forward tables (JSBSim system, read at load)
     design/design.json            per loop and speed: loop, speed, gain_margin_db, phase_margin_deg,
-                                  bandwidth_rad_s, rise_time_s, overshoot_pct, gains
+                                  bandwidth_rad_s, rise_time_s, overshoot_pct, gains; and ``flown``:
+                                  the same design flown in JSBSim (small steps beside the linear
+                                  prediction, the a_y figures of merit, the airframe's reversal bound)
     design/design.md              the report: method, margins table, plots
     design/bode.png, step.png     loop Bode plots (broken at each actuator) and command step responses
 
@@ -33,9 +35,18 @@ LOOP_TITLES = {
 
 
 def design_json(design: dict) -> dict:
-    return {"aircraft": design["aircraft"], "speeds": design["speeds"], "method": design["method"],
+    data = {"aircraft": design["aircraft"], "speeds": design["speeds"], "method": design["method"],
             "all_margins_met": all_margins_met(design),
             "loops": [loop.to_dict() for loop in design["loops"]]}
+    if "flown" in design:
+        data["flown"] = design["flown"]
+    return data
+
+
+def flown_agrees(design: dict) -> bool:
+    """Every flown small step agrees with the design's prediction (False when none was flown)."""
+    checks = design.get("flown", {}).get("checks", [])
+    return bool(checks) and all(check["agrees"] for check in checks)
 
 
 def all_margins_met(design: dict) -> bool:
@@ -86,6 +97,35 @@ def _plots(design: dict, folder: Path) -> None:
     plt.close(fig)
 
 
+def _flown_markdown(flown: dict) -> list[str]:
+    lines = ["## As designed and as flown", "",
+             "The written gains flown in JSBSim at the backend's rate (`harness/autopilot/flight_tests.py`): a "
+             "small step of each loop's own command, its 10-90 % rise time, overshoot and settling (5 %) against "
+             "the linear design's prediction sampled the same way; they agree when the rise time is within "
+             "25 % and the overshoot within 10 points.", "",
+             "| loop | speed | step | rise predicted / flown (s) | overshoot predicted / flown (%) | "
+             "settling predicted / flown (s) | agrees |", "|---|---:|---:|---|---|---|:-:|"]
+    for c in flown["checks"]:
+        p, f = c["predicted"], c["flown"]
+        lines.append(f"| {c['loop']} | {c['speed']:g} | {c['step']:g} | {p['rise_time_s']:.2f} / "
+                     f"{f['rise_time_s']:.2f} | {p['overshoot_pct']:.0f} / {f['overshoot_pct']:.0f} | "
+                     f"{p['settling_time_s']:.2f} / "
+                     f"{f['settling_time_s']:.2f} | {'yes' if c['agrees'] else 'NO'} |")
+    lines += ["", "Lateral acceleration of the ground track, as flown: the equivalent lag T_eq = integral of "
+              "(1 - y/y_final) dt of a 0 -> 10 m/s^2 step and of a +10 -> -10 reversal, the largest sideslip "
+              "during each, and the airframe's bound on the reversal (full aileron, a_y = g tan(bank) of a "
+              "perfectly coordinated turn at each instant):", "",
+              "| speed (m/s) | step T_eq (s) | step rise (s) | step overshoot (%) | step max beta (deg) | "
+              "reversal T_eq (s) | reversal max beta (deg) | bound T_eq (s) |",
+              "|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for row in flown["lateral"]:
+        st, rv, bd = row["step"], row["reversal"], row["reversal_bound"]
+        lines.append(f"| {row['speed']:g} | {st['equivalent_lag_s']:.2f} | {st['rise_time_s']:.2f} | "
+                     f"{st['overshoot_pct']:.0f} | {st['max_sideslip_deg']:.1f} | {rv['equivalent_lag_s']:.2f} | "
+                     f"{rv['max_sideslip_deg']:.1f} | {bd['equivalent_lag_s']:.2f} |")
+    return lines + [""]
+
+
 def design_markdown(design: dict, command: str) -> str:
     lines = [f"# Autopilot design: {design['aircraft']}", "",
              f"Written by `{command}`. Trimmed and linearised with JSBSim (`FGLinearization`) at "
@@ -100,17 +140,15 @@ def design_markdown(design: dict, command: str) -> str:
              "of sideslip appended (it holds beta at zero in steady turns); Bryson weights, rudder cost "
              "raised until the margins hold.",
              "- **Lateral acceleration**: bank command atan(a_y,c / g) as feed-forward plus an integral of "
-             "(a_y,c - a_y), a_y measured as ground speed times heading rate; integral only (a proportional "
-             "term on the fast yaw-rate response destabilised the loop). Anti-windup: the integrator holds "
+             "(a_y,c - a_y), a_y the ground track's lateral acceleration (the horizontal specific force "
+             "perpendicular to the ground velocity; V (r + beta') in the linear model); integral only. "
+             "Anti-windup: the integrator holds "
              "while the bank limit clips and the error pushes further into it.",
              "- **Speed and altitude** (throttle and elevator together): one LQR servo with speed and altitude "
              "integrators, the TECS idea in state-feedback form; feed-forward of throttle, elevator, alpha "
              "and theta from trims, with turn compensation a + b (1/cos(phi) - 1) fitted on level and "
              "turning trims, and a throttle-per-acceleration term for the a_x command.",
-             "", "`bandwidth_rad_s` is the closed-loop -3 dB bandwidth of each loop's command response. The "
-             "lateral-acceleration step (measured a_y) overshoots strongly for the first few tenths of a "
-             "second: the yaw rate answers the roll-in at once (adverse yaw, then the sideslip loop); the "
-             "turn itself settles without overshoot of bank (see step.png and the JSBSim turn sweep).", "",
+             "", "`bandwidth_rad_s` is the closed-loop -3 dB bandwidth of each loop's command response.", "",
              "## Margins at every grid point", "",
              "| loop | speed (m/s) | GM (dB) | PM (deg) | bandwidth (rad/s) | rise (s) | overshoot (%) | met |",
              "|---|---:|---:|---:|---:|---:|---:|:-:|"]
@@ -119,7 +157,10 @@ def design_markdown(design: dict, command: str) -> str:
         lines.append(f"| {loop.loop} | {loop.speed:g} | {loop.gain_margin_db:.1f} | {loop.phase_margin_deg:.1f} | "
                      f"{loop.bandwidth_rad_s:.2f} | {loop.rise_time_s:.2f} | {loop.overshoot_pct:.1f} | "
                      f"{'yes' if met else 'NO'} |")
-    lines += ["", f"All margins met: **{'yes' if all_margins_met(design) else 'no'}**.", "",
+    lines += ["", f"All margins met: **{'yes' if all_margins_met(design) else 'no'}**.", ""]
+    if "flown" in design:
+        lines += _flown_markdown(design["flown"])
+    lines += [
               "## Plots", "", "![Bode plots of every loop](bode.png)", "", "![Command step responses](step.png)", "",
               "## Files", "",
               "- `../Systems/autopilot-gains.xml`: the gain schedule (tables on airspeed, clamped beyond the grid) "

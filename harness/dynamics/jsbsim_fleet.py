@@ -66,9 +66,11 @@ SATURATION_PROPERTIES = ("ap/saturated/bank", "ap/saturated/aileron", "ap/satura
 class FlyingAircraft:
     """One JSBSim aircraft with its autopilot: start it trimmed, command it, read it back."""
 
-    def __init__(self, settings: JSBSimSettings, frame: ArenaFrame, params: Optional[WorldParams] = None):
+    def __init__(self, settings: JSBSimSettings, frame: ArenaFrame, params: Optional[WorldParams] = None,
+                 root=None):
         self.settings = settings
         self.frame = frame
+        self.root = root  # the aircraft folder's parent; None: the project's aircraft/
         self.altitude_m = frame.altitude_m
         self.dt = 1.0 / settings.rate_hz
         self.fdm = None  # loaded afresh by each start()
@@ -86,7 +88,7 @@ class FlyingAircraft:
         # A fresh FDM per flight: a reused one carries filter and integrator history across run_ic
         # (measured: returns differing in the 4th digit), so an episode would depend on what its
         # batch slot flew before. Loading costs ~4 ms.
-        self.fdm = load_aircraft(self.settings.aircraft, dt=self.dt)
+        self.fdm = load_aircraft(self.settings.aircraft, dt=self.dt, root=self.root)
         fdm, s = self.fdm, self.settings
         fdm["ap/engage"] = 0
         for name in ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps"):

@@ -30,14 +30,76 @@
     <fcs_function name="ap/vt-mps">
       <function> <product> <property> velocities/vt-fps </property> <value> 0.3048 </value> </product> </function>
     </fcs_function>
-    <!-- Lateral acceleration of the ground track: ground speed times the heading rate. -->
-    <fcs_function name="ap/ay-mps2">
+    <!-- Lateral acceleration of the ground track, positive to the right: the horizontal inertial
+         acceleration perpendicular to the ground velocity, (v_N a_E - v_E a_N) / V_g. Gravity is
+         vertical, so the horizontal acceleration is that of the specific force, g (Nx, Ny, -Nz) in
+         body axes, rotated to north and east by the Euler angles. This is the path's a_y, the
+         point mass's; the body's yaw rate times speed first swings against a roll-in (adverse yaw). -->
+    <fcs_function name="ap/meas/accel-north-mps2">
       <function>
         <product>
-          <property> velocities/psidot-rad_sec </property>
-          <property> velocities/vg-fps </property>
-          <value> 0.3048 </value>
+          <value> 9.80665 </value>
+          <sum>
+            <product> <cos> <property> attitude/theta-rad </property> </cos> <cos> <property> attitude/psi-rad </property> </cos>
+                      <property> accelerations/Nx </property> </product>
+            <product>
+              <difference>
+                <product> <sin> <property> attitude/phi-rad </property> </sin> <sin> <property> attitude/theta-rad </property> </sin>
+                          <cos> <property> attitude/psi-rad </property> </cos> </product>
+                <product> <cos> <property> attitude/phi-rad </property> </cos> <sin> <property> attitude/psi-rad </property> </sin> </product>
+              </difference>
+              <property> accelerations/Ny </property>
+            </product>
+            <product>
+              <value> -1 </value>
+              <sum>
+                <product> <cos> <property> attitude/phi-rad </property> </cos> <sin> <property> attitude/theta-rad </property> </sin>
+                          <cos> <property> attitude/psi-rad </property> </cos> </product>
+                <product> <sin> <property> attitude/phi-rad </property> </sin> <sin> <property> attitude/psi-rad </property> </sin> </product>
+              </sum>
+              <property> accelerations/Nz </property>
+            </product>
+          </sum>
         </product>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/meas/accel-east-mps2">
+      <function>
+        <product>
+          <value> 9.80665 </value>
+          <sum>
+            <product> <cos> <property> attitude/theta-rad </property> </cos> <sin> <property> attitude/psi-rad </property> </sin>
+                      <property> accelerations/Nx </property> </product>
+            <product>
+              <sum>
+                <product> <sin> <property> attitude/phi-rad </property> </sin> <sin> <property> attitude/theta-rad </property> </sin>
+                          <sin> <property> attitude/psi-rad </property> </sin> </product>
+                <product> <cos> <property> attitude/phi-rad </property> </cos> <cos> <property> attitude/psi-rad </property> </cos> </product>
+              </sum>
+              <property> accelerations/Ny </property>
+            </product>
+            <product>
+              <value> -1 </value>
+              <difference>
+                <product> <cos> <property> attitude/phi-rad </property> </cos> <sin> <property> attitude/theta-rad </property> </sin>
+                          <sin> <property> attitude/psi-rad </property> </sin> </product>
+                <product> <sin> <property> attitude/phi-rad </property> </sin> <cos> <property> attitude/psi-rad </property> </cos> </product>
+              </difference>
+              <property> accelerations/Nz </property>
+            </product>
+          </sum>
+        </product>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/ay-mps2">
+      <function>
+        <quotient>
+          <difference>
+            <product> <property> velocities/v-north-fps </property> <property> ap/meas/accel-east-mps2 </property> </product>
+            <product> <property> velocities/v-east-fps </property> <property> ap/meas/accel-north-mps2 </property> </product>
+          </difference>
+          <max> <property> velocities/vg-fps </property> <value> 1 </value> </max>
+        </quotient>
       </function>
     </fcs_function>
     <fcs_function name="ap/altitude-m">

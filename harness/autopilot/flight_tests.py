@@ -1,0 +1,208 @@
+"""The autopilot as flown: step responses measured in JSBSim, in the terms the design predicts.
+
+Each test starts one aircraft trimmed in level flight (through ``FlyingAircraft``, exactly as the
+JSBSim backend flies it), steps one command and samples the response every frame. The design
+(``harness.autopilot.design``) predicts the same responses on its linear model; comparing the two
+is how a design is known to be the one that flies.
+
+The lateral acceleration measured is the ground track's (``ap/ay-mps2``: the horizontal inertial
+acceleration perpendicular to the ground velocity, positive to the right), the quantity the point
+mass's a_y means.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from harness.airframe import G
+
+
+def step_metrics(t: np.ndarray, y: np.ndarray, start: float, target: float, band: float = 0.05) -> dict:
+    """Metrics of a step from ``start`` to ``target`` sampled at times ``t`` (from the step).
+
+    ``rise_time_s``: 10-90 % of the step; ``overshoot_pct``: beyond the target, % of the step;
+    ``settling_time_s``: last time outside +-``band`` of the step around the target;
+    ``equivalent_lag_s``: T_eq = integral of (1 - (y - start) / (target - start)) dt, the delay a
+    pure time shift would need to leave the same area (for a first-order lag, its time constant).
+    """
+    size = target - start
+    if abs(size) < 1e-12:
+        raise ValueError("a step needs target != start")
+    x = (np.asarray(y, dtype=float) - start) / size  # 0 -> 1
+    t = np.asarray(t, dtype=float)
+    reached_10 = np.flatnonzero(x >= 0.1)
+    reached_90 = np.flatnonzero(x >= 0.9)
+    rise = float(t[reached_90[0]] - t[reached_10[0]]) if len(reached_90) and len(reached_10) else math.inf
+    outside = np.flatnonzero(np.abs(x - 1.0) > band)
+    settling = float(t[outside[-1] + 1]) if len(outside) and outside[-1] + 1 < len(t) else (
+        0.0 if not len(outside) else math.inf)
+    lag = float(np.sum((1.0 - x[:-1]) * np.diff(t)))
+    return {"rise_time_s": rise, "overshoot_pct": float(max(0.0, (x.max() - 1.0) * 100.0)),
+            "settling_time_s": settling, "equivalent_lag_s": lag}
+
+
+@dataclass
+class StepTrace:
+    """A flown step: time from the step (s), and per frame the trajectory's a_y (m/s^2, positive
+    right), sideslip and bank (deg), airspeed (m/s), altitude (m)."""
+
+    t: np.ndarray
+    ay: np.ndarray
+    sideslip_deg: np.ndarray
+    bank_deg: np.ndarray
+    airspeed: np.ndarray
+    altitude: np.ndarray
+
+
+def fly_step(settings, speed: float, command: str, before: float, after: float, duration_s: float = 6.0,
+             settle_s: float = 8.0, home=None, root=None) -> StepTrace:
+    """Fly one command step through the backend's aircraft and autopilot.
+
+    ``command`` is ``ay`` (lateral acceleration, m/s^2, positive right, the speed held), ``speed``
+    (airspeed reference, m/s) or ``altitude`` (m above the trim altitude). The aircraft trims level at
+    ``speed``, flies ``settle_s`` at ``before``, then ``duration_s`` at ``after``. ``root``: the
+    aircraft folder's parent (default: the project's ``aircraft/``).
+    """
+    from harness.dynamics.jsbsim_fleet import FlyingAircraft
+    from harness.geodetic import ArenaFrame
+    from harness.scenario import HomePosition
+
+    frame = ArenaFrame.from_home(home if home is not None else HomePosition())
+    craft = FlyingAircraft(settings, frame, root=root)
+    craft.start(0.0, 0.0, 90.0, float(speed))
+    fdm = craft.fdm
+    craft.v_min = craft.v_max = float(speed)  # hold the speed: the step tests one loop at a time
+    rate = settings.rate_hz
+
+    def apply(value: float, seconds: float) -> None:
+        if command == "ay":
+            craft.command(0.0, -value, seconds)  # arena a_y is positive left
+        else:
+            craft.command(0.0, 0.0, seconds)
+            if command == "speed":
+                fdm["ap/speed-cmd-mps"] = speed + value
+                fdm["ap/speed-rate-cmd-mps2"] = 0.0
+            elif command == "altitude":
+                fdm["ap/altitude-cmd-m"] = frame.altitude_m + value
+            else:
+                raise ValueError(f"unknown command {command!r}: ay, speed or altitude")
+
+    if settle_s > 0:
+        apply(before, settle_s)
+        for _ in range(int(round(settle_s * rate))):
+            fdm.run()
+    apply(after, duration_s)
+    frames = int(round(duration_s * rate))
+    rows = np.zeros((frames, 5))
+    for k in range(frames):
+        fdm.run()
+        state = craft.read()
+        rows[k] = (fdm["ap/ay-mps2"], state["sideslip_deg"], state["bank_deg"], state["airspeed"], state["altitude"])
+    t = np.arange(1, frames + 1) / rate
+    return StepTrace(t, rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3], rows[:, 4])
+
+
+def ay_step_figures(settings, speed: float, before: float, after: float, duration_s: float = 6.0,
+                    home=None, root=None) -> dict:
+    """The lateral-acceleration figures of merit of one flown a_y step: ``step_metrics`` of the
+    trajectory's a_y plus the largest |sideslip| during the step."""
+    trace = fly_step(settings, speed, "ay", before, after, duration_s, settle_s=8.0 if before else 0.0, home=home,
+                     root=root)
+    figures = step_metrics(trace.t, trace.ay, before, after)
+    figures["max_sideslip_deg"] = float(np.abs(trace.sideslip_deg).max())
+    return figures
+
+
+def coordinated_ay(bank_deg: np.ndarray) -> np.ndarray:
+    """The lateral acceleration of a coordinated level turn at each bank: g tan(bank)."""
+    return G * np.tan(np.radians(bank_deg))
+
+
+def reversal_bound(settings, speed: float, ay: float = 10.0, window_s: float = 4.0, home=None, root=None) -> dict:
+    """The airframe's physical bound on an a_y reversal from +``ay`` to -``ay`` (m/s^2, positive right).
+
+    The aircraft settles in the autopilot's +``ay`` turn; then the autopilot lets go, the aileron goes
+    to full deflection against the bank (rudder, elevator and throttle at their trim settings) and the
+    a_y a perfectly coordinated turn would have at each instant, g tan(bank), is taken as the
+    response, held at -``ay`` once the bank gets there. Its ``step_metrics`` over ``window_s`` say how
+    fast any autopilot could reverse on this airframe with this roll authority.
+    """
+    from harness.dynamics.jsbsim_fleet import FlyingAircraft
+    from harness.geodetic import ArenaFrame
+    from harness.scenario import HomePosition
+
+    frame = ArenaFrame.from_home(home if home is not None else HomePosition())
+    craft = FlyingAircraft(settings, frame, root=root)
+    craft.start(0.0, 0.0, 90.0, float(speed))
+    craft.v_min = craft.v_max = float(speed)
+    fdm, rate = craft.fdm, settings.rate_hz
+    craft.command(0.0, -ay, 8.0)
+    for _ in range(int(8.0 * rate)):
+        fdm.run()
+    for name in ("throttle", "elevator", "rudder"):  # the trim path holds the surfaces where they are
+        fdm[f"fcs/{name}-cmd-norm"] = fdm[f"ap/{name}-servo"]
+    fdm["fcs/pitch-trim-cmd-norm"] = 0.0
+    fdm["ap/engage"] = 0
+    fdm["fcs/aileron-cmd-norm"] = -1.0 if fdm["attitude/phi-rad"] > 0 else 1.0
+    target_bank = -math.degrees(math.atan(ay / G))
+    banks, reached = [], False
+    for _ in range(int(window_s * rate)):
+        fdm.run()
+        bank = math.degrees(fdm["attitude/phi-rad"])
+        reached = reached or bank <= target_bank
+        banks.append(target_bank if reached else bank)
+    t = np.arange(1, len(banks) + 1) / rate
+    return step_metrics(t, coordinated_ay(np.array(banks)), ay, -ay)
+
+
+# Small steps compared with the design's linear prediction: (loop, command, size, seconds).
+CHECKS = (("lateral_accel", "ay", 0.5, 8.0), ("speed", "speed", 1.0, 30.0), ("altitude", "altitude", 1.0, 30.0))
+RISE_TOLERANCE = 0.25  # relative
+OVERSHOOT_TOLERANCE_PCT = 10.0  # points
+
+
+def predicted_step(system, seconds: float, rate_hz: int) -> dict:
+    """``step_metrics`` of a linear design's unit-step response, sampled as the flight is."""
+    import control
+
+    t = np.arange(1, int(round(seconds * rate_hz)) + 1) / rate_hz
+    y = np.squeeze(control.step_response(system, np.concatenate(([0.0], t))).outputs)[1:]
+    return step_metrics(t, y, 0.0, 1.0)
+
+
+def flown_checks(settings, loops, speeds, home=None, root=None) -> list[dict]:
+    """For each loop with a command of its own and each design speed: the flown small-step response
+    against the linear design's, and whether they agree (rise time within 25 %, overshoot within 10
+    points). ``loops`` are the design's ``LoopDesign`` objects (with their step systems)."""
+    by_key = {(loop.loop, loop.speed): loop for loop in loops}
+    rows = []
+    for speed in speeds:
+        for name, command, size, seconds in CHECKS:
+            design = by_key[(name, float(speed))]
+            trace = fly_step(settings, speed, command, 0.0, size, seconds, settle_s=0.0, home=home, root=root)
+            measured = {"ay": trace.ay, "speed": trace.airspeed - speed,
+                        "altitude": trace.altitude - _trim_altitude(home)}
+            flown = step_metrics(trace.t, measured[command], 0.0, size)
+            predicted = predicted_step(design.step_system, seconds, settings.rate_hz)
+            agrees = (abs(flown["rise_time_s"] - predicted["rise_time_s"]) <= RISE_TOLERANCE * predicted["rise_time_s"]
+                      and abs(flown["overshoot_pct"] - predicted["overshoot_pct"]) <= OVERSHOOT_TOLERANCE_PCT)
+            rows.append({"loop": name, "speed": float(speed), "command": command, "step": size,
+                         "predicted": predicted, "flown": flown, "agrees": bool(agrees)})
+    return rows
+
+
+def _trim_altitude(home) -> float:
+    from harness.scenario import HomePosition
+
+    return (home if home is not None else HomePosition()).altitude_m
+
+
+def lateral_figures(settings, speeds, ay: float = 10.0, home=None, root=None) -> list[dict]:
+    """The figures of merit of a_y tracking per speed: the 0 -> ``ay`` step and the +``ay`` -> -``ay``
+    reversal as flown, and the airframe's reversal bound (``reversal_bound``)."""
+    return [{"speed": float(speed), "step": ay_step_figures(settings, speed, 0.0, ay, home=home, root=root),
+             "reversal": ay_step_figures(settings, speed, ay, -ay, home=home, root=root),
+             "reversal_bound": reversal_bound(settings, speed, ay, home=home, root=root)} for speed in speeds]
