@@ -76,11 +76,12 @@ def _fly(run, *args, **kwargs):
     """Run episodes; a failure the inputs caused (an aircraft that will not load or trim) becomes a
     one-line error."""
     from harness.airframe import AircraftError, TrimError
+    from harness.dynamics.reduced import ModelError
     from harness.scenario import ScenarioError
 
     try:
         return run(*args, **kwargs)
-    except (AircraftError, TrimError, ScenarioError) as error:
+    except (AircraftError, TrimError, ScenarioError, ModelError) as error:
         fail(str(error))
 
 
@@ -292,7 +293,16 @@ def turn_sweep(
                        f"{','.join(r['saturated']) or '-'}")
         return
     params = resolve_params(loaded)
-    rows = pointmass_turn_sweep(params, speed_values, ay_values)
+    fleet = None
+    if backend == "reduced":
+        from harness.dynamics.reduced import load_fleet
+
+        def fleet(n: int):
+            try:
+                return load_fleet(params, n, loaded.jsbsim.aircraft, n_uavs=1)
+            except ValueError as error:
+                fail(str(error))
+    rows = pointmass_turn_sweep(params, speed_values, ay_values, fleet=fleet)
     if as_json:
         typer.echo(json.dumps(rows, indent=2))
         return
@@ -718,6 +728,55 @@ def autopilot_design(
     if not flown_agrees(design):
         bad = [f"{c['loop']} at {c['speed']:g} m/s" for c in design["flown"]["checks"] if not c["agrees"]]
         fail(f"the flown responses disagree with the design: {', '.join(bad)} (see the report)", code=1)
+
+
+@app.command()
+def calibrate(
+    aircraft: str = typer.Option("aerosonde-uav", "--aircraft", help="Folder name under aircraft/."),
+    record: Optional[str] = typer.Option(None, "--record", metavar="STEPS.PARQUET",
+                                         help="A JSBSim run record to report the model's prediction errors on."),
+    as_json: bool = typer.Option(False, "--json", help="Print the model file's content to stdout."),
+) -> None:
+    """Fit the reduced-order backend to JSBSim flights; write aircraft/NAME/design/reduced-order.json."""
+    from harness.airframe import AircraftError
+    from harness.calibrate import calibrate as fit
+    from harness.calibrate import prediction_errors, write_model
+    from harness.dynamics.reduced import ReducedOrderModel
+    from harness.record import RecordError
+
+    try:
+        data = fit(aircraft)
+    except AircraftError as error:
+        fail(f"--aircraft {aircraft}: {error}")
+    data["command"] = f"harness calibrate --aircraft {aircraft}"
+    if record is not None:
+        from harness.scenario import Scenario, resolve_params
+
+        model = ReducedOrderModel(**data["model"])
+        try:
+            data["prediction"] = {"record": Path(record).name,
+                                  **prediction_errors(Path(record), model, resolve_params(Scenario()))}
+        except RecordError as error:
+            fail(f"--record: {error}")
+    path = write_model(data, aircraft)
+    if as_json:
+        typer.echo(json.dumps(data, indent=2))
+        return
+    model = data["model"]
+    typer.echo(f"{'speed':>6} {'ay omega':>9} {'zeta':>6} {'delay':>6} {'rms':>6}   {'V omega':>8} {'zeta':>6} "
+               f"{'delay':>6} {'rms':>6}")
+    for k, speed in enumerate(model["speeds"]):
+        ay, sp, fit_row = model["ay"], model["speed"], data["fit"][k]
+        typer.echo(f"{speed:6.1f} {ay['omega'][k]:9.3f} {ay['zeta'][k]:6.3f} {ay['delay_s'][k]:6.3f} "
+                   f"{fit_row['ay_rms']:6.3f}   {sp['omega'][k]:8.3f} {sp['zeta'][k]:6.3f} {sp['delay_s'][k]:6.3f} "
+                   f"{fit_row['speed_rms']:6.3f}")
+    if "prediction" in data:
+        for name in ("reduced", "pointmass"):
+            errors = data["prediction"][name]
+            typer.echo(f"{name:>9}: position error one step median {errors['one_step']['median_m']:.2f} m "
+                       f"(p90 {errors['one_step']['p90_m']:.2f}), 2 s median {errors['2_s']['median_m']:.2f} m "
+                       f"(p90 {errors['2_s']['p90_m']:.2f})")
+    typer.echo(f"wrote {path}")
 
 
 @airframe_app.command("envelope")

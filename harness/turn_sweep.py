@@ -13,8 +13,9 @@ from harness.scenario import WorldParams
 
 
 def pointmass_turn_sweep(params: WorldParams, speeds: Sequence[float], lateral: Sequence[float],
-                         steps: int = 240, settle_steps: int = 20) -> list[dict[str, Any]]:
-    """Fly every (speed, a_y) pair with constant commands through the point-mass backend.
+                         steps: int = 240, settle_steps: int = 20, fleet=None) -> list[dict[str, Any]]:
+    """Fly every (speed, a_y) pair with constant commands through the point-mass backend (or
+    ``fleet(n)``, a function building another 2-D backend for n points: the reduced-order one).
 
     a_x is the constant that holds the speed through the turn (without it the saturation acts on
     |v + a dt| and the UAV speeds up). Commands beyond the limits are clipped and reported.
@@ -28,9 +29,10 @@ def pointmass_turn_sweep(params: WorldParams, speeds: Sequence[float], lateral: 
     from harness.dynamics.pointmass import PointMassFleet
 
     points = [(float(v), float(a)) for v in speeds for a in lateral]
-    fleet = PointMassFleet(params, len(points))
+    fleet = PointMassFleet(params, len(points)) if fleet is None else fleet(len(points))
     pos = np.zeros((len(points), 1, 2))
     vel = np.array([[[v, 0.0]] for v, _ in points])
+    fleet.reset(np.arange(len(points)), pos, vel)
     ay_cmd = np.array([min(a, params.ay_max) for _, a in points])
     ax_cmd = np.array([hold_speed_ax(v, a, params.dt) for (v, _), a in zip(points, ay_cmd)])
     saturated = [(a > params.ay_max) or (ax < -params.ax_max) or not (params.v_min <= v <= params.v_max)

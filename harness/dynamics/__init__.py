@@ -1,6 +1,7 @@
 """Fixed-wing dynamics backends. Each advances the three UAVs of N environments over one decision
 step; the world (``harness.world``) owns everything else (target, lasers, collisions, capture,
-rewards).
+rewards): ``pointmass`` (the paper's model), ``jsbsim`` (6-DoF aircraft and their autopilot) and
+``reduced`` (a point mass with the aircraft-plus-autopilot response calibrated on JSBSim).
 
 A backend implements :class:`FixedWingBackend`; :func:`make_backend` builds one by name, and
 :data:`BACKENDS` lists the names every command accepts.
@@ -15,7 +16,7 @@ import numpy as np
 if TYPE_CHECKING:
     from harness.scenario import Scenario, WorldParams
 
-BACKENDS = ("pointmass", "jsbsim")
+BACKENDS = ("pointmass", "jsbsim", "reduced")
 
 # Per-aircraft quantities a 6-DoF backend reports after each step (float arrays (N, 3), SI units and
 # degrees); the run record stores them as columns of the same names. A backend without attitude
@@ -60,6 +61,10 @@ def make_backend(backend, params: "WorldParams", n_envs: int, scenario: "Scenari
         from harness.dynamics.jsbsim_fleet import JSBSimFleet
 
         return JSBSimFleet(params, n_envs, scenario.jsbsim, scenario.home)
+    if backend == "reduced":
+        from harness.dynamics.reduced import load_fleet
+
+        return load_fleet(params, n_envs, scenario.jsbsim.aircraft)
     if isinstance(backend, str):
         raise ValueError(f"unknown backend {backend!r}; available: {', '.join(BACKENDS)}")
     if not isinstance(backend, FixedWingBackend):
