@@ -742,8 +742,13 @@ def calibrate(
     from harness.calibrate import calibrate as fit
     from harness.calibrate import prediction_errors, write_model
     from harness.dynamics.reduced import ReducedOrderModel
-    from harness.record import RecordError
+    from harness.record import RecordError, read_record
 
+    if record is not None:
+        try:
+            read_record(Path(record))  # refuse a bad record before the flights
+        except RecordError as error:
+            fail(f"--record: {error}")
     try:
         data = fit(aircraft)
     except AircraftError as error:
