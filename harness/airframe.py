@@ -200,6 +200,7 @@ class Linearisation:
     D: np.ndarray
     x_names: list
     u_names: list
+    alpha_rad: float = 0.0  # the trim's angle of attack (the body and wind axes differ by it)
 
     def eigenvalues(self) -> np.ndarray:
         return np.linalg.eigvals(self.A)
@@ -212,7 +213,7 @@ def linearise(fdm) -> Linearisation:
     with quiet_stdout():
         lin = jsbsim.FGLinearization(fdm)
     A, B, C, D = (np.asarray(m, dtype=float) for m in lin.state_space)
-    return Linearisation(A, B, C, D, list(lin.x_names), list(lin.u_names))
+    return Linearisation(A, B, C, D, list(lin.x_names), list(lin.u_names), float(fdm["aero/alpha-rad"]))
 
 
 def dynamic_modes(lin: Linearisation) -> dict[str, complex]:

@@ -74,10 +74,12 @@ def test_design_json_holds_the_design_as_flown():
         assert row["step"]["max_sideslip_deg"] > 0.0
 
 
-@pytest.mark.xfail(strict=True, reason="issue 19: the lateral-acceleration loop at 20 m/s and the speed loop "
-                                       "fly unlike their linear designs; a strict xfail fails once they agree")
 def test_the_autopilot_as_flown_is_the_autopilot_as_designed():
+    """Every loop with a command of its own, at the lowest and highest design speeds: the small step
+    flown in JSBSim has the rise time (within 25 %) and overshoot (within 10 points) the linear design
+    predicts (`harness autopilot design` exits 1 otherwise)."""
     flown = _shipped_design()["flown"]
+    assert flown["all_agree"] is True
     assert all(check["agrees"] for check in flown["checks"]), [
         (c["loop"], c["speed"]) for c in flown["checks"] if not c["agrees"]]
 

@@ -225,8 +225,9 @@ def lateral_closed_loop(lin: Linearisation, speed: float, roll: LoopDesign,
     """phi_c -> a_y with the roll and sideslip loops closed through their actuators.
 
     a_y is the lateral acceleration of the ground track the autopilot feeds back, V times the course
-    rate: V (r + beta') in level flight (the course is the heading plus the sideslip). The body's yaw
-    rate alone is not the path's turn: on a roll-in it first swings the wrong way (adverse yaw).
+    rate: V (beta' + r cos(alpha) - p sin(alpha)) in level flight, the wind axes' yaw rate (a roll
+    about the body's x axis at incidence swings the sideslip without turning the path; the body's
+    yaw rate alone first swings against a roll-in, adverse yaw).
     States: beta, phi, p, r, int(beta), then the actuators.
     """
     model = lateral_model(lin)
@@ -243,8 +244,9 @@ def lateral_closed_loop(lin: Linearisation, speed: float, roll: LoopDesign,
     rudder[:5] = [-sideslip.gains[k] for k in ("k_beta", "k_phi", "k_p", "k_r", "k_int")]
     a = a + feed[:, [0]] @ aileron[None, :] + feed[:, [1]] @ rudder[None, :]
     b = feed[:, [0]] * kp
-    c = speed * a[[i_beta], :]  # V beta' ...
-    c[0, i_r] += speed  # ... + V r
+    c = speed * a[[i_beta], :]  # V (beta' ...
+    c[0, i_r] += speed * np.cos(lin.alpha_rad)  # ... + r cos(alpha) ...
+    c[0, i_p] -= speed * np.sin(lin.alpha_rad)  # ... - p sin(alpha))
     return control.ss(a, b, c, speed * b[[i_beta], :])
 
 
@@ -299,7 +301,8 @@ def longitudinal_model(lin: Linearisation) -> control.StateSpace:
 
 def design_longitudinal(lin: Linearisation, speed: float, speed_err: float = 0.5, altitude_err: float = 1.0,
                         speed_int: float = 1.0, altitude_int: float = 2.0, rate_err_deg_s: float = 10.0,
-                        throttle: float = 0.3, elevator: float = 0.1, max_tries: int = 30) -> list[LoopDesign]:
+                        throttle: float = 0.3, elevator: float = 0.1, max_tries: int = 30,
+                        feedforward_slopes: dict | None = None) -> list[LoopDesign]:
     """One LQR servo for speed and altitude: [throttle, elevator] = u_trim - K x.
 
     x = (V - V_c, alpha - alpha_ff, theta - theta_ff, q, h - h_c, int(V - V_c), int(h - h_c)).
@@ -348,6 +351,12 @@ def design_longitudinal(lin: Linearisation, speed: float, speed_err: float = 0.5
         state = 0 if name == "speed" else 4
         # Proportional paths see (x - x_c) too: -K[:, state] x_c enters through the actuators.
         ref -= feed @ (-gain[:, [state]])
+        if name == "speed" and feedforward_slopes is not None:
+            # The trim feed-forward follows the speed reference: du_ff/dV_c directly, and the alpha and
+            # theta the proportional paths compare with move by their trims' slopes (x_ref(V_c)).
+            s = feedforward_slopes
+            ref += feed @ (np.array([[s["throttle"]], [s["elevator"]]])
+                           + gain[:, [1]] * s["alpha_rad"] + gain[:, [2]] * s["theta_rad"])
         out = np.zeros((1, aa.shape[0]))
         out[0, state] = 1.0
         tracking = control.ss(full, ref, out, [[0.0]])
@@ -361,6 +370,7 @@ def design_longitudinal(lin: Linearisation, speed: float, speed_err: float = 0.5
 # Feed-forward from trims, the whole design, and the gains file the flight code reads
 # --------------------------------------------------------------------------------------------------
 
+SPEED_REFERENCE_FPS = "ap/speed-ref-fps"  # the airspeed reference (autopilot.xml), ft/s
 FEEDFORWARD_SPEEDS = (18.0, 20.0, 22.0, 24.0, 26.0, 28.0, 30.0, 32.0, 34.0, 35.0)
 FEEDFORWARD_BANKS = (0.0, 20.0, 35.0, 45.0)
 DESIGN_SPEEDS = (20.0, 24.0, 28.0, 32.0)
@@ -434,8 +444,16 @@ def feedforward_tables(aircraft: str, speeds=FEEDFORWARD_SPEEDS, banks=FEEDFORWA
     return {"speeds": [float(v) for v in speeds], **rows, "throttle_per_ax": per_ax}
 
 
-def design_speed(aircraft: str, speed: float, root=None) -> list[LoopDesign]:
-    """Every loop at one trimmed speed, inner to outer."""
+def feedforward_slopes(feedforward: dict, speed: float) -> dict:
+    """d/dV of the level trim feed-forward (throttle, elevator, alpha, theta) at ``speed``, per m/s."""
+    speeds = np.asarray(feedforward["speeds"])
+    return {key: float(np.interp(speed, speeds, np.gradient(np.asarray(feedforward[key]["level"]), speeds)))
+            for key in ("throttle", "elevator", "alpha_rad", "theta_rad")}
+
+
+def design_speed(aircraft: str, speed: float, root=None, feedforward: dict | None = None) -> list[LoopDesign]:
+    """Every loop at one trimmed speed, inner to outer (``feedforward``: the trim tables, whose
+    slopes with the speed reference enter the speed loop's predicted response)."""
     from harness.airframe import load_aircraft, trim
 
     fdm = load_aircraft(aircraft, root=root)
@@ -444,14 +462,15 @@ def design_speed(aircraft: str, speed: float, root=None) -> list[LoopDesign]:
     roll = design_roll(lin, speed)
     sideslip = design_sideslip(lin, speed, roll)
     lateral = design_lateral_accel(lin, speed, roll, sideslip)
-    return [roll, sideslip, lateral, *design_longitudinal(lin, speed)]
+    slopes = feedforward_slopes(feedforward, speed) if feedforward is not None else None
+    return [roll, sideslip, lateral, *design_longitudinal(lin, speed, feedforward_slopes=slopes)]
 
 
 def design_aircraft(aircraft: str, speeds=DESIGN_SPEEDS) -> dict:
     """The full design: loops per speed, the gain schedule and the feed-forward tables."""
     with design_copy(aircraft) as root:
-        loops = [loop for speed in speeds for loop in design_speed(aircraft, float(speed), root)]
         feedforward = feedforward_tables(aircraft, root=root)
+        loops = [loop for speed in speeds for loop in design_speed(aircraft, float(speed), root, feedforward)]
     schedule: dict[str, list[float]] = {}
     for loop in loops:
         for key, value in _schedule_entries(loop).items():
@@ -477,10 +496,10 @@ def _schedule_entries(loop: LoopDesign) -> dict[str, float]:
     return {}
 
 
-def _table(name: str, fps: list[float], values: list[float]) -> str:
+def _table(name: str, fps: list[float], values: list[float], on: str = "velocities/vt-fps") -> str:
     rows = "\n".join(f"            {v:10.4f}  {y: .8g}" for v, y in zip(fps, values))
     return (f'    <fcs_function name="{name}">\n      <function>\n        <table>\n'
-            f'          <independentVar lookup="row">velocities/vt-fps</independentVar>\n'
+            f'          <independentVar lookup="row">{on}</independentVar>\n'
             f'          <tableData>\n{rows}\n          </tableData>\n        </table>\n      </function>\n'
             f'    </fcs_function>\n')
 
@@ -506,8 +525,10 @@ def gains_xml(design: dict, command: str) -> str:
     ff_fps = [v / FT for v in ff["speeds"]]
     for key in ("throttle", "elevator", "alpha_rad", "theta_rad"):
         name = key.replace("_", "-")
-        parts.append(_table(f"ap/ff/{name}-level", ff_fps, ff[key]["level"]))
-        parts.append(_table(f"ap/ff/{name}-per-load", ff_fps, ff[key]["per_load"]))
+        # On the speed reference: a feed-forward of the command, not a feedback of the airspeed
+        # (on the airspeed the tables' slopes would close a speed loop the design does not have).
+        parts.append(_table(f"ap/ff/{name}-level", ff_fps, ff[key]["level"], on=SPEED_REFERENCE_FPS))
+        parts.append(_table(f"ap/ff/{name}-per-load", ff_fps, ff[key]["per_load"], on=SPEED_REFERENCE_FPS))
         # Turn compensation: value(V, n) = level(V) + per_load(V) (1 / cos(phi) - 1)
         parts.append(
             f'    <fcs_function name="ap/ff/{name}">\n      <function>\n        <sum>\n'
@@ -517,7 +538,7 @@ def gains_xml(design: dict, command: str) -> str:
             f'attitude/phi-rad </property> </cos> </quotient>\n              <value> 1 </value>\n'
             f'            </difference>\n          </product>\n        </sum>\n      </function>\n'
             f'    </fcs_function>\n')
-    parts.append(_table("ap/ff/throttle-per-ax", ff_fps, ff["throttle_per_ax"]))
+    parts.append(_table("ap/ff/throttle-per-ax", ff_fps, ff["throttle_per_ax"], on=SPEED_REFERENCE_FPS))
     parts.append("  </channel>\n</system>\n")
     return "".join(parts)
 

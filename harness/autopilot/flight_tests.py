@@ -158,8 +158,9 @@ def reversal_bound(settings, speed: float, ay: float = 10.0, window_s: float = 4
     return step_metrics(t, coordinated_ay(np.array(banks)), ay, -ay)
 
 
-# Small steps compared with the design's linear prediction: (loop, command, size, seconds).
-CHECKS = (("lateral_accel", "ay", 0.5, 8.0), ("speed", "speed", 1.0, 30.0), ("altitude", "altitude", 1.0, 30.0))
+# Small steps compared with the design's linear prediction: (loop, command, size, seconds). Small
+# enough that no limit clips (at 32 m/s a 1 m/s speed step already saturates the throttle).
+CHECKS = (("lateral_accel", "ay", 0.5, 8.0), ("speed", "speed", 0.3, 30.0), ("altitude", "altitude", 1.0, 30.0))
 RISE_TOLERANCE = 0.25  # relative
 OVERSHOOT_TOLERANCE_PCT = 10.0  # points
 

@@ -100,10 +100,10 @@
         <table>
           <independentVar lookup="row">velocities/vt-fps</independentVar>
           <tableData>
-               65.6168   0.10106299
-               78.7402   0.10059863
-               91.8635   0.10050048
-              104.9869   0.10052708
+               65.6168   0.10046986
+               78.7402   0.10041063
+               91.8635   0.10044725
+              104.9869   0.10051728
           </tableData>
         </table>
       </function>
@@ -296,7 +296,7 @@
     <fcs_function name="ap/ff/throttle-level">
       <function>
         <table>
-          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <independentVar lookup="row">ap/speed-ref-fps</independentVar>
           <tableData>
                59.0551   0.21977417
                65.6168   0.24283967
@@ -315,7 +315,7 @@
     <fcs_function name="ap/ff/throttle-per-load">
       <function>
         <table>
-          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <independentVar lookup="row">ap/speed-ref-fps</independentVar>
           <tableData>
                59.0551   0.23755922
                65.6168   0.21278805
@@ -348,7 +348,7 @@
     <fcs_function name="ap/ff/elevator-level">
       <function>
         <table>
-          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <independentVar lookup="row">ap/speed-ref-fps</independentVar>
           <tableData>
                59.0551  -0.60479538
                65.6168  -0.37730178
@@ -367,7 +367,7 @@
     <fcs_function name="ap/ff/elevator-per-load">
       <function>
         <table>
-          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <independentVar lookup="row">ap/speed-ref-fps</independentVar>
           <tableData>
                59.0551  -1.638982
                65.6168  -1.3114081
@@ -400,7 +400,7 @@
     <fcs_function name="ap/ff/alpha-rad-level">
       <function>
         <table>
-          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <independentVar lookup="row">ap/speed-ref-fps</independentVar>
           <tableData>
                59.0551   0.14447726
                65.6168   0.10840765
@@ -419,7 +419,7 @@
     <fcs_function name="ap/ff/alpha-rad-per-load">
       <function>
         <table>
-          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <independentVar lookup="row">ap/speed-ref-fps</independentVar>
           <tableData>
                59.0551   0.18607305
                65.6168   0.15159774
@@ -452,7 +452,7 @@
     <fcs_function name="ap/ff/theta-rad-level">
       <function>
         <table>
-          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <independentVar lookup="row">ap/speed-ref-fps</independentVar>
           <tableData>
                59.0551   0.14444298
                65.6168   0.10848306
@@ -471,7 +471,7 @@
     <fcs_function name="ap/ff/theta-rad-per-load">
       <function>
         <table>
-          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <independentVar lookup="row">ap/speed-ref-fps</independentVar>
           <tableData>
                59.0551  -0.017016719
                65.6168  -0.00033460348
@@ -504,7 +504,7 @@
     <fcs_function name="ap/ff/throttle-per-ax">
       <function>
         <table>
-          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <independentVar lookup="row">ap/speed-ref-fps</independentVar>
           <tableData>
                59.0551   0.31760794
                65.6168   0.33196225

@@ -249,6 +249,10 @@
         </max>
       </function>
     </fcs_function>
+    <!-- The feed-forward tables (autopilot-gains.xml) look up the reference, in ft/s. -->
+    <fcs_function name="ap/speed-ref-fps">
+      <function> <quotient> <property> ap/speed-ref-mps </property> <value> 0.3048 </value> </quotient> </function>
+    </fcs_function>
     <fcs_function name="ap/speed-error">
       <function> <difference> <property> ap/vt-mps </property> <property> ap/speed-ref-mps </property> </difference> </function>
     </fcs_function>
