@@ -98,14 +98,16 @@ def design_roll(lin: Linearisation, speed: float, omega: float = 12.0, zeta: flo
 
 
 def design_sideslip(lin: Linearisation, speed: float, roll: LoopDesign, beta_deg: float = 2.0,
-                    integral_deg_s: float = 2.0, rate_deg_s: float = 20.0, rudder: float = 0.5,
-                    max_tries: int = 30) -> LoopDesign:
+                    integral_deg_s: float = 2.0, rate_deg_s: float = 10.0, rudder: float = 0.5,
+                    max_tries: int = 30, coordinate: bool = True) -> LoopDesign:
     """Rudder loop holding sideslip at zero: dr = -(k_beta beta + k_int int(beta) + k_r r).
 
     LQR (python-control ``lqr``) on the lateral model with the roll loop closed (phi_c = 0) and an
-    integrator of beta appended, Bryson's rule for the weights: 1 deg of sideslip, 0.5 deg s of its
-    integral, 20 deg/s of yaw rate and 0.3 of rudder cost the same. LQR rather than pole placement
-    because the sideslip dynamics couple yaw, roll and side force and have no dominant scalar model.
+    integrator of beta appended, Bryson's rule for the weights: ``beta_deg`` of sideslip,
+    ``integral_deg_s`` of its integral, ``rate_deg_s`` of yaw rate away from a coordinated roll and
+    turn (``coordinate``: r - p tan(alpha) - (g/V) phi; else r itself) and ``rudder`` of rudder cost
+    the same. LQR rather than pole placement because the sideslip dynamics couple yaw, roll and side
+    force and have no dominant scalar model.
     The integrator is what holds beta at zero in a steady turn, where the yaw rate term alone
     would oppose the turn. Margins are checked with the loop broken at the rudder command, servo and
     delay included (LQR's own guarantees ignore both); while they miss GM >= 6 dB or PM >= 45 deg the
@@ -125,11 +127,19 @@ def design_sideslip(lin: Linearisation, speed: float, roll: LoopDesign, beta_deg
     weights = np.zeros(5)
     weights[i_beta] = 1.0 / np.radians(beta_deg) ** 2
     weights[4] = 1.0 / np.radians(integral_deg_s) ** 2
-    weights[i_r] = 1.0 / np.radians(rate_deg_s) ** 2
+    # The yaw rate is weighed as its departure from a coordinated roll and turn: r_c = p tan(alpha)
+    # (rolling about the velocity, not the body's x axis, leaves the sideslip alone) + (g / V) phi (the
+    # steady turn's yaw rate). Weighing r itself makes the rudder resist both.
+    coordinated = np.zeros(5)
+    coordinated[i_r] = 1.0
+    if coordinate:
+        coordinated[i_p] = -np.tan(lin.alpha_rad)
+        coordinated[i_phi] = -G / speed
+    q = np.diag(weights) + np.outer(coordinated, coordinated) / np.radians(rate_deg_s) ** 2
     plant = control.ss(a_aug, b_aug, np.eye(5), np.zeros((5, 1))) * actuator()
     rudder_cost = 1.0 / rudder**2
     for _ in range(max_tries):
-        gain, _, _ = control.lqr(a_aug, b_aug, np.diag(weights), np.array([[rudder_cost]]))
+        gain, _, _ = control.lqr(a_aug, b_aug, q, np.array([[rudder_cost]]))
         gain = np.asarray(gain)
         # Loop broken at the rudder command, with the actuator: L = K (sI - A)^-1 B * act.
         loop = control.series(plant, control.ss([], [], [], gain))

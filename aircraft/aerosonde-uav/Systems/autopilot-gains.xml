@@ -35,10 +35,10 @@
         <table>
           <independentVar lookup="row">velocities/vt-fps</independentVar>
           <tableData>
-               65.6168   4.4624798
-               78.7402   4.3275262
-               91.8635   3.3562089
-              104.9869   3.3251003
+               65.6168   5.7054207
+               78.7402   4.4683866
+               91.8635   3.4901408
+              104.9869   2.6965754
           </tableData>
         </table>
       </function>
@@ -48,10 +48,10 @@
         <table>
           <independentVar lookup="row">velocities/vt-fps</independentVar>
           <tableData>
-               65.6168   6.1765015
+               65.6168   7.3081351
                78.7402   6.1765015
                91.8635   5.2200965
-              104.9869   5.2200965
+              104.9869   4.4117868
           </tableData>
         </table>
       </function>
@@ -61,10 +61,10 @@
         <table>
           <independentVar lookup="row">velocities/vt-fps</independentVar>
           <tableData>
-               65.6168  -1.0643677
-               78.7402  -0.91637598
-               91.8635  -0.70407724
-              104.9869  -0.65238182
+               65.6168  -1.6619331
+               78.7402  -1.3276139
+               91.8635  -1.0789234
+              104.9869  -0.8820752
           </tableData>
         </table>
       </function>
@@ -74,10 +74,10 @@
         <table>
           <independentVar lookup="row">velocities/vt-fps</independentVar>
           <tableData>
-               65.6168  -0.8165011
-               78.7402  -0.48253969
-               91.8635  -0.27341836
-              104.9869  -0.14564963
+               65.6168  -0.6464841
+               78.7402  -0.23609625
+               91.8635  -0.044116029
+              104.9869   0.028750707
           </tableData>
         </table>
       </function>
@@ -87,10 +87,10 @@
         <table>
           <independentVar lookup="row">velocities/vt-fps</independentVar>
           <tableData>
-               65.6168   0.095121116
-               78.7402   0.08644441
-               91.8635   0.066642997
-              104.9869   0.061071746
+               65.6168   0.18645751
+               78.7402   0.13834923
+               91.8635   0.10302924
+              104.9869   0.079069308
           </tableData>
         </table>
       </function>
