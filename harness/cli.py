@@ -259,6 +259,59 @@ def crossplay(
     typer.echo(json.dumps(report, indent=2, allow_nan=False) if as_json else table.rstrip("\n"))
 
 
+@app.command()
+def validate(
+    scenarios: list[str] = typer.Argument(..., help="Scenario files or names of shipped ones (e.g. level1 level3)."),
+    policy: str = typer.Option(..., "--policy", help="'scripted' or a policy folder."),
+    episodes: int = typer.Option(50, "--episodes", min=1, help="Episodes per scenario and backend."),
+    seed: Optional[int] = typer.Option(None, "--seed", min=0, help="Base seed (default: each scenario's)."),
+    out: str = typer.Option(..., "--out", help="Folder for the report, the summary and every run's files."),
+    target: Optional[str] = typer.Option(None, "--target", help="Override the target behaviour (as evaluate)."),
+    sweep: bool = typer.Option(True, "--turn-sweep/--no-turn-sweep",
+                               help="Fly the JSBSim turn sweep (6 points) for the radius checks."),
+    as_json: bool = typer.Option(False, "--json", help="Print summary.json to stdout."),
+) -> None:
+    """Fly the same episodes on the point mass and on JSBSim; paired success, tracking, verdicts, report."""
+    from harness.report import write_report
+    from harness.validate import VALIDATION_BACKENDS
+    from harness.validate import validate as run_validation
+
+    check_episodes(episodes * len(scenarios) * len(VALIDATION_BACKENDS))
+    matchups = []
+    for name in scenarios:
+        loaded, bundle, _ = _matchup(_load_scenario(name), policy, {}, target, None)
+        matchups.append((loaded, bundle))
+    names = [m[0].name for m in matchups]
+    if len(set(names)) != len(names):
+        fail(f"scenarios: {', '.join(names)}: each scenario once (their folders are named after them)")
+    folder = _output_folder(out)
+    rows = None
+    try:
+        if sweep:
+            from harness.turn_sweep import jsbsim_turn_sweep
+
+            rows = jsbsim_turn_sweep(matchups[0][0].jsbsim, [20.0, 25.0, 32.0], [2.5, 10.0], home=matchups[0][0].home)
+        with _progress(episodes * len(matchups) * len(VALIDATION_BACKENDS), "validate") as bar:
+            summary = _fly(run_validation, matchups, episodes, seed, folder, progress=bar.update, sweep=rows)
+    except KeyboardInterrupt:
+        fail("interrupted; the summary was not written (rerun to start over)", code=130)
+    written = write_report(summary, folder)
+    from harness.atomic import write_json
+
+    write_json(folder / "summary.json", summary)  # last: it marks the folder complete
+    if as_json:
+        typer.echo(json.dumps(summary, indent=2, allow_nan=False))
+        return
+    for entry in summary["scenarios"]:
+        p = entry["paired"]["success@10"]
+        pm, js = (entry["backends"][b]["success@10"]["rate"] * 100 for b in ("pointmass", "jsbsim"))
+        typer.echo(f"{entry['scenario']}: success@10 point mass {pm:.1f} %, JSBSim {js:.1f} % "
+                   f"(paired difference {p['difference'] * 100:+.1f} [{p['ci_low'] * 100:+.1f}, "
+                   f"{p['ci_high'] * 100:+.1f}], McNemar p {p['mcnemar_p']:.3g})")
+    failed = [v["check"] for v in summary["verdicts"] if v["holds"] is False]
+    typer.echo(f"{len(summary['verdicts'])} verdicts, {len(failed)} do not hold; report: {written['report_html']}")
+
+
 @app.command("turn-sweep")
 def turn_sweep(
     backend: str = typer.Option("pointmass", "--backend"),

@@ -1,0 +1,265 @@
+"""The validation report: ``report.md``, a self-contained ``report.html`` (figures embedded) and
+``figures/*.png``, from the validation summary and the run records it names (a sink: it reads the
+records, never the world or a backend)."""
+
+from __future__ import annotations
+
+import base64
+import html
+from pathlib import Path
+
+import numpy as np
+
+from harness.metrics import SUCCESS_KS
+
+
+def _figures(summary: dict, out: Path) -> dict[str, Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    folder = out / "figures"
+    folder.mkdir(parents=True, exist_ok=True)
+    written = {}
+    scenarios = summary["scenarios"]
+
+    fig, axes = plt.subplots(1, len(SUCCESS_KS), figsize=(4 * len(SUCCESS_KS), 3.2), sharey=True)
+    x = np.arange(len(scenarios))
+    for ax, k in zip(axes, SUCCESS_KS):
+        for j, (backend, color) in enumerate((("pointmass", "tab:blue"), ("jsbsim", "tab:red"))):
+            rates = [s["backends"][backend][f"success@{k}"] for s in scenarios]
+            mid = np.array([r["rate"] for r in rates]) * 100
+            err = np.array([[r["rate"] - r["ci_low"], r["ci_high"] - r["rate"]] for r in rates]).T * 100
+            ax.bar(x + (j - 0.5) * 0.38, mid, 0.38, yerr=err, color=color, label=backend, capsize=3)
+        ax.set_xticks(x, [s["scenario"] for s in scenarios])
+        ax.set_title(f"success@{k} (Wilson 95 %)")
+        ax.set_ylim(0, 105)
+    axes[0].set_ylabel("%")
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    written["success"] = folder / "success.png"
+    fig.savefig(written["success"], dpi=100)
+    plt.close(fig)
+
+    causes = list(scenarios[0]["backends"]["pointmass"]["failure_causes"])
+    fig, ax = plt.subplots(figsize=(max(4, 1.6 * len(scenarios) * 2), 3.2))
+    labels, bottoms = [], np.zeros(2 * len(scenarios))
+    for s in scenarios:
+        labels += [f"{s['scenario']}\npoint mass", f"{s['scenario']}\nJSBSim"]
+    for cause in causes:
+        values = np.array(
+            [s["backends"][b]["failure_causes"][cause] for s in scenarios for b in ("pointmass", "jsbsim")]
+        )
+        ax.bar(np.arange(len(labels)), values, bottom=bottoms, label=cause)
+        bottoms += values
+    ax.set_xticks(np.arange(len(labels)), labels, fontsize=8)
+    ax.set_ylabel("episodes")
+    ax.set_title("failure causes (at the scenario's K)")
+    ax.legend(fontsize=7, ncol=3)
+    fig.tight_layout()
+    written["failures"] = folder / "failures.png"
+    fig.savefig(written["failures"], dpi=100)
+    plt.close(fig)
+
+    frames = [pd.read_parquet(out / s["scenario"] / "jsbsim" / "steps.parquet") for s in scenarios]
+    rows = pd.concat(frames)
+    rows = rows[(rows["vehicle"] != "target") & rows["ay_cmd"].notna()]
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.8))
+    limit = float(np.nanmax(np.abs(rows["ay_cmd"]))) * 1.3
+    axes[0].hist2d(rows["ay_cmd"], rows["ay_achieved"].fillna(0.0), bins=41, range=[[-limit, limit]] * 2, cmap="Blues")
+    axes[0].plot([-limit, limit], [-limit, limit], color="k", lw=0.6)
+    axes[0].set_xlabel("a_y commanded (m/s^2)")
+    axes[0].set_ylabel("a_y achieved, step mean (m/s^2)")
+    axes[0].set_title("JSBSim: the path's a_y against the command")
+    bank = np.linspace(-60, 60, 121)
+    axes[1].scatter(rows["bank_deg"], rows["load_factor"], s=2, alpha=0.3, label="JSBSim steps")
+    axes[1].plot(bank, 1 / np.cos(np.radians(bank)), color="k", lw=0.8, label="1 / cos(bank)")
+    axes[1].set_xlabel("bank (deg)")
+    axes[1].set_ylabel("load factor")
+    axes[1].set_title("load factor against the coordinated-turn curve")
+    axes[1].legend(fontsize=7)
+    fig.tight_layout()
+    written["tracking"] = folder / "tracking.png"
+    fig.savefig(written["tracking"], dpi=100)
+    plt.close(fig)
+    return written
+
+
+def _md_table(header: list[str], rows: list[list]) -> list[str]:
+    return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)] + [
+        "| " + " | ".join(str(c) for c in row) + " |" for row in rows
+    ]
+
+
+def report_markdown(summary: dict, figures: dict[str, Path]) -> str:
+    lines = [
+        f"# Sim-to-sim validation: {summary['policy']}",
+        "",
+        f"{summary['episodes']} episodes per scenario (seeds from "
+        + ", ".join(f"{s['seed']} for {s['scenario']}" for s in summary["scenarios"])
+        + "), the same initial states on the point mass and on JSBSim aircraft behind their autopilot.",
+        "",
+        "## Success",
+        "",
+    ]
+    rows = []
+    for s in summary["scenarios"]:
+        for k in SUCCESS_KS:
+            p, key = s["paired"][f"success@{k}"], f"success@{k}"
+            pm, js = s["backends"]["pointmass"][key], s["backends"]["jsbsim"][key]
+            rows.append(
+                [
+                    s["scenario"],
+                    f"@{k}",
+                    f"{pm['rate'] * 100:.1f} [{pm['ci_low'] * 100:.1f}, {pm['ci_high'] * 100:.1f}]",
+                    f"{js['rate'] * 100:.1f} [{js['ci_low'] * 100:.1f}, {js['ci_high'] * 100:.1f}]",
+                    f"{p['difference'] * 100:+.1f} [{p['ci_low'] * 100:+.1f}, {p['ci_high'] * 100:+.1f}]",
+                    f"{p['both']} / {p['pointmass_only']} / {p['jsbsim_only']} / {p['neither']}",
+                    f"{p['mcnemar_p']:.3g}",
+                ]
+            )
+    lines += _md_table(
+        [
+            "scenario",
+            "k",
+            "point mass % [95 %]",
+            "JSBSim % [95 %]",
+            "JSBSim - point mass (paired 95 %)",
+            "both / pm only / JSBSim only / neither",
+            "McNemar p",
+        ],
+        rows,
+    )
+    lines += [
+        "",
+        f"![success]({figures['success'].relative_to(figures['success'].parents[1])})",
+        "",
+        f"![failures]({figures['failures'].relative_to(figures['failures'].parents[1])})",
+        "",
+        "## Tracking (JSBSim)",
+        "",
+    ]
+    rows = []
+    for s in summary["scenarios"]:
+        t = s["tracking"]
+        rows.append(
+            [
+                s["scenario"],
+                f"{t['ay']['rms_error']:.2f} / {t['ay']['bias']:+.2f} / {t['ay']['best_lag_steps']}",
+                f"{t['ax']['rms_error']:.2f} / {t['ax']['bias']:+.2f} / {t['ax']['best_lag_steps']}",
+                _fmt(t["bank"]["steady_median_abs_error_deg"], 2),
+                _fmt(t["load_factor"]["steady_median_abs_error"], 3),
+                f"{t['stall_margin_deg']['min']:.2f} / {t['stall_margin_deg']['p5']:.2f}",
+                f"{t['saturated_fraction'] * 100:.1f} %",
+                f"{t['ay_at_limit_fraction'] * 100:.1f} %",
+                f"{t['ay_reversal_fraction'] * 100:.1f} %",
+            ]
+        )
+    lines += _md_table(
+        [
+            "scenario",
+            "a_y RMS / bias / lag (steps)",
+            "a_x RMS / bias / lag",
+            "bank error, steady (deg)",
+            "n error, steady",
+            "stall margin min / p5 (deg)",
+            "saturated",
+            "a_y at limit",
+            "a_y reversals",
+        ],
+        rows,
+    )
+    lines += ["", f"![tracking]({figures['tracking'].relative_to(figures['tracking'].parents[1])})", ""]
+    if summary.get("turn_sweep"):
+        lines += ["## Turn sweep (JSBSim, steady turns)", ""]
+        lines += _md_table(
+            ["V (m/s)", "a_y", "radius / V^2/a_y (m)", "bank / atan (deg)", "n / 1/cos", "T_eq (s)"],
+            [
+                [
+                    f"{p['speed']:g}",
+                    f"{p['ay']:g}",
+                    f"{p['radius']:.1f} / {p['radius_theory']:.1f}",
+                    f"{p['bank_deg']:.2f} / {p['bank_theory_deg']:.2f}",
+                    f"{p['load_factor']:.3f} / {p['load_factor_theory']:.3f}",
+                    f"{p['equivalent_lag_s']:.2f}",
+                ]
+                for p in summary["turn_sweep"]
+            ],
+        )
+        lines.append("")
+    lines += ["## Verdicts", ""]
+    lines += _md_table(
+        ["check", "threshold", "measured", "holds"],
+        [
+            [v["check"], v["threshold"], v["measured"], {True: "yes", False: "**no**", None: "-"}[v["holds"]]]
+            for v in summary["verdicts"]
+        ],
+    )
+    lines += [
+        "",
+        "Evidence: the success table and figures (parity), the tracking table and figure (coordinated "
+        "turns, stall margin), the turn sweep (radii). Per-episode files: `<scenario>/<backend>/`.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _fmt(value, digits: int) -> str:
+    return "-" if value is None else f"{value:.{digits}f}"
+
+
+def report_html(markdown: str, figures: dict[str, Path]) -> str:
+    """The Markdown as a self-contained page: tables as tables, figures embedded as data URIs."""
+    body, table = [], []
+
+    def flush() -> None:
+        if table:
+            rows = [r for r in table if not set(r.replace("|", "").strip()) <= {"-"}]
+            cells = [[html.escape(c.strip()).replace("**", "") for c in r.strip().strip("|").split("|")] for r in rows]
+            body.append(
+                "<table><tr>"
+                + "".join(f"<th>{c}</th>" for c in cells[0])
+                + "</tr>"
+                + "".join("<tr>" + "".join(f"<td>{c}</td>" for c in row) + "</tr>" for row in cells[1:])
+                + "</table>"
+            )
+            table.clear()
+
+    by_name = {p.name: p for p in figures.values()}
+    for line in markdown.splitlines():
+        if line.startswith("|"):
+            table.append(line)
+            continue
+        flush()
+        if line.startswith("# "):
+            body.append(f"<h1>{html.escape(line[2:])}</h1>")
+        elif line.startswith("## "):
+            body.append(f"<h2>{html.escape(line[3:])}</h2>")
+        elif line.startswith("!["):
+            name = Path(line[line.index("(") + 1 : -1]).name
+            data = base64.b64encode(by_name[name].read_bytes()).decode()
+            body.append(f'<p><img alt="{html.escape(name)}" src="data:image/png;base64,{data}"></p>')
+        elif line.strip():
+            body.append(f"<p>{html.escape(line)}</p>")
+    flush()
+    style = (
+        "body{font-family:sans-serif;max-width:1100px;margin:2em auto}table{border-collapse:collapse;"
+        "font-size:13px}td,th{border:1px solid #ccc;padding:3px 6px}img{max-width:100%}"
+    )
+    return (
+        f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>validation</title><style>{style}</style></head>"
+        f"<body>{''.join(body)}</body></html>\n"
+    )
+
+
+def write_report(summary: dict, out: Path) -> dict[str, Path]:
+    """Figures, report.md and report.html under ``out``."""
+    from harness.atomic import write_text
+
+    figures = _figures(summary, out)
+    markdown = report_markdown(summary, figures)
+    write_text(out / "report.md", markdown)
+    write_text(out / "report.html", report_html(markdown, figures))
+    return {"report_md": out / "report.md", "report_html": out / "report.html", **figures}

@@ -1,0 +1,284 @@
+"""Sim-to-sim validation: the same episodes on the point mass and on JSBSim, paired, with the
+coordinated-turn assumptions checked on the aircraft's record (``harness validate``).
+
+For every scenario, every backend flies the same episode seeds (so the same initial states and
+obstacles), recorded; the paired outcomes give the success difference with a paired interval and
+the exact McNemar test (the outcomes are paired: an unpaired two-proportion test is the wrong one);
+the JSBSim run record gives how the aircraft tracked the point mass's commands and whether its turns
+were the coordinated turns the paper assumes. Sinks read the records only.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Optional, Sequence
+
+import numpy as np
+
+from harness.metrics import SUCCESS_KS
+
+G = 9.80665
+VALIDATION_BACKENDS = ("pointmass", "jsbsim")
+PARITY_POINTS = 5.0  # |success difference| allowed, percentage points
+PARITY_P = 0.05  # McNemar p below this: the backends differ
+BANK_TOLERANCE_DEG = 2.0
+LOAD_TOLERANCE = 0.03
+
+
+def paired_success(a: Sequence[dict], b: Sequence[dict], k: int) -> dict:
+    """Paired outcomes of the same episodes on two backends (``a``: point mass, ``b``: JSBSim).
+
+    ``difference`` = rate(b) - rate(a); ``ci_low``/``ci_high``: Wald 95 % interval for the
+    difference of paired proportions, sqrt((n10 + n01) - (n10 - n01)^2 / n) / n standard error;
+    ``mcnemar_p``: exact McNemar test (two-sided binomial test of the discordant pairs, 1 when none).
+    """
+    from scipy.stats import binomtest
+
+    if [e["seed"] for e in a] != [e["seed"] for e in b]:
+        raise ValueError("paired episodes must have the same seeds in the same order")
+    key = f"success@{k}"
+    both = sum(x[key] and y[key] for x, y in zip(a, b))
+    a_only = sum(x[key] and not y[key] for x, y in zip(a, b))
+    b_only = sum(y[key] and not x[key] for x, y in zip(a, b))
+    n = len(a)
+    neither = n - both - a_only - b_only
+    difference = (b_only - a_only) / n
+    se = math.sqrt(max((a_only + b_only) - (b_only - a_only) ** 2 / n, 0.0)) / n
+    discordant = a_only + b_only
+    p = binomtest(b_only, discordant, 0.5).pvalue if discordant else 1.0
+    return {
+        "both": both,
+        "pointmass_only": a_only,
+        "jsbsim_only": b_only,
+        "neither": neither,
+        "difference": difference,
+        "ci_low": difference - 1.96 * se,
+        "ci_high": difference + 1.96 * se,
+        "mcnemar_p": float(p),
+    }
+
+
+def tracking(frame, dt: float) -> dict:
+    """How the aircraft flew the commands, from a JSBSim run record (a pandas frame of its rows).
+
+    Over the UAV rows with a command: ``ay`` and ``ax`` (commanded vs achieved: ``rms_error``,
+    ``bias``, ``best_lag_steps`` aligning achieved to commanded); ``bank`` against atan(a_y/g) and
+    ``load_factor`` against 1/cos(bank), in steady segments (the a_y command constant within
+    ``STEADY_TOLERANCE`` over >= 3 steps, the last of them) and in all steps; ``speed_error`` and
+    ``altitude_error`` (RMS); ``stall_margin_deg`` (minimum, 5th percentile); ``saturated_fraction``;
+    ``ay_at_limit_fraction``
+    and ``ay_reversal_fraction`` (the commands' share at the a_y limit and of sign reversals).
+    """
+    uavs = frame[(frame["vehicle"] != "target")].sort_values(["episode", "vehicle", "step"])
+    flown = uavs[uavs["ay_cmd"].notna()]
+    out: dict = {"steps": int(len(flown))}
+    for axis in ("ay", "ax"):
+        cmd, ach = flown[f"{axis}_cmd"].to_numpy(), flown[f"{axis}_achieved"].to_numpy()
+        ok = np.isfinite(ach)
+        out[axis] = {
+            "rms_error": float(np.sqrt(np.mean((ach[ok] - cmd[ok]) ** 2))),
+            "bias": float(np.mean(ach[ok] - cmd[ok])),
+            "best_lag_steps": _best_lag(flown, axis),
+        }
+    # The aircraft bank is positive right; the arena's a_y positive left: a left turn banks negative.
+    ay = flown["ay_achieved"].to_numpy()
+    bank = flown["bank_deg"].to_numpy()
+    expected_bank = -np.degrees(np.arctan(ay / G))
+    load = flown["load_factor"].to_numpy()
+    expected_load = 1.0 / np.cos(np.radians(bank))
+    steady = _steady(flown)
+    out["bank"] = {
+        "steady_median_abs_error_deg": _median_abs(bank - expected_bank, steady),
+        "all_median_abs_error_deg": _median_abs(bank - expected_bank, np.ones_like(steady)),
+        "steady_steps": int(steady.sum()),
+    }
+    out["load_factor"] = {
+        "steady_median_abs_error": _median_abs(load - expected_load, steady),
+        "all_median_abs_error": _median_abs(load - expected_load, np.ones_like(steady)),
+    }
+    out["speed_error_rms"] = float(np.sqrt(np.nanmean((flown["airspeed"] - flown["speed"]) ** 2)))
+    out["altitude_error_rms_m"] = float(np.sqrt(np.nanmean(flown["altitude_error_m"] ** 2)))
+    margin = flown["stall_margin_deg"].to_numpy()
+    out["stall_margin_deg"] = {"min": float(np.nanmin(margin)), "p5": float(np.nanpercentile(margin, 5))}
+    out["saturated_fraction"] = float((flown["saturated"].fillna("") != "").mean())
+    limit = np.abs(flown["ay_cmd"].to_numpy()) >= 0.999 * np.nanmax(np.abs(flown["ay_cmd"].to_numpy()))
+    out["ay_at_limit_fraction"] = float(limit.mean())
+    previous = uavs.groupby(["episode", "vehicle"], observed=True)["ay_cmd"].shift(1).loc[flown.index]
+    reversal = (np.sign(previous) * np.sign(flown["ay_cmd"]) < 0).to_numpy()
+    out["ay_reversal_fraction"] = float(reversal.mean())
+    return out
+
+
+STEADY_TOLERANCE = 0.5  # m/s^2: a learned policy's command is never exactly constant
+
+
+def _steady(flown) -> np.ndarray:
+    """Rows whose a_y command is within ``STEADY_TOLERANCE`` of the two before it (the same vehicle
+    and episode): the last step of a steady segment of >= 3 steps."""
+    groups = flown.groupby(["episode", "vehicle"], observed=True)["ay_cmd"]
+    same1 = ((flown["ay_cmd"] - groups.shift(1)).abs() <= STEADY_TOLERANCE).to_numpy()
+    same2 = ((flown["ay_cmd"] - groups.shift(2)).abs() <= STEADY_TOLERANCE).to_numpy()
+    return same1 & same2
+
+
+def _median_abs(values: np.ndarray, mask: np.ndarray) -> Optional[float]:
+    chosen = np.abs(values[mask & np.isfinite(values)])
+    return float(np.median(chosen)) if len(chosen) else None
+
+
+def _best_lag(flown, axis: str, max_lag: int = 4) -> int:
+    """The shift (in decision steps) of the achieved series that best matches the command."""
+    errors = []
+    for lag in range(max_lag + 1):
+        shifted = flown.groupby(["episode", "vehicle"], observed=True)[f"{axis}_achieved"].shift(-lag)
+        diff = (shifted - flown[f"{axis}_cmd"]).to_numpy()
+        errors.append(np.nanmean(diff**2))
+    return int(np.nanargmin(errors))
+
+
+def verdicts(scenarios: list[dict], sweep: Optional[list[dict]] = None) -> list[dict]:
+    """The report's checks: {check, threshold, measured, holds} (holds None where no threshold
+    applies: the measurement is stated, not judged)."""
+    rows = []
+    for entry in scenarios:
+        name, track = entry["scenario"], entry.get("tracking")
+        paired = entry["paired"]["success@10"]
+        diff = paired["difference"] * 100
+        rows.append(
+            {
+                "check": f"{name}: success parity (success@10, JSBSim - point mass)",
+                "threshold": f"abs(difference) <= {PARITY_POINTS:g} points and McNemar p >= {PARITY_P:g}",
+                "measured": f"{diff:+.1f} points, p = {paired['mcnemar_p']:.3g}",
+                "holds": bool(abs(diff) <= PARITY_POINTS and paired["mcnemar_p"] >= PARITY_P),
+            }
+        )
+        if track is not None:
+            bank = track["bank"]["steady_median_abs_error_deg"]
+            load = track["load_factor"]["steady_median_abs_error"]
+            rows.append(
+                {
+                    "check": f"{name}: coordinated turn, bank vs atan(a_y/g) in steady turns",
+                    "threshold": f"median abs(error) <= {BANK_TOLERANCE_DEG:g} deg",
+                    "measured": "no steady segment" if bank is None else f"{bank:.2f} deg",
+                    "holds": None if bank is None else bool(bank <= BANK_TOLERANCE_DEG),
+                }
+            )
+            rows.append(
+                {
+                    "check": f"{name}: coordinated turn, load factor vs 1/cos(bank) in steady turns",
+                    "threshold": f"median abs(error) <= {LOAD_TOLERANCE:g}",
+                    "measured": "no steady segment" if load is None else f"{load:.3f}",
+                    "holds": None if load is None else bool(load <= LOAD_TOLERANCE),
+                }
+            )
+            rows.append(
+                {
+                    "check": f"{name}: transient a_y tracking (step means)",
+                    "threshold": "stated, not judged",
+                    "measured": f"RMS error {track['ay']['rms_error']:.2f} m/s^2, bias {track['ay']['bias']:+.2f}, "
+                    f"best lag {track['ay']['best_lag_steps']} steps",
+                    "holds": None,
+                }
+            )
+            rows.append(
+                {
+                    "check": f"{name}: stall margin",
+                    "threshold": "> 0 deg at every step",
+                    "measured": f"min {track['stall_margin_deg']['min']:.2f} deg",
+                    "holds": bool(track["stall_margin_deg"]["min"] > 0.0),
+                }
+            )
+    for point in sweep or []:
+        rows.append(
+            {
+                "check": f"turn radius at {point['speed']:g} m/s, a_y {point['ay']:g} m/s^2",
+                "threshold": "within 5 % of V^2/a_y",
+                "measured": f"{point['radius_error'] * 100:+.2f} %",
+                "holds": bool(abs(point["radius_error"]) <= 0.05),
+            }
+        )
+    return rows
+
+
+def fly_backend(scenario, bundle, episodes: int, seed: int, backend: str, folder: Path, progress=None) -> dict:
+    """One scenario on one backend, recorded: writes episodes.jsonl, steps.parquet, summary.json
+    (as ``harness evaluate --record`` does) and returns (summary, episodes)."""
+    import json
+    import time
+
+    from harness.atomic import write_json, write_text
+    from harness.metrics import summarise
+    from harness.record import StepRecorder
+    from harness.rollout import run_episodes
+    from harness.scenario import resolve_params
+
+    recorder = StepRecorder()
+    start = time.perf_counter()
+    results = run_episodes(scenario, bundle, episodes, seed=seed, backend=backend, progress=progress, hooks=[recorder])
+    params = resolve_params(scenario)
+    summary = {
+        "scenario": scenario.name,
+        "preset": scenario.preset,
+        "level": scenario.level,
+        "policy": bundle.name,
+        "target": scenario.target.behaviour,
+        "backend": backend,
+        "seed": seed,
+        "capture_steps": scenario.capture_steps,
+        "target_kinematics": params.target_kinematics,
+        "reward_forms": params.rewards.forms,
+        **summarise(results, time.perf_counter() - start),
+        "record": "steps.parquet",
+    }
+    folder.mkdir(parents=True, exist_ok=True)
+    write_text(folder / "episodes.jsonl", "".join(json.dumps(r, allow_nan=False) + "\n" for r in results))
+    recorder.metadata["policy"] = bundle.name
+    recorder.write(folder / "steps.parquet")
+    write_json(folder / "summary.json", summary)
+    return {"summary": summary, "episodes": results}
+
+
+def validate(
+    matchups: list, episodes: int, seed: Optional[int], out: Path, progress=None, sweep: Optional[list[dict]] = None
+) -> dict:
+    """Fly every (scenario, bundle) of ``matchups`` on both backends; the validation summary.
+
+    Writes DIR/<scenario>/<backend>/{episodes.jsonl, summary.json, steps.parquet}; returns the
+    content of DIR/summary.json (``policy``, ``episodes``, ``seed``, ``scenarios``, ``verdicts``).
+    """
+    import pandas as pd
+
+    entries = []
+    for scenario, bundle in matchups:
+        base_seed = scenario.seed if seed is None else seed
+        flown = {
+            backend: fly_backend(
+                scenario, bundle, episodes, base_seed, backend, out / scenario.name / backend, progress
+            )
+            for backend in VALIDATION_BACKENDS
+        }
+        paired = {
+            f"success@{k}": paired_success(flown["pointmass"]["episodes"], flown["jsbsim"]["episodes"], k)
+            for k in SUCCESS_KS
+        }
+        frame = pd.read_parquet(out / scenario.name / "jsbsim" / "steps.parquet")
+        entries.append(
+            {
+                "scenario": scenario.name,
+                "seed": base_seed,
+                "level": scenario.level,
+                "backends": {b: flown[b]["summary"] for b in VALIDATION_BACKENDS},
+                "paired": paired,
+                "tracking": tracking(frame, 0.5),
+            }
+        )
+    policy = matchups[0][1].name if matchups else None
+    return {
+        "policy": policy,
+        "episodes": episodes,
+        "seed": seed,
+        "scenarios": entries,
+        "turn_sweep": sweep or [],
+        "verdicts": verdicts(entries, sweep),
+    }
