@@ -312,6 +312,57 @@ def validate(
     typer.echo(f"{len(summary['verdicts'])} verdicts, {len(failed)} do not hold; report: {written['report_html']}")
 
 
+@app.command()
+def replay(
+    record: str = typer.Argument(..., help="A run record (steps.parquet), e.g. of a point-mass evaluation."),
+    backend: str = typer.Option("jsbsim", "--backend", help="The backend that flies the recorded commands."),
+    scenario: Optional[str] = typer.Option(None, "--scenario",
+                                           help="Scenario for limits, airframe and home (default: the record's)."),
+    out: Optional[str] = typer.Option(None, "--out", help="Folder for replay.json and replay.png."),
+    as_json: bool = typer.Option(False, "--json", help="Print replay.json to stdout."),
+) -> None:
+    """Fly a recorded run's commands open loop on another backend; path divergence against time."""
+    from harness.record import RecordError, read_record
+    from harness.replay import plot_replay
+    from harness.replay import replay as run_replay
+    from harness.scenario import ScenarioError, load_scenario
+
+    check_backend(backend)
+    try:
+        _, metadata = read_record(Path(record))
+    except RecordError as error:
+        fail(str(error))
+    if scenario is not None:
+        loaded = _load_scenario(scenario)
+    else:
+        try:
+            loaded = load_scenario(metadata.get("scenario") or "level0")
+        except ScenarioError:
+            loaded = _load_scenario("level0")
+    folder = _output_folder(out, ("replay.json",)) if out is not None else None
+    try:
+        result = _fly(run_replay, Path(record), backend, loaded)
+    except KeyboardInterrupt:
+        fail("interrupted; nothing written", code=130)
+    if folder is not None:
+        from harness.atomic import write_json
+
+        plot_replay(result, folder / "replay.png")
+        write_json(folder / "replay.json", result)
+    if as_json:
+        typer.echo(json.dumps(result, indent=2, allow_nan=False))
+        return
+    exceeds = result["median_exceeds"]
+
+    def when(value):
+        return "never" if value is None else f"after {value:g} s"
+
+    at = min(3, len(result["time_s"]) - 1)  # 2 s in
+    typer.echo(f"{result['episodes']} episodes replayed open loop on {backend}: median divergence "
+               f"{result['position_divergence_m']['median'][at]:.1f} m at {result['time_s'][at]:g} s; exceeds "
+               f"r_safe {when(exceeds['safe_radius_s'])}, the capture radius {when(exceeds['capture_radius_s'])}")
+
+
 @app.command("turn-sweep")
 def turn_sweep(
     backend: str = typer.Option("pointmass", "--backend"),

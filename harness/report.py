@@ -84,6 +84,13 @@ def _figures(summary: dict, out: Path) -> dict[str, Path]:
     written["tracking"] = folder / "tracking.png"
     fig.savefig(written["tracking"], dpi=100)
     plt.close(fig)
+    for entry in scenarios:
+        if "open_loop" in entry:
+            from harness.replay import plot_replay
+
+            written[f"open_loop_{entry['scenario']}"] = plot_replay(
+                entry["open_loop"], folder / f"open_loop_{entry['scenario']}.png"
+            )
     return written
 
 
@@ -172,6 +179,43 @@ def report_markdown(summary: dict, figures: dict[str, Path]) -> str:
         rows,
     )
     lines += ["", f"![tracking]({figures['tracking'].relative_to(figures['tracking'].parents[1])})", ""]
+    if any("open_loop" in s for s in summary["scenarios"]):
+        lines += [
+            "## Open loop: the point mass's commands flown by the aircraft",
+            "",
+            "Each recorded point-mass episode's commands flown through JSBSim from the same initial state, no "
+            "policy in the loop: how far the aircraft's path departs from the point mass's (all UAVs).",
+            "",
+        ]
+        rows = []
+        for s in summary["scenarios"]:
+            o = s["open_loop"]
+            at = {t: k for k, t in enumerate(o["time_s"])}
+            pick = [at.get(t) for t in (1.0, 2.0, 5.0)]
+            cells = [
+                f"{o['position_divergence_m']['median'][k]:.1f} / {o['position_divergence_m']['p90'][k]:.1f}"
+                if k is not None
+                else "-"
+                for k in pick
+            ]
+            exceeds = o["median_exceeds"]
+            rows.append([s["scenario"], *cells, _when(exceeds["safe_radius_s"]), _when(exceeds["capture_radius_s"])])
+        lines += _md_table(
+            [
+                "scenario",
+                "divergence at 1 s, median / p90 (m)",
+                "at 2 s",
+                "at 5 s",
+                "median exceeds r_safe",
+                "median exceeds r_cap",
+            ],
+            rows,
+        )
+        lines.append("")
+        for s in summary["scenarios"]:
+            key = f"open_loop_{s['scenario']}"
+            if key in figures:
+                lines += [f"![{key}]({figures[key].relative_to(figures[key].parents[1])})", ""]
     if summary.get("turn_sweep"):
         lines += ["## Turn sweep (JSBSim, steady turns)", ""]
         lines += _md_table(
@@ -204,6 +248,10 @@ def report_markdown(summary: dict, figures: dict[str, Path]) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def _when(seconds) -> str:
+    return "never" if seconds is None else f"after {seconds:g} s"
 
 
 def _fmt(value, digits: int) -> str:

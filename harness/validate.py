@@ -263,6 +263,9 @@ def validate(
             for k in SUCCESS_KS
         }
         frame = pd.read_parquet(out / scenario.name / "jsbsim" / "steps.parquet")
+        from harness.replay import replay
+
+        open_loop = replay(out / scenario.name / "pointmass" / "steps.parquet", "jsbsim", scenario)
         entries.append(
             {
                 "scenario": scenario.name,
@@ -271,6 +274,7 @@ def validate(
                 "backends": {b: flown[b]["summary"] for b in VALIDATION_BACKENDS},
                 "paired": paired,
                 "tracking": tracking(frame, 0.5),
+                "open_loop": open_loop,
             }
         )
     policy = matchups[0][1].name if matchups else None

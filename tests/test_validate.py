@@ -48,7 +48,11 @@ def test_validate_writes_both_backends_and_its_figures_equal_evaluate(tmp_path):
     assert all(v["holds"] in (True, False, None) for v in summary["verdicts"])
     html = (out / "report.html").read_text()
     assert "data:image/png;base64," in html and "<table>" in html
-    assert {p.name for p in (out / "figures").iterdir()} == {"success.png", "failures.png", "tracking.png"}
+    assert {p.name for p in (out / "figures").iterdir()} == {"success.png", "failures.png", "tracking.png",
+                                                            "open_loop_level1.png"}
+    open_loop = entry["open_loop"]
+    assert open_loop["backend"] == "jsbsim" and open_loop["episodes"] == 4
+    assert "Open loop" in (out / "report.md").read_text()
 
 
 def test_validate_refuses_bad_input_before_flying(tmp_path):
@@ -58,3 +62,28 @@ def test_validate_refuses_bad_input_before_flying(tmp_path):
         assert not (tmp_path / "v").exists()
     result = CliRunner().invoke(app, ["validate", "level1", "--policy", "/no/policy", "--out", str(tmp_path / "v")])
     assert result.exit_code == 2 and "no such policy folder" in result.stderr
+
+
+def test_open_loop_replay_is_exact_on_its_own_backend_and_diverges_on_jsbsim(tmp_path):
+    from harness.replay import replay
+    from harness.scenario import load_scenario
+
+    out = tmp_path / "pm"
+    result = CliRunner().invoke(app, ["evaluate", "level2", "--policy", "scripted", "--episodes", "3", "--seed", "5",
+                                      "--record", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    record = out / "steps.parquet"
+    scenario = load_scenario("level2")
+    same = replay(record, "pointmass", scenario)
+    assert max(same["position_divergence_m"]["p90"]) < 1e-6  # the point mass flies its own commands exactly
+    aircraft = replay(record, "jsbsim", scenario)
+    assert aircraft["episodes"] == 3 and len(aircraft["time_s"]) == len(same["time_s"])
+    median = aircraft["position_divergence_m"]["median"]
+    assert median[0] > 0.05 and max(median) > 5.0  # the aircraft's path departs and the gap grows
+    folder = tmp_path / "rp"
+    cli = CliRunner().invoke(app, ["replay", str(record), "--backend", "jsbsim", "--out", str(folder)])
+    assert cli.exit_code == 0, cli.output
+    saved = json.loads((folder / "replay.json").read_text())
+    assert saved["position_divergence_m"]["median"] == median and (folder / "replay.png").is_file()
+    bad = CliRunner().invoke(app, ["replay", str(tmp_path / "none.parquet")])
+    assert bad.exit_code == 2 and "none.parquet" in bad.stderr
