@@ -269,6 +269,8 @@ def validate(
     target: Optional[str] = typer.Option(None, "--target", help="Override the target behaviour (as evaluate)."),
     sweep: bool = typer.Option(True, "--turn-sweep/--no-turn-sweep",
                                help="Fly the JSBSim turn sweep (6 points) for the radius checks."),
+    paper_data: Optional[str] = typer.Option(None, "--paper-data", metavar="DIR",
+                                             help="The paper's published data: the paper-check table in the report."),
     as_json: bool = typer.Option(False, "--json", help="Print summary.json to stdout."),
 ) -> None:
     """Fly the same episodes on the point mass and on JSBSim; paired success, tracking, verdicts, report."""
@@ -284,6 +286,8 @@ def validate(
     names = [m[0].name for m in matchups]
     if len(set(names)) != len(names):
         fail(f"scenarios: {', '.join(names)}: each scenario once (their folders are named after them)")
+    if paper_data is not None and not (Path(paper_data) / "result.xlsx").is_file():
+        fail(f"--paper-data: {paper_data}: no result.xlsx; not the paper's published data folder")
     folder = _output_folder(out)
     rows = None
     try:
@@ -293,6 +297,10 @@ def validate(
             rows = jsbsim_turn_sweep(matchups[0][0].jsbsim, [20.0, 25.0, 32.0], [2.5, 10.0], home=matchups[0][0].home)
         with _progress(episodes * len(matchups) * len(VALIDATION_BACKENDS), "validate") as bar:
             summary = _fly(run_validation, matchups, episodes, seed, folder, progress=bar.update, sweep=rows)
+        if paper_data is not None:
+            from harness.paper_check import check
+
+            summary["paper_check"] = check(Path(paper_data), _paper_measure(policy, episodes, episodes))
     except KeyboardInterrupt:
         fail("interrupted; the summary was not written (rerun to start over)", code=130)
     written = write_report(summary, folder)
@@ -361,6 +369,52 @@ def replay(
     typer.echo(f"{result['episodes']} episodes replayed open loop on {backend}: median divergence "
                f"{result['position_divergence_m']['median'][at]:.1f} m at {result['time_s'][at]:g} s; exceeds "
                f"r_safe {when(exceeds['safe_radius_s'])}, the capture radius {when(exceeds['capture_radius_s'])}")
+
+
+def _paper_measure(policy: str, episodes: int, jsbsim_episodes: int):
+    """The harness's own figures for paper-check: the shipped policy's success per level and backend
+    (seeds 10^6 L), and at level 3 with another laser range."""
+    from harness.metrics import summarise
+    from harness.policy import load_policy
+    from harness.rollout import run_episodes
+    from harness.scenario import load_scenario
+
+    def measure(kind: str, options: dict) -> dict:
+        if kind == "laser":
+            scenario = load_scenario({"name": "level3", "level": 3, "params": {"laser_range": options["laser_range"]}})
+            n, backend, level = episodes, "pointmass", 3
+        else:
+            level, backend = options["level"], options["backend"]
+            scenario = load_scenario(f"level{level}")
+            n = episodes if backend == "pointmass" else jsbsim_episodes
+        summary = summarise(run_episodes(scenario, load_policy(policy, scenario), n, seed=1_000_000 * level,
+                                         backend=backend), 1.0)
+        return {"episodes": n, **{f"success@{k}": summary[f"success@{k}"]["rate"] * 100 for k in (1, 5, 10)}}
+
+    return measure
+
+
+@app.command("paper-check")
+def paper_check(
+    folder: str = typer.Argument(..., help="The paper's published data (e.g. ../shared/paper-data)."),
+    policy: str = typer.Option("policies/maddpg-cl", "--policy", help="The policy measured beside the paper."),
+    episodes: int = typer.Option(200, "--episodes", min=1, max=100_000, help="Point-mass episodes per figure."),
+    jsbsim_episodes: int = typer.Option(20, "--jsbsim-episodes", min=1, max=100_000,
+                                        help="JSBSim episodes per level."),
+    as_json: bool = typer.Option(False, "--json", help='Print {"claims": [...]} as JSON.'),
+) -> None:
+    """The paper's claims against its published data and the harness's own measurements."""
+    from harness.paper_check import PaperDataError, check, claims_markdown
+
+    path = Path(folder)
+    if not path.is_dir():
+        fail(f"{folder}: no such folder (the paper's published data)")
+    _matchup(_load_scenario("level3"), policy, {}, None, None)  # a bad policy fails before any work
+    try:
+        result = check(path, _paper_measure(policy, episodes, jsbsim_episodes))
+    except PaperDataError as error:
+        fail(str(error))
+    typer.echo(json.dumps(result, indent=2, allow_nan=False) if as_json else claims_markdown(result).rstrip())
 
 
 @app.command("turn-sweep")

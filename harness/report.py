@@ -233,6 +233,10 @@ def report_markdown(summary: dict, figures: dict[str, Path]) -> str:
             ],
         )
         lines.append("")
+    if summary.get("paper_check"):
+        from harness.paper_check import claims_markdown
+
+        lines += ["## The paper's claims against its data", "", claims_markdown(summary["paper_check"]), ""]
     lines += ["## Verdicts", ""]
     lines += _md_table(
         ["check", "threshold", "measured", "holds"],

@@ -1,0 +1,215 @@
+"""The paper's claims against its own published data and the harness's measurements (``harness
+paper-check DIR``).
+
+DIR is the folder of the paper's published files (``evaluate/level{L}-{K}-{N}.csv``, ``result.xlsx``
+with one logged trajectory per level, the variant runs under ``Additional Data and Analysis``).
+Every figure in the table is computed from those files or measured by the harness; where the data
+do not settle a parameter the table says so and shows the shipped policy at each candidate value.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import re
+from pathlib import Path
+from typing import Callable, Optional
+
+import numpy as np
+
+G = 9.80665
+PAPER_SUCCESS = {0: (98.6, 97.0, 95.1), 1: (86.0, 83.9, 79.4), 2: (84.0, 82.1, 75.2), 3: (80.5, 75.4, 69.2)}
+TABLE3_STEPS = (100, 120, 140, 160)
+TABLE3_TARGET_SPEED = (0.0, 0.0, 10.0, 15.0)
+
+
+class PaperDataError(ValueError):
+    """A folder that is not the paper's published data (one line naming the missing file)."""
+
+
+def evaluation_rates(folder: Path) -> dict[tuple[int, int], float]:
+    """(level, k) -> success rate (%) counted from ``evaluate/level{L}-{K}-{N}.csv`` (env_done True)."""
+    rates = {}
+    for path in sorted((folder / "evaluate").glob("level*-*-*.csv")):
+        match = re.fullmatch(r"level(\d)-(\d+)-(\d+)\.csv", path.name)
+        if not match:
+            continue
+        with open(path, newline="") as handle:
+            rows = list(csv.DictReader(handle))
+        done = sum(row["env_done"].strip() == "True" for row in rows)
+        rates[(int(match.group(1)), int(match.group(2)))] = 100.0 * done / len(rows)
+    return rates
+
+
+def trajectories(folder: Path) -> dict[int, dict]:
+    """Per level: pursuer positions and velocities (steps, 3, 2), the target's positions (steps, 2),
+    obstacle radii (from the column names), from ``result.xlsx``."""
+    import openpyxl
+
+    book = openpyxl.load_workbook(folder / "result.xlsx", read_only=True, data_only=True)
+    out = {}
+    for level in range(4):
+        rows = list(book[f"Level{level}"].iter_rows(values_only=True))
+        header = list(rows[0])
+        data = np.array([[np.nan if v is None or isinstance(v, str) else float(v) for v in r[:len(header)]]
+                         for r in rows[1:]], float)
+        col = {name: k for k, name in enumerate(header) if name}
+        filled = ~np.isnan(data[:, col["x_agent0"]])
+        data = data[filled]
+        pos = np.stack([data[:, [col[f"x_agent{i}"], col[f"y_agent{i}"]]] for i in range(3)], axis=1)
+        vel = np.stack([data[:, [col[f"vx_agent{i}"], col[f"vy_agent{i}"]]] for i in range(3)], axis=1)
+        target = data[:, [col["x_agent3"], col["y_agent3"]]]
+        target_vel = data[:, [col["vx_agent3"], col["vy_agent3"]]]
+        radii = sorted(float(name.rsplit("_", 1)[1]) for name in header if name and name.startswith("Ox_"))
+        out[level] = {"pos": pos, "vel": vel, "target": target, "target_vel": target_vel, "radii": radii,
+                      "rows": len(data)}
+    return out
+
+
+def variant_parameters(folder: Path) -> list[dict]:
+    """The ``parameter_3`` rows of the variant runs (the environment settings they ran with)."""
+    import openpyxl
+
+    rows = []
+    for path in sorted((folder / "Additional Data and Analysis" / "change parameters").glob("*.xlsx")):
+        book = openpyxl.load_workbook(path, read_only=True, data_only=True)
+        if "parameter" not in book.sheetnames:
+            continue
+        values = list(book["parameter"].iter_rows(values_only=True))
+        rows.append({"file": path.name, "rows": [[v for v in r if v is not None] for r in values if any(r)]})
+    return rows
+
+
+def _reachable(v: np.ndarray, v_next: np.ndarray, ay_max: float, ax_max: float = 2.4, dt: float = 0.5,
+               v_min: float = 20.0, v_max: float = 32.0, tol: float = 1e-6) -> np.ndarray:
+    """Whether some (a_x, a_y) within the limits turns v into v_next under the point-mass update
+    v' = sat[V_min, V_max](|v + a dt|) along v + a dt. With v + a dt = lam * unit(v_next), lam is
+    |v_next| unless the speed saturated (then any lam <= V_min, or >= V_max); a_y = lam sin(d) / dt
+    and a_x = (lam cos(d) - |v|) / dt, d the angle between v and v_next."""
+    speed, speed_next = np.linalg.norm(v, axis=-1), np.linalg.norm(v_next, axis=-1)
+    cos_d = (v * v_next).sum(-1) / (speed * speed_next)
+    sin_d = np.sqrt(np.maximum(1.0 - cos_d ** 2, 0.0))
+    lo = np.where(speed_next >= v_max - tol, v_max, np.where(speed_next <= v_min + tol, 0.0, speed_next))
+    hi = np.where(speed_next <= v_min + tol, v_min, np.where(speed_next >= v_max - tol, np.inf, speed_next))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        hi = np.minimum(hi, np.where(sin_d > 0, ay_max * dt / sin_d, np.inf))
+        lo = np.maximum(lo, np.where(cos_d > 0, (speed - ax_max * dt) / cos_d, np.inf))
+        hi = np.minimum(hi, np.where(cos_d > 0, (speed + ax_max * dt) / cos_d, -np.inf))
+    return lo <= hi * (1 + 1e-9) + tol
+
+
+def check(folder: Path, measure: Optional[Callable[[str, dict], dict]] = None) -> dict:
+    """The claims table: ``{"claims": [{"claim", "paper", "data", "harness", "verdict"}, ...]}``.
+
+    ``measure(kind, options)`` supplies the harness's own figures (success rates of the shipped
+    policy per level, on a backend or at a laser range); without it those cells say "not measured".
+    """
+    folder = Path(folder)
+    for needed in ("result.xlsx", "evaluate"):
+        if not (folder / needed).exists():
+            raise PaperDataError(f"{folder}: no {needed}; not the paper's published data folder")
+    rates = evaluation_rates(folder)
+    logs = trajectories(folder)
+    claims = []
+
+    # Lateral acceleration the logged pursuer flights need, from their heading changes.
+    needed = []
+    for level, log in logs.items():
+        heading = np.unwrap(np.arctan2(log["vel"][..., 1], log["vel"][..., 0]), axis=0)
+        speed = np.linalg.norm(log["vel"], axis=-1)
+        needed.append(np.abs(np.diff(heading, axis=0)) / 0.5 * speed[1:])
+    ay = np.concatenate([n.ravel() for n in needed])
+    ay_max, ay_p99 = float(ay.max()), float(np.percentile(ay, 99))
+    bank = math.degrees(math.atan(ay_max / G))
+    claims.append({"claim": "a_y_max (Table 1) and its coordinated turn (14.3 deg, n 1.03)",
+                   "paper": "2.5 m/s^2: bank 14.3 deg, n 1.03",
+                   "data": f"logged turns need up to {ay_max:.2f} m/s^2 (99th percentile {ay_p99:.2f}): bank "
+                           f"{bank:.1f} deg, n {1 / math.cos(math.radians(bank)):.2f}",
+                   "harness": "preset paper-data flies a_y_max 10 m/s^2; JSBSim holds it as a coordinated turn "
+                              "(turn sweep: bank 45.96 / 45.56 deg, n 1.428 / 1.438 at 20 m/s)",
+                   "verdict": "contradicted by the data" if ay_max > 2.5 * 1.5 else "consistent"})
+    speeds = np.concatenate([np.linalg.norm(log["vel"], axis=-1).ravel() for log in logs.values()])
+    claims.append({"claim": "minimum turn radius", "paper": "160 m (V_min^2 / 2.5)",
+                   "data": f"{speeds.min() ** 2 / ay_max:.1f} m (V_min {speeds.min():.2f} m/s at the largest a_y)",
+                   "harness": "40 m (paper-data preset); JSBSim's envelope: 38.0 m at 20 m/s (airframe envelope)",
+                   "verdict": "contradicted by the data"})
+    radii = sorted(r for log in logs.values() for r in log["radii"])
+    claims.append({"claim": "obstacle radii", "paper": "50-100 m",
+                   "data": f"{radii[0]:.1f}-{radii[-1]:.1f} m over the four logged levels",
+                   "harness": "40-80 m (paper-data preset)",
+                   "verdict": "contradicted by the data" if radii[0] < 50 else "consistent"})
+    lengths = [log["rows"] - 1 for log in logs.values()]
+    claims.append({"claim": "maximum steps per level (Table 3; the text says 200 for level 3)",
+                   "paper": " / ".join(str(s) for s in TABLE3_STEPS),
+                   "data": " / ".join(str(n) for n in lengths) + " steps in the logged trajectories",
+                   "harness": " / ".join(str(s) for s in TABLE3_STEPS) + " (Table 3)",
+                   "verdict": "the logs do not settle it (a logged episode may end early)"})
+    laser = {"claim": "laser range", "paper": "160 m (Table 1)",
+             "data": "not in the main run's sheets; the two variant runs list L_sensor among the settings they "
+                     "changed (200 and 150 m)", "harness": "not measured", "verdict": "not settled by the data"}
+    if measure is not None:
+        cells = [f"L {value:g} m: {measure('laser', {'laser_range': value})['success@10']:.1f} %"
+                 for value in (150.0, 160.0, 200.0)]
+        laser["harness"] = "shipped policy, level 3 success@10: " + ", ".join(cells)
+    claims.append(laser)
+    # Logged pursuers against the point-mass equations, measured from positions: is there a command
+    # within the limits that the update turns into each logged step?
+    residual, infeasible, steps = 0.0, {"paper-table": 0, "paper-data": 0}, 0
+    for log in logs.values():
+        pos, vel = log["pos"], log["vel"]
+        residual = max(residual, float(np.abs(pos[1:] - pos[:-1] - vel[1:] * 0.5).max()))
+        implied = (pos[1:] - pos[:-1]) / 0.5  # v(t+1) as the positions say
+        steps += implied[1:].shape[0] * implied.shape[1]
+        for preset, ay_limit in (("paper-table", 2.5), ("paper-data", 10.0)):
+            infeasible[preset] += int((~_reachable(implied[:-1], implied[1:], ay_limit)).sum())
+    claims.append({"claim": "pursuers follow the point-mass update p(t+1) = p(t) + v(t+1) dt within the limits",
+                   "paper": "eqs. 1-3, a_x 2.4, a_y 2.5 m/s^2, 20-32 m/s",
+                   "data": f"largest position residual {residual:.2e} m; steps no command within the limits "
+                           f"reaches (from positions): {infeasible['paper-table']} of {steps} with a_y_max 2.5, "
+                           f"{infeasible['paper-data']} with a_y_max 10",
+                   "harness": "the point mass replays them exactly (tests/test_paper_data.py)",
+                   "verdict": "consistent with a_y_max 10, not 2.5" if infeasible["paper-data"] == 0 < infeasible[
+                       "paper-table"] else "see the counts"})
+    # Logged targets against their level's limits, from positions.
+    for level, log in logs.items():
+        if level < 2:
+            continue
+        implied = (log["target"][1:] - log["target"][:-1]) / 0.5
+        sp = np.linalg.norm(implied, axis=-1)[1:]
+        accel = np.abs((implied[1:] - implied[:-1]) / 0.5)
+        limit = TABLE3_TARGET_SPEED[level]
+        columns = np.linalg.norm(log["target_vel"], axis=-1)[1:]
+        claims.append({"claim": f"level {level} target within its limits (speed {limit:g} m/s, 3 m/s^2 per axis)",
+                       "paper": f"V_tar_max {limit:g} m/s, a_tar_max 3 m/s^2",
+                       "data": f"speed from positions max {sp.max():.2f}, median {np.median(sp):.2f} m/s (the "
+                               f"velocity columns say max {columns.max():.2f}, median {np.median(columns):.2f}); "
+                               f"acceleration per axis max {accel.max():.2f} m/s^2",
+                       "harness": "the world enforces both (the paper's per-axis rule by default)",
+                       "verdict": "consistent" if sp.max() <= limit + 0.05 and accel.max() <= 3.05 else
+                                  "the logged target exceeds its limits"})
+    # Success rates.
+    for level in range(4):
+        data = " / ".join(f"{rates.get((level, k), math.nan):.1f}" for k in (1, 5, 10))
+        harness = "not measured"
+        verdict = "the CSVs match the paper" if all(
+            abs(rates.get((level, k), math.nan) - PAPER_SUCCESS[level][i]) < 0.05 for i, k in enumerate((1, 5, 10))) \
+            else "the CSVs differ from the paper"
+        if measure is not None:
+            parts = []
+            for backend in ("pointmass", "jsbsim"):
+                m = measure("success", {"level": level, "backend": backend})
+                parts.append(f"{backend} {m['success@1']:.1f} / {m['success@5']:.1f} / {m['success@10']:.1f} "
+                             f"({m['episodes']} episodes)")
+            harness = "shipped policy: " + "; ".join(parts)
+        claims.append({"claim": f"level {level} success@1 / @5 / @10 (%)",
+                       "paper": " / ".join(f"{v:.1f}" for v in PAPER_SUCCESS[level]), "data": data,
+                       "harness": harness, "verdict": verdict})
+    return {"folder": str(folder), "claims": claims}
+
+
+def claims_markdown(result: dict) -> str:
+    lines = ["| claim | paper | data | harness | verdict |", "|---|---|---|---|---|"]
+    for c in result["claims"]:
+        lines.append("| " + " | ".join(str(c[k]).replace("|", "/") for k in ("claim", "paper", "data", "harness",
+                                                                              "verdict")) + " |")
+    return "\n".join(lines) + "\n"

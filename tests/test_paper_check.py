@@ -1,0 +1,51 @@
+"""harness paper-check: the paper's claims against its published data (read where present)."""
+
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from harness.cli import app
+from harness.paper_check import PAPER_SUCCESS, check
+
+PAPER_DATA = Path(__file__).resolve().parents[2] / "shared" / "paper-data"
+needs_data = pytest.mark.skipif(not (PAPER_DATA / "result.xlsx").is_file(),
+                                reason="../shared/paper-data is not beside the checkout")
+
+
+@needs_data
+def test_claims_are_computed_from_the_files():
+    claims = {c["claim"].split(" (")[0]: c for c in check(PAPER_DATA)["claims"]}
+    assert {"a_y_max", "minimum turn radius", "obstacle radii", "maximum steps per level", "laser range",
+            "level 3 success@1 / @5 / @10"} <= set(claims)
+    assert "logged turns need up to 10.3" in claims["a_y_max"]["data"]  # not 2.5: the data's run used 10
+    assert claims["a_y_max"]["verdict"] == "contradicted by the data"
+    assert "45.7-79.2 m" in claims["obstacle radii"]["data"]
+    assert claims["laser range"]["verdict"] == "not settled by the data"
+    pursuers = next(c for c in check(PAPER_DATA)["claims"] if c["claim"].startswith("pursuers follow"))
+    assert pursuers["verdict"] == "consistent with a_y_max 10, not 2.5" and " 0 with a_y_max 10" in pursuers["data"]
+    for level in range(4):
+        row = claims[f"level {level} success@1 / @5 / @10"]
+        assert row["data"] == " / ".join(f"{v:.1f}" for v in PAPER_SUCCESS[level])  # counted from the CSVs
+    target = next(c for c in check(PAPER_DATA)["claims"] if c["claim"].startswith("level 3 target"))
+    assert "velocity columns say max 14.56" in target["data"]
+
+
+@needs_data
+def test_paper_check_cli_measures_the_shipped_policy_beside_the_paper():
+    result = CliRunner().invoke(app, ["paper-check", str(PAPER_DATA), "--episodes", "4", "--jsbsim-episodes", "1",
+                                      "--json"])
+    assert result.exit_code == 0, result.output
+    claims = json.loads(result.stdout)["claims"]
+    assert all(set(c) == {"claim", "paper", "data", "harness", "verdict"} for c in claims)
+    laser = next(c for c in claims if c["claim"] == "laser range")
+    assert "L 150 m" in laser["harness"] and "L 200 m" in laser["harness"]
+    success = next(c for c in claims if c["claim"].startswith("level 2 success"))
+    assert "pointmass" in success["harness"] and "jsbsim" in success["harness"]
+
+
+def test_paper_check_refuses_a_folder_that_is_not_the_data(tmp_path):
+    for folder, needle in ((tmp_path / "missing", "no such folder"), (tmp_path, "no result.xlsx")):
+        result = CliRunner().invoke(app, ["paper-check", str(folder)])
+        assert result.exit_code == 2 and needle in result.stderr and result.stderr.strip().count("\n") == 0
