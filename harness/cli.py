@@ -269,6 +269,9 @@ def validate(
     target: Optional[str] = typer.Option(None, "--target", help="Override the target behaviour (as evaluate)."),
     sweep: bool = typer.Option(True, "--turn-sweep/--no-turn-sweep",
                                help="Fly the JSBSim turn sweep (6 points) for the radius checks."),
+    sweeps: list[str] = typer.Option([], "--sweep", metavar="KEY=V1,V2,...",
+                                     help="A robustness sweep on JSBSim of the first scenario (repeatable), as "
+                                          "harness sweep --vary."),
     paper_data: Optional[str] = typer.Option(None, "--paper-data", metavar="DIR",
                                              help="The paper's published data: the paper-check table in the report."),
     as_json: bool = typer.Option(False, "--json", help="Print summary.json to stdout."),
@@ -286,6 +289,18 @@ def validate(
     names = [m[0].name for m in matchups]
     if len(set(names)) != len(names):
         fail(f"scenarios: {', '.join(names)}: each scenario once (their folders are named after them)")
+    from harness.scenario import ScenarioError
+    from harness.sweep import parse_vary, varied
+
+    varies = []
+    for text in sweeps:
+        try:
+            key, values = parse_vary(text)
+            for value in values:
+                varied(matchups[0][0], key, value)
+        except (ValueError, ScenarioError) as error:
+            fail(f"--sweep: {str(error).removeprefix('--vary: ').removeprefix('<dict>: ')}")
+        varies.append((key, values))
     if paper_data is not None and not (Path(paper_data) / "result.xlsx").is_file():
         fail(f"--paper-data: {paper_data}: no result.xlsx; not the paper's published data folder")
     folder = _output_folder(out)
@@ -297,6 +312,13 @@ def validate(
             rows = jsbsim_turn_sweep(matchups[0][0].jsbsim, [20.0, 25.0, 32.0], [2.5, 10.0], home=matchups[0][0].home)
         with _progress(episodes * len(matchups) * len(VALIDATION_BACKENDS), "validate") as bar:
             summary = _fly(run_validation, matchups, episodes, seed, folder, progress=bar.update, sweep=rows)
+        if varies:
+            from harness.policy import load_policy
+            from harness.sweep import sweep as run_sweep
+
+            base = matchups[0][0]
+            summary["sweeps"] = [_fly(run_sweep, base, lambda sc: load_policy(policy, sc), key, values, episodes,
+                                      base.seed if seed is None else seed, "jsbsim") for key, values in varies]
         if paper_data is not None:
             from harness.paper_check import check
 
@@ -415,6 +437,59 @@ def paper_check(
     except PaperDataError as error:
         fail(str(error))
     typer.echo(json.dumps(result, indent=2, allow_nan=False) if as_json else claims_markdown(result).rstrip())
+
+
+@app.command("sweep")
+def sweep_cmd(
+    scenario: str = typer.Argument(..., help="Scenario file or the name of a shipped one."),
+    policy: str = typer.Option(..., "--policy", help="'scripted' or a policy folder."),
+    vary: str = typer.Option(..., "--vary", metavar="KEY=V1,V2,...",
+                             help="A dotted scenario key and its values, e.g. jsbsim.wind.east_mps=0,3,6,9, "
+                                  "params.laser_noise_m=0,10,20 or params.command_delay_steps=0,1,2."),
+    backend: str = typer.Option("pointmass", "--backend"),
+    episodes: int = typer.Option(100, "--episodes", min=1, help="Episodes per value (the same seeds)."),
+    seed: Optional[int] = typer.Option(None, "--seed", min=0),
+    out: Optional[str] = typer.Option(None, "--out", help="Folder for sweep.json and sweep.png."),
+    as_json: bool = typer.Option(False, "--json", help="Print sweep.json to stdout."),
+) -> None:
+    """Success@1/5/10 with Wilson intervals at each value of one scenario key."""
+    from harness.policy import load_policy
+    from harness.scenario import ScenarioError
+    from harness.sweep import parse_vary, plot_sweep, sweep, varied
+
+    check_backend(backend)
+    try:
+        key, values = parse_vary(vary)
+    except ValueError as error:
+        fail(str(error))
+    base = _load_scenario(scenario)
+    check_episodes(episodes * len(values))
+    try:
+        for value in values:
+            varied(base, key, value)
+    except ScenarioError as error:
+        fail(f"--vary {key}: {str(error).removeprefix('<dict>: ')}")
+    _matchup(base, policy, {}, None, None)  # a bad policy fails before any flies
+    folder = _output_folder(out, ("sweep.json",)) if out is not None else None
+    seed = base.seed if seed is None else seed
+    try:
+        with _progress(episodes * len(values), f"{base.name} sweep [{backend}]") as bar:
+            result = _fly(sweep, base, lambda s: load_policy(policy, s), key, values, episodes, seed, backend,
+                          progress=bar.update)
+    except KeyboardInterrupt:
+        fail("interrupted; nothing written", code=130)
+    result["policy"] = policy
+    if folder is not None:
+        from harness.atomic import write_json
+
+        plot_sweep(result, folder / "sweep.png")
+        write_json(folder / "sweep.json", result)
+    if as_json:
+        typer.echo(json.dumps(result, indent=2, allow_nan=False))
+        return
+    for row in result["results"]:
+        rates = "  ".join(f"success@{k} {row[f'success@{k}']['rate'] * 100:5.1f}%" for k in (1, 5, 10))
+        typer.echo(f"{key}={row['value']}: {rates}")
 
 
 @app.command("turn-sweep")

@@ -84,6 +84,10 @@ def _figures(summary: dict, out: Path) -> dict[str, Path]:
     written["tracking"] = folder / "tracking.png"
     fig.savefig(written["tracking"], dpi=100)
     plt.close(fig)
+    for k, result in enumerate(summary.get("sweeps", [])):
+        from harness.sweep import plot_sweep
+
+        written[f"sweep_{k}"] = plot_sweep(result, folder / f"sweep_{k}.png")
     for entry in scenarios:
         if "open_loop" in entry:
             from harness.replay import plot_replay
@@ -233,6 +237,15 @@ def report_markdown(summary: dict, figures: dict[str, Path]) -> str:
             ],
         )
         lines.append("")
+    for k, result in enumerate(summary.get("sweeps", [])):
+        lines += [f"## Robustness: {result['key']} ({result['scenario']}, {result['backend']}, "
+                  f"{result['episodes']} episodes per value)", ""]
+        lines += _md_table(["value", "success@1", "success@5", "success@10"],
+                           [[row["value"], *(f"{row[f'success@{j}']['rate'] * 100:.1f} "
+                                             f"[{row[f'success@{j}']['ci_low'] * 100:.1f}, "
+                                             f"{row[f'success@{j}']['ci_high'] * 100:.1f}]" for j in SUCCESS_KS)]
+                            for row in result["results"]])
+        lines += ["", f"![sweep_{k}]({figures[f'sweep_{k}'].relative_to(figures[f'sweep_{k}'].parents[1])})", ""]
     if summary.get("paper_check"):
         from harness.paper_check import claims_markdown
 

@@ -96,6 +96,11 @@ class WorldParams(BaseModel):
     obstacle_clearance: float = Field(
         30.0, ge=0, description="drawn geometry: least gap between a vehicle and an obstacle surface at start"
     )
+    # Robustness options (not the paper's: 0 leaves its world as it is)
+    laser_noise_m: float = Field(0.0, ge=0, le=1000, description="standard deviation of Gaussian noise on each "
+                                                                "laser reading, m (seeded per episode)")
+    command_delay_steps: int = Field(0, ge=0, le=10, description="decision steps between a UAV command and its "
+                                                                "application (straight flight before the first)")
     rewards: RewardParams = RewardParams()
 
     @model_validator(mode="after")

@@ -439,6 +439,8 @@ class VecWorld:
         self.episode_id = np.full(n, -1, dtype=np.int64)
         self.prev_distance = np.zeros((n, N_UAVS))
         self.next_episode = 0
+        self._noise_rngs: list = [None] * n
+        self._command_queue = np.zeros((n, self.params.command_delay_steps, N_UAVS, 2))
 
     # ---- reset ----------------------------------------------------------------------------------
 
@@ -476,6 +478,11 @@ class VecWorld:
             self.done[index] = False
             self.cause[index] = 0
             self.prev_distance[index] = self._target_distances()[index]
+            if self.params.laser_noise_m > 0.0:
+                for env, seed in zip(index, seeds):
+                    self._noise_rngs[env] = np.random.default_rng([seed, 1])  # apart from the geometry's stream
+            if self.params.command_delay_steps > 0:
+                self._command_queue[index] = 0.0
             self.backend.reset(index, self.uav_pos[index], self.uav_vel[index], seeds=seeds)
         return self.observe(index)
 
@@ -506,7 +513,13 @@ class VecWorld:
         target_pos, target_vel = self.target_pos[sel], self.target_vel[sel]
         scale_pos = np.array([p.arena_width, p.arena_height])
         all_pos = np.concatenate((uav_pos, target_pos[:, None]), axis=1)  # (n, 4, 2)
-        lasers = laser_ranges(all_pos, self.obstacles[sel], p, self.directions) * (1.0 / p.laser_range)
+        lasers = laser_ranges(all_pos, self.obstacles[sel], p, self.directions)
+        if p.laser_noise_m > 0.0:
+            # One generator per environment, seeded by its episode: the noise does not depend on the batch.
+            envs = np.arange(self.n_envs)[sel]
+            noise = np.stack([self._noise_rngs[e].normal(0.0, p.laser_noise_m, lasers.shape[1:]) for e in envs])
+            lasers = np.clip(lasers + noise, 0.0, p.laser_range)
+        lasers = lasers * (1.0 / p.laser_range)
         own_pos = uav_pos / scale_pos
         teammates = own_pos[:, _TEAMMATES].reshape(-1, N_UAVS, 4)  # the other two, in index order
         delta = target_pos[:, None, :] - uav_pos
@@ -619,6 +632,11 @@ class VecWorld:
         uav_action = np.clip(np.asarray(uav_action, dtype=float).reshape(self.n_envs, N_UAVS, 2), -1.0, 1.0)
         target_action = np.asarray(target_action, dtype=float).reshape(self.n_envs, 2)
         accel = uav_action * np.array([p.ax_max, p.ay_max])
+        if p.command_delay_steps > 0:
+            # The command applied is the one given command_delay_steps decisions ago.
+            queued = self._command_queue
+            accel, queued[:, :-1], queued[:, -1] = queued[:, 0].copy(), queued[:, 1:].copy(), accel
+            accel = np.where(active[:, None, None], accel, 0.0)
         new_pos, new_vel = self.backend.step(self.uav_pos, self.uav_vel, accel, active)
         new_tpos, new_tvel, blocked, target_accel = target_step(self.target_pos, self.target_vel, target_action,
                                                                 self.obstacles, p)

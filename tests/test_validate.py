@@ -87,3 +87,41 @@ def test_open_loop_replay_is_exact_on_its_own_backend_and_diverges_on_jsbsim(tmp
     assert saved["position_divergence_m"]["median"] == median and (folder / "replay.png").is_file()
     bad = CliRunner().invoke(app, ["replay", str(tmp_path / "none.parquet")])
     assert bad.exit_code == 2 and "none.parquet" in bad.stderr
+
+
+def test_robustness_options_are_deterministic_batch_independent_and_bite():
+    from harness.policy import load_policy
+    from harness.rollout import run_episodes
+    from harness.scenario import load_scenario
+    from harness.world import VecWorld
+
+    base = run_episodes(load_scenario("level1"), load_policy("scripted", load_scenario("level1")), 30, seed=5)
+    for params in ({"laser_noise_m": 20.0}, {"command_delay_steps": 2}):
+        scenario = load_scenario({"name": "level1", "level": 1, "params": params})
+        bundle = load_policy("scripted", scenario)
+        flown = run_episodes(scenario, bundle, 30, seed=5, batch=7)
+        assert flown == run_episodes(scenario, bundle, 30, seed=5, batch=30)  # seeded per episode
+        assert flown != base, params
+    noisy = VecWorld(load_scenario({"level": 1, "params": {"laser_noise_m": 20.0}}), 2)
+    clean = VecWorld(load_scenario({"level": 1}), 2)
+    (a, _), (b, _) = noisy.reset(), clean.reset()
+    assert (a[..., :10] == b[..., :10]).all() and 5.0 < abs(a[..., 10:] - b[..., 10:]).mean() * 200 < 20.0
+
+
+def test_sweep_varies_one_key_and_refuses_bad_ones_before_flying(tmp_path):
+    out = tmp_path / "sw"
+    result = CliRunner().invoke(app, ["sweep", "level1", "--policy", "scripted", "--vary",
+                                      "params.command_delay_steps=0,2", "--episodes", "20", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    saved = json.loads((out / "sweep.json").read_text())
+    assert saved["key"] == "params.command_delay_steps" and saved["values"] == [0, 2]
+    plain = json.loads(CliRunner().invoke(app, ["evaluate", "level1", "--episodes", "20", "--json"]).stdout)
+    assert saved["results"][0]["success@10"] == plain["success@10"]  # value 0 is the scenario as it is
+    assert saved["results"][1]["success@10"]["rate"] < saved["results"][0]["success@10"]["rate"]
+    assert (out / "sweep.png").is_file()
+    for vary, needle in (("params.no_such=1", "unknown key"), ("jsbsim.wind.east_mps=0,x", "valid number"),
+                         ("novalues", "KEY=V1,V2")):
+        bad = CliRunner().invoke(app, ["sweep", "level1", "--policy", "scripted", "--vary", vary,
+                                       "--out", str(tmp_path / "bad")])
+        assert bad.exit_code == 2 and needle in bad.stderr and bad.stderr.strip().count("\n") == 0, vary
+        assert not (tmp_path / "bad").exists()

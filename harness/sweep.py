@@ -1,0 +1,86 @@
+"""Robustness sweeps: one scenario key varied over values, success@1/5/10 with Wilson intervals per
+value (``harness sweep``; ``harness validate --sweep``)."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from harness.metrics import SUCCESS_KS
+
+
+def parse_vary(text: str) -> tuple[str, list]:
+    """'KEY=V1,V2,...' -> (dotted key, values as YAML scalars: numbers stay numbers)."""
+    import yaml
+
+    key, sep, values = text.partition("=")
+    if not sep or not key.strip() or not values.strip():
+        raise ValueError(f"--vary: expected KEY=V1,V2,... (a dotted scenario key), got {text!r}")
+    return key.strip(), [yaml.safe_load(v) for v in values.split(",") if v.strip()]
+
+
+def varied(base, key: str, value):
+    """The scenario ``base`` with its dotted ``key`` set to ``value``, validated (ScenarioError names the
+    key when it does not exist or the value does not fit)."""
+    from harness.scenario import load_scenario
+
+    data = base.model_dump(exclude_none=True)
+    node = data
+    parts = key.split(".")
+    for part in parts[:-1]:
+        node = node.setdefault(part, {})
+        if not isinstance(node, dict):
+            from harness.scenario import ScenarioError
+
+            raise ScenarioError(f"--vary {key}: {part} is not a section")
+    node[parts[-1]] = value
+    data["name"] = base.name
+    return load_scenario(data)
+
+
+def sweep(base, bundle_for, key: str, values: Sequence, episodes: int, seed: int, backend: str,
+          progress=None) -> dict:
+    """Fly ``episodes`` episodes (the same seeds) at each value of ``key``; the sweep.json content."""
+    from harness.metrics import summarise
+    from harness.rollout import run_episodes
+
+    scenarios = [varied(base, key, value) for value in values]  # every value checked before any flies
+    rows = []
+    for value, scenario in zip(values, scenarios):
+        start = time.perf_counter()
+        summary = summarise(run_episodes(scenario, bundle_for(scenario), episodes, seed=seed, backend=backend,
+                                         progress=progress), time.perf_counter() - start)
+        rows.append({"value": value, **{f"success@{k}": summary[f"success@{k}"] for k in SUCCESS_KS},
+                     "failure_causes": summary["failure_causes"]})
+    return {"scenario": base.name, "backend": backend, "key": key, "values": list(values), "episodes": episodes,
+            "seed": seed, "results": rows}
+
+
+def plot_sweep(result: dict, path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5.5, 3.4))
+    labels = [str(v) for v in result["values"]]
+    x = np.arange(len(labels))
+    for k in SUCCESS_KS:
+        rates = [r[f"success@{k}"] for r in result["results"]]
+        mid = np.array([r["rate"] for r in rates]) * 100
+        err = np.array([[r["rate"] - r["ci_low"], r["ci_high"] - r["rate"]] for r in rates]).T * 100
+        ax.errorbar(x, mid, yerr=err, marker="o", capsize=3, label=f"success@{k}")
+    ax.set_xticks(x, labels)
+    ax.set_xlabel(result["key"])
+    ax.set_ylabel("% (Wilson 95 %)")
+    ax.set_ylim(0, 105)
+    ax.set_title(f"{result['scenario']} on {result['backend']}")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
