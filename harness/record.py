@@ -99,6 +99,9 @@ class StepRecorder(EpisodeHook):
                              "safe_radius": p.safe_radius}
         envs = np.asarray(envs)
         n = len(envs)
+        obstacles = self.metadata.setdefault("obstacles", {})
+        for env in envs:  # each episode's obstacles (x, y, radius), for the sinks that draw the arena
+            obstacles[str(int(world.episode_id[env]))] = world.obstacles[env].round(6).tolist()
         self._keep(world, envs, np.full((n, N_UAVS + 1, 2), np.nan), np.zeros(n, dtype=bool),
                    np.zeros((n, N_UAVS + 1), dtype=np.int8))
 

@@ -66,24 +66,33 @@ def _figures(summary: dict, out: Path) -> dict[str, Path]:
     frames = [pd.read_parquet(out / s["scenario"] / "jsbsim" / "steps.parquet") for s in scenarios]
     rows = pd.concat(frames)
     rows = rows[(rows["vehicle"] != "target") & rows["ay_cmd"].notna()]
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.8))
+    fig, axes = plt.subplots(1, 3, figsize=(13.5, 3.8))
     limit = float(np.nanmax(np.abs(rows["ay_cmd"]))) * 1.3
     axes[0].hist2d(rows["ay_cmd"], rows["ay_achieved"].fillna(0.0), bins=41, range=[[-limit, limit]] * 2, cmap="Blues")
     axes[0].plot([-limit, limit], [-limit, limit], color="k", lw=0.6)
     axes[0].set_xlabel("a_y commanded (m/s^2)")
     axes[0].set_ylabel("a_y achieved, step mean (m/s^2)")
     axes[0].set_title("JSBSim: the path's a_y against the command")
-    bank = np.linspace(-60, 60, 121)
-    axes[1].scatter(rows["bank_deg"], rows["load_factor"], s=2, alpha=0.3, label="JSBSim steps")
-    axes[1].plot(bank, 1 / np.cos(np.radians(bank)), color="k", lw=0.8, label="1 / cos(bank)")
-    axes[1].set_xlabel("bank (deg)")
-    axes[1].set_ylabel("load factor")
-    axes[1].set_title("load factor against the coordinated-turn curve")
+    ay = np.linspace(-limit, limit, 121)
+    axes[1].scatter(rows["ay_achieved"], rows["bank_deg"], s=2, alpha=0.3, label="JSBSim steps")
+    axes[1].plot(ay, -np.degrees(np.arctan(ay / 9.80665)), color="k", lw=0.8, label="-atan(a_y / g)")
+    axes[1].set_xlabel("a_y achieved (m/s^2, positive left)")
+    axes[1].set_ylabel("bank (deg, positive right)")
+    axes[1].set_title("bank against the coordinated-turn curve")
     axes[1].legend(fontsize=7)
+    bank = np.linspace(-60, 60, 121)
+    axes[2].scatter(rows["bank_deg"], rows["load_factor"], s=2, alpha=0.3, label="JSBSim steps")
+    axes[2].plot(bank, 1 / np.cos(np.radians(bank)), color="k", lw=0.8, label="1 / cos(bank)")
+    axes[2].set_xlabel("bank (deg)")
+    axes[2].set_ylabel("load factor")
+    axes[2].set_title("load factor against the coordinated-turn curve")
+    axes[2].legend(fontsize=7)
     fig.tight_layout()
     written["tracking"] = folder / "tracking.png"
     fig.savefig(written["tracking"], dpi=100)
     plt.close(fig)
+    for entry in scenarios:
+        written[f"arena_{entry['scenario']}"] = _arena_plot(entry, out, folder / f"arena_{entry['scenario']}.png")
     for k, result in enumerate(summary.get("sweeps", [])):
         from harness.sweep import plot_sweep
 
@@ -96,6 +105,81 @@ def _figures(summary: dict, out: Path) -> dict[str, Path]:
                 entry["open_loop"], folder / f"open_loop_{entry['scenario']}.png"
             )
     return written
+
+
+def _picked_episodes(out: Path, scenario: str, count: int = 4) -> list[tuple[int, str]]:
+    """Up to ``count`` episodes of a scenario, discordant ones first (JSBSim only, point mass only),
+    then one success on both and one failure on both: (episode, cell)."""
+    import json
+
+    outcome = {}
+    for backend in ("pointmass", "jsbsim"):
+        lines = (out / scenario / backend / "episodes.jsonl").read_text().splitlines()
+        outcome[backend] = {e["episode"]: e["success@10"] for e in map(json.loads, lines)}
+    cells = {"JSBSim only": [], "point mass only": [], "both": [], "neither": []}
+    for episode, pm in outcome["pointmass"].items():
+        js = outcome["jsbsim"][episode]
+        cells["both" if pm and js else "point mass only" if pm else "JSBSim only" if js else "neither"].append(episode)
+    picked: list[tuple[int, str]] = []
+    for cell in ("point mass only", "JSBSim only", "both", "neither"):
+        take = cells[cell][: (2 if cell in ("point mass only", "JSBSim only") else 1)]
+        picked += [(e, cell) for e in take]
+    return picked[:count]
+
+
+def _arena_plot(entry: dict, out: Path, path: Path) -> Path:
+    """A few episodes of one scenario, both backends' paths over the arena, its obstacles and the
+    target's capture circle at its final position (from the run records)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from harness.record import read_record
+
+    scenario = entry["scenario"]
+    records = {b: read_record(out / scenario / b / "steps.parquet") for b in ("pointmass", "jsbsim")}
+    frames = {b: table.to_pandas() for b, (table, _) in records.items()}
+    metadata = records["pointmass"][1]
+    picked = _picked_episodes(out, scenario)
+    fig, axes = plt.subplots(1, max(len(picked), 1), figsize=(3.4 * max(len(picked), 1), 3.6), squeeze=False)
+    width, height = metadata.get("arena", [1000.0, 1000.0])
+    for ax, (episode, cell) in zip(axes[0], picked):
+        for x, y, radius in metadata.get("obstacles", {}).get(str(episode), []):
+            ax.add_patch(plt.Circle((x, y), radius, color="grey", alpha=0.5))
+        for backend, style in (("pointmass", "-"), ("jsbsim", "--")):
+            rows = frames[backend][frames[backend]["episode"] == episode]
+            for vehicle, color in (
+                ("uav_0", "tab:blue"),
+                ("uav_1", "tab:orange"),
+                ("uav_2", "tab:green"),
+                ("target", "tab:red"),
+            ):
+                track = rows[rows["vehicle"] == vehicle].sort_values("step")
+                ax.plot(track["x"], track["y"], style, color=color, lw=0.9)
+            last = rows[rows["vehicle"] == "target"].sort_values("step").iloc[-1]
+            ax.add_patch(
+                plt.Circle(
+                    (last["x"], last["y"]),
+                    metadata.get("capture_radius", 100.0),
+                    fill=False,
+                    ls=style,
+                    color="tab:red",
+                    lw=0.6,
+                )
+            )
+        ax.set_xlim(0, width)
+        ax.set_ylim(0, height)
+        ax.set_aspect("equal")
+        ax.set_title(f"episode {episode}: {cell}", fontsize=9)
+        ax.tick_params(labelsize=7)
+    fig.suptitle(
+        f"{scenario}: point mass (solid) and JSBSim (dashed); UAVs blue, orange, green, target red", fontsize=9
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
 
 
 def _md_table(header: list[str], rows: list[list]) -> list[str]:
@@ -182,7 +266,16 @@ def report_markdown(summary: dict, figures: dict[str, Path]) -> str:
         ],
         rows,
     )
-    lines += ["", f"![tracking]({figures['tracking'].relative_to(figures['tracking'].parents[1])})", ""]
+    lines += [
+        "",
+        f"![tracking]({figures['tracking'].relative_to(figures['tracking'].parents[1])})",
+        "",
+        "Episodes of each paired cell (discordant ones first), both backends' paths:",
+        "",
+    ]
+    for s in summary["scenarios"]:
+        key = f"arena_{s['scenario']}"
+        lines += [f"![{key}]({figures[key].relative_to(figures[key].parents[1])})", ""]
     if any("open_loop" in s for s in summary["scenarios"]):
         lines += [
             "## Open loop: the point mass's commands flown by the aircraft",
@@ -238,13 +331,26 @@ def report_markdown(summary: dict, figures: dict[str, Path]) -> str:
         )
         lines.append("")
     for k, result in enumerate(summary.get("sweeps", [])):
-        lines += [f"## Robustness: {result['key']} ({result['scenario']}, {result['backend']}, "
-                  f"{result['episodes']} episodes per value)", ""]
-        lines += _md_table(["value", "success@1", "success@5", "success@10"],
-                           [[row["value"], *(f"{row[f'success@{j}']['rate'] * 100:.1f} "
-                                             f"[{row[f'success@{j}']['ci_low'] * 100:.1f}, "
-                                             f"{row[f'success@{j}']['ci_high'] * 100:.1f}]" for j in SUCCESS_KS)]
-                            for row in result["results"]])
+        lines += [
+            f"## Robustness: {result['key']} ({result['scenario']}, {result['backend']}, "
+            f"{result['episodes']} episodes per value)",
+            "",
+        ]
+        lines += _md_table(
+            ["value", "success@1", "success@5", "success@10"],
+            [
+                [
+                    row["value"],
+                    *(
+                        f"{row[f'success@{j}']['rate'] * 100:.1f} "
+                        f"[{row[f'success@{j}']['ci_low'] * 100:.1f}, "
+                        f"{row[f'success@{j}']['ci_high'] * 100:.1f}]"
+                        for j in SUCCESS_KS
+                    ),
+                ]
+                for row in result["results"]
+            ],
+        )
         lines += ["", f"![sweep_{k}]({figures[f'sweep_{k}'].relative_to(figures[f'sweep_{k}'].parents[1])})", ""]
     if summary.get("paper_check"):
         from harness.paper_check import claims_markdown

@@ -49,7 +49,7 @@ def test_validate_writes_both_backends_and_its_figures_equal_evaluate(tmp_path):
     html = (out / "report.html").read_text()
     assert "data:image/png;base64," in html and "<table>" in html
     assert {p.name for p in (out / "figures").iterdir()} == {"success.png", "failures.png", "tracking.png",
-                                                            "open_loop_level1.png"}
+                                                            "open_loop_level1.png", "arena_level1.png"}
     open_loop = entry["open_loop"]
     assert open_loop["backend"] == "jsbsim" and open_loop["episodes"] == 4
     assert "Open loop" in (out / "report.md").read_text()
@@ -62,6 +62,13 @@ def test_validate_refuses_bad_input_before_flying(tmp_path):
         assert not (tmp_path / "v").exists()
     result = CliRunner().invoke(app, ["validate", "level1", "--policy", "/no/policy", "--out", str(tmp_path / "v")])
     assert result.exit_code == 2 and "no such policy folder" in result.stderr
+    for extra, needle in ((["--paper-data", str(tmp_path / "none")], "--paper-data"),
+                          (["--sweep", "jsbsim.nope=1"], "jsbsim.nope: unknown key"),
+                          (["--sweep", "jsbsim.wind.east_mps=x"], "valid number")):
+        result = CliRunner().invoke(app, ["validate", "level1", "--policy", "scripted", "--out", str(tmp_path / "v"),
+                                          *extra])
+        assert result.exit_code == 2 and needle in result.stderr and result.stderr.strip().count("\n") == 0, extra
+        assert not (tmp_path / "v").exists()
 
 
 def test_open_loop_replay_is_exact_on_its_own_backend_and_diverges_on_jsbsim(tmp_path):
