@@ -281,7 +281,7 @@ def validate(
     from harness.validate import VALIDATION_BACKENDS
     from harness.validate import validate as run_validation
 
-    check_episodes(episodes * len(scenarios) * len(VALIDATION_BACKENDS))
+    check_episodes(episodes * len(scenarios) * (len(VALIDATION_BACKENDS) + 1))
     matchups = []
     for name in scenarios:
         loaded, bundle, _ = _matchup(_load_scenario(name), policy, {}, target, None)
@@ -312,6 +312,23 @@ def validate(
             rows = jsbsim_turn_sweep(matchups[0][0].jsbsim, [20.0, 25.0, 32.0], [2.5, 10.0], home=matchups[0][0].home)
         with _progress(episodes * len(matchups) * len(VALIDATION_BACKENDS), "validate") as bar:
             summary = _fly(run_validation, matchups, episodes, seed, folder, progress=bar.update, sweep=rows)
+        if sweep:
+            from harness.airframe import turn_envelope
+            from harness.autopilot.flight_tests import fly_step
+            from harness.scenario import resolve_params
+            from harness.validate import envelope_verdicts
+
+            first = matchups[0][0]
+            envelope = turn_envelope(first.jsbsim.aircraft, [20.0, 24.0, 28.0, 32.0])
+            summary["envelope"] = envelope
+            summary["verdicts"] += envelope_verdicts(envelope, resolve_params(first).ay_max)
+            steps = []
+            for point in rows:  # the sweep's step responses, for the report's plot (10 Hz samples)
+                trace = fly_step(first.jsbsim, point["speed"], "ay", 0.0, point["ay"], 6.0, settle_s=0.0,
+                                 home=first.home)
+                steps.append({"speed": point["speed"], "ay": point["ay"], "t": trace.t[5::6].round(4).tolist(),
+                              "ay_flown": trace.ay[5::6].round(4).tolist()})
+            summary["turn_sweep_steps"] = steps
         if varies:
             from harness.policy import load_policy
             from harness.sweep import sweep as run_sweep

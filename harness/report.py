@@ -28,11 +28,15 @@ def _figures(summary: dict, out: Path) -> dict[str, Path]:
     fig, axes = plt.subplots(1, len(SUCCESS_KS), figsize=(4 * len(SUCCESS_KS), 3.2), sharey=True)
     x = np.arange(len(scenarios))
     for ax, k in zip(axes, SUCCESS_KS):
-        for j, (backend, color) in enumerate((("pointmass", "tab:blue"), ("jsbsim", "tab:red"))):
+        shown = [b for b in ("pointmass", "reduced", "jsbsim") if all(b in s["backends"] for s in scenarios)]
+        colors = {"pointmass": "tab:blue", "reduced": "tab:purple", "jsbsim": "tab:red"}
+        width = 0.8 / len(shown)
+        for j, backend in enumerate(shown):
             rates = [s["backends"][backend][f"success@{k}"] for s in scenarios]
             mid = np.array([r["rate"] for r in rates]) * 100
             err = np.array([[r["rate"] - r["ci_low"], r["ci_high"] - r["rate"]] for r in rates]).T * 100
-            ax.bar(x + (j - 0.5) * 0.38, mid, 0.38, yerr=err, color=color, label=backend, capsize=3)
+            offset = (j - (len(shown) - 1) / 2) * width
+            ax.bar(x + offset, mid, width, yerr=err, color=colors[backend], label=backend, capsize=3)
         ax.set_xticks(x, [s["scenario"] for s in scenarios])
         ax.set_title(f"success@{k} (Wilson 95 %)")
         ax.set_ylim(0, 105)
@@ -93,6 +97,21 @@ def _figures(summary: dict, out: Path) -> dict[str, Path]:
     plt.close(fig)
     for entry in scenarios:
         written[f"arena_{entry['scenario']}"] = _arena_plot(entry, out, folder / f"arena_{entry['scenario']}.png")
+    if summary.get("turn_sweep_steps"):
+        fig, ax = plt.subplots(figsize=(6, 3.4))
+        for step in summary["turn_sweep_steps"]:
+            ax.plot(
+                step["t"], np.array(step["ay_flown"]) / step["ay"], label=f"{step['speed']:g} m/s, {step['ay']:g} m/s^2"
+            )
+        ax.axhline(1.0, color="k", lw=0.6)
+        ax.set_xlabel("s")
+        ax.set_ylabel("a_y / a_y commanded")
+        ax.set_title("JSBSim: the path's a_y after a step (point mass: 1 at once)", fontsize=10)
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        written["turn_steps"] = folder / "turn_steps.png"
+        fig.savefig(written["turn_steps"], dpi=100)
+        plt.close(fig)
     for k, result in enumerate(summary.get("sweeps", [])):
         from harness.sweep import plot_sweep
 
@@ -204,6 +223,7 @@ def report_markdown(summary: dict, figures: dict[str, Path]) -> str:
         for k in SUCCESS_KS:
             p, key = s["paired"][f"success@{k}"], f"success@{k}"
             pm, js = s["backends"]["pointmass"][key], s["backends"]["jsbsim"][key]
+            red = s["backends"].get("reduced", {}).get(key)
             rows.append(
                 [
                     s["scenario"],
@@ -213,6 +233,10 @@ def report_markdown(summary: dict, figures: dict[str, Path]) -> str:
                     f"{p['difference'] * 100:+.1f} [{p['ci_low'] * 100:+.1f}, {p['ci_high'] * 100:+.1f}]",
                     f"{p['both']} / {p['pointmass_only']} / {p['jsbsim_only']} / {p['neither']}",
                     f"{p['mcnemar_p']:.3g}",
+                    "-"
+                    if red is None
+                    else f"{red['rate'] * 100:.1f} [{red['ci_low'] * 100:.1f}, {red['ci_high'] * 100:.1f}]",
+                    "-" if "paired_reduced" not in s else f"{0.0 - s['paired_reduced'][key]['difference'] * 100:+.1f}",
                 ]
             )
     lines += _md_table(
@@ -224,6 +248,8 @@ def report_markdown(summary: dict, figures: dict[str, Path]) -> str:
             "JSBSim - point mass (paired 95 %)",
             "both / pm only / JSBSim only / neither",
             "McNemar p",
+            "reduced-order % [95 %]",
+            "reduced - JSBSim",
         ],
         rows,
     )
@@ -329,6 +355,23 @@ def report_markdown(summary: dict, figures: dict[str, Path]) -> str:
                 for p in summary["turn_sweep"]
             ],
         )
+        if "turn_steps" in figures:
+            lines += ["", f"![turn_steps]({figures['turn_steps'].relative_to(figures['turn_steps'].parents[1])})"]
+        if summary.get("envelope"):
+            lines += ["", "Turn envelope (largest steady level-turn bank that trims, `harness airframe envelope`):", ""]
+            lines += _md_table(
+                ["V (m/s)", "max bank (deg)", "load factor", "R_min (m)", "stall margin (deg)"],
+                [
+                    [
+                        f"{e['speed']:g}",
+                        f"{e['max_bank_deg']:g}",
+                        f"{e['load_factor']:.2f}",
+                        f"{e['radius_min']:.1f}",
+                        f"{e['stall_margin_deg']:.1f}",
+                    ]
+                    for e in summary["envelope"]
+                ],
+            )
         lines.append("")
     for k, result in enumerate(summary.get("sweeps", [])):
         lines += [

@@ -19,7 +19,7 @@ import numpy as np
 from harness.metrics import SUCCESS_KS
 
 G = 9.80665
-VALIDATION_BACKENDS = ("pointmass", "jsbsim")
+VALIDATION_BACKENDS = ("pointmass", "jsbsim")  # always flown; "reduced" too where the aircraft has a model
 PARITY_POINTS = 5.0  # |success difference| allowed, percentage points
 PARITY_P = 0.05  # McNemar p below this: the backends differ
 BANK_TOLERANCE_DEG = 2.0
@@ -239,6 +239,30 @@ def fly_backend(scenario, bundle, episodes: int, seed: int, backend: str, folder
     return {"summary": summary, "episodes": results}
 
 
+def backends_for(scenario) -> tuple[str, ...]:
+    """The point mass and JSBSim, and the reduced-order backend where the aircraft has a model."""
+    from harness.dynamics.reduced import model_path
+
+    has_model = model_path(scenario.jsbsim.aircraft).is_file()
+    return VALIDATION_BACKENDS + (("reduced",) if has_model else ())
+
+
+def envelope_verdicts(envelope: list[dict], ay_max: float) -> list[dict]:
+    """The turn envelope: a_y_max reachable in a steady level turn at every speed, with stall margin."""
+    rows = []
+    need = math.degrees(math.atan(ay_max / G))
+    for row in envelope:
+        rows.append(
+            {
+                "check": f"turn envelope at {row['speed']:g} m/s: a_y_max {ay_max:g} m/s^2 reachable",
+                "threshold": f"largest trimmed bank >= {need:.1f} deg and stall margin > 0",
+                "measured": f"largest bank {row['max_bank_deg']:g} deg, stall margin {row['stall_margin_deg']:.1f} deg",
+                "holds": bool(row["max_bank_deg"] >= need and row["stall_margin_deg"] > 0),
+            }
+        )
+    return rows
+
+
 def validate(
     matchups: list, episodes: int, seed: Optional[int], out: Path, progress=None, sweep: Optional[list[dict]] = None
 ) -> dict:
@@ -256,7 +280,7 @@ def validate(
             backend: fly_backend(
                 scenario, bundle, episodes, base_seed, backend, out / scenario.name / backend, progress
             )
-            for backend in VALIDATION_BACKENDS
+            for backend in backends_for(scenario)
         }
         paired = {
             f"success@{k}": paired_success(flown["pointmass"]["episodes"], flown["jsbsim"]["episodes"], k)
@@ -271,8 +295,18 @@ def validate(
                 "scenario": scenario.name,
                 "seed": base_seed,
                 "level": scenario.level,
-                "backends": {b: flown[b]["summary"] for b in VALIDATION_BACKENDS},
+                "backends": {b: flown[b]["summary"] for b in flown},
                 "paired": paired,
+                **(
+                    {
+                        "paired_reduced": {
+                            f"success@{k}": paired_success(flown["reduced"]["episodes"], flown["jsbsim"]["episodes"], k)
+                            for k in SUCCESS_KS
+                        }
+                    }
+                    if "reduced" in flown
+                    else {}
+                ),
                 "tracking": tracking(frame, 0.5),
                 "open_loop": open_loop,
             }
