@@ -26,12 +26,15 @@ def hold_speed_ax(speed, ay, dt: float):
     return (np.sqrt(np.maximum(np.square(speed) - np.square(np.multiply(ay, dt)), 0.0)) - speed) / dt
 
 
-def next_speed(speed: float, ax: float, ay: float, dt: float, v_min: float, v_max: float) -> float:
-    """The speed after one step of the point-mass update: sat[V_min, V_max](|v + (a_x t + a_y n) dt|).
+def next_speed(speed, ax, ay, dt: float, v_min: float, v_max: float):
+    """The speed after one step of the point-mass update: sat[V_min, V_max](|v + (a_x t + a_y n) dt|)
+    (floats or arrays).
 
-    The JSBSim fleet ramps its airspeed reference to this value, so both backends fly the same rule.
+    The JSBSim fleet and the reduced-order backend ramp their airspeed reference to this value, so
+    every backend flies the same rule.
     """
-    return min(max(float(np.hypot(speed + ax * dt, ay * dt)), v_min), v_max)
+    value = np.clip(np.hypot(np.add(speed, np.multiply(ax, dt)), np.multiply(ay, dt)), v_min, v_max)
+    return float(value) if np.ndim(value) == 0 else value
 
 
 def pointmass_step(pos: np.ndarray, vel: np.ndarray, accel: np.ndarray, params: WorldParams,

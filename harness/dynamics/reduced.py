@@ -24,6 +24,7 @@ from typing import Optional
 
 import numpy as np
 
+from harness.dynamics.pointmass import next_speed
 from harness.scenario import WorldParams
 
 MODEL_FILE = "reduced-order.json"
@@ -108,7 +109,7 @@ class ReducedOrderFleet:
         pos, vel = pos.copy(), vel.copy()
         ax_cmd, ay_cmd = accel[..., 0], accel[..., 1]
         # The speed reference ramps to the point mass's next speed over the step (as in the JSBSim fleet).
-        target = np.clip(np.hypot(self.ref + ax_cmd * dt, ay_cmd * dt), p.v_min, p.v_max)
+        target = next_speed(self.ref, ax_cmd, ay_cmd, dt, p.v_min, p.v_max)
         ref_rate = (target - self.ref) / dt
         speed = np.sqrt((vel ** 2).sum(-1))
         w_y, z_y, d_y = self.model.at("ay", speed)
