@@ -419,6 +419,14 @@ def _paper_measure(policy: str, episodes: int, jsbsim_episodes: int):
     from harness.scenario import load_scenario
 
     def measure(kind: str, options: dict) -> dict:
+        if kind == "turn":  # one steady JSBSim turn and the airframe's envelope at that speed
+            from harness.airframe import turn_envelope
+            from harness.turn_sweep import jsbsim_turn_sweep
+
+            scenario = load_scenario("level0")
+            (point,) = jsbsim_turn_sweep(scenario.jsbsim, [options["speed"]], [options["ay"]], home=scenario.home)
+            (envelope,) = turn_envelope(scenario.jsbsim.aircraft, [options["speed"]])
+            return {**point, "radius_min": envelope["radius_min"]}
         if kind == "laser":
             scenario = load_scenario({"name": "level3", "level": 3, "params": {"laser_range": options["laser_range"]}})
             n, backend, level = episodes, "pointmass", 3

@@ -121,17 +121,22 @@ def check(folder: Path, measure: Optional[Callable[[str, dict], dict]] = None) -
     ay = np.concatenate([n.ravel() for n in needed])
     ay_max, ay_p99 = float(ay.max()), float(np.percentile(ay, 99))
     bank = math.degrees(math.atan(ay_max / G))
+    turn = measure("turn", {"speed": 20.0, "ay": 10.0}) if measure is not None else None
     claims.append({"claim": "a_y_max (Table 1) and its coordinated turn (14.3 deg, n 1.03)",
                    "paper": "2.5 m/s^2: bank 14.3 deg, n 1.03",
                    "data": f"logged turns need up to {ay_max:.2f} m/s^2 (99th percentile {ay_p99:.2f}): bank "
                            f"{bank:.1f} deg, n {1 / math.cos(math.radians(bank)):.2f}",
-                   "harness": "preset paper-data flies a_y_max 10 m/s^2; JSBSim holds it as a coordinated turn "
-                              "(turn sweep: bank 45.96 / 45.56 deg, n 1.428 / 1.438 at 20 m/s)",
+                   "harness": "preset paper-data flies a_y_max 10 m/s^2" + (
+                       "" if turn is None else f"; JSBSim's steady 10 m/s^2 turn at 20 m/s: bank "
+                       f"{turn['bank_deg']:.2f} deg (atan {turn['bank_theory_deg']:.2f}), n {turn['load_factor']:.3f} "
+                       f"(1/cos {turn['load_factor_theory']:.3f}), radius {turn['radius']:.1f} m "
+                       f"(V^2/a_y {turn['radius_theory']:.1f}); envelope R_min {turn['radius_min']:.1f} m"),
                    "verdict": "contradicted by the data" if ay_max > 2.5 * 1.5 else "consistent"})
     speeds = np.concatenate([np.linalg.norm(log["vel"], axis=-1).ravel() for log in logs.values()])
     claims.append({"claim": "minimum turn radius", "paper": "160 m (V_min^2 / 2.5)",
                    "data": f"{speeds.min() ** 2 / ay_max:.1f} m (V_min {speeds.min():.2f} m/s at the largest a_y)",
-                   "harness": "40 m (paper-data preset); JSBSim's envelope: 38.0 m at 20 m/s (airframe envelope)",
+                   "harness": "40 m (paper-data preset)" + (
+                       "" if turn is None else f"; JSBSim's envelope at 20 m/s: {turn['radius_min']:.1f} m"),
                    "verdict": "contradicted by the data"})
     radii = sorted(r for log in logs.values() for r in log["radii"])
     claims.append({"claim": "obstacle radii", "paper": "50-100 m",
