@@ -59,7 +59,7 @@ def paired_success(a: Sequence[dict], b: Sequence[dict], k: int) -> dict:
     }
 
 
-def tracking(frame, dt: float) -> dict:
+def tracking(frame) -> dict:
     """How the aircraft flew the commands, from a JSBSim run record (a pandas frame of its rows).
 
     Over the UAV rows with a command: ``ay`` and ``ax`` (commanded vs achieved: ``rms_error``,
@@ -307,7 +307,7 @@ def validate(
                     if "reduced" in flown
                     else {}
                 ),
-                "tracking": tracking(frame, 0.5),
+                "tracking": tracking(frame),
                 "open_loop": open_loop,
             }
         )
