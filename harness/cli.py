@@ -135,6 +135,9 @@ def evaluate(
                                                    "policies/maddpg-cl's target."),
     record: bool = typer.Option(False, "--record",
                                 help="Also write the run record DIR/steps.parquet (one row per vehicle per step)."),
+    workers: Optional[int] = typer.Option(None, "--workers", min=1, max=256,
+                                          help="Processes to spread the episodes over (default: the machine's "
+                                               "cores; small runs stay in one). Results do not depend on it."),
 ) -> None:
     """Run episodes of a scenario and report success@1/5/10 with Wilson 95 % intervals."""
     from harness.metrics import SUCCESS_KS, summarise
@@ -165,8 +168,16 @@ def evaluate(
                 done[0] += n
                 bar.update(n)
 
-            results = _fly(run_episodes, loaded, bundle, episodes, seed=base_seed, backend=backend, batch=batch,
-                           progress=advance, hooks=hooks)
+            from harness.parallel import default_workers, run_parallel, shards
+
+            n_workers = default_workers() if workers is None else workers
+            table = None
+            if len(shards(episodes, n_workers, backend)) > 1:
+                results, table = _fly(run_parallel, loaded, policy, settings, target, target_from, episodes,
+                                      base_seed, backend, batch, n_workers, record, progress=advance)
+            else:
+                results = _fly(run_episodes, loaded, bundle, episodes, seed=base_seed, backend=backend,
+                               batch=batch, progress=advance, hooks=hooks)
     except KeyboardInterrupt:
         fail(f"interrupted after {done[0]} of {episodes} episodes; nothing written (rerun to start over)", code=130)
     summary = summarise(results, time.perf_counter() - start)
@@ -186,8 +197,15 @@ def evaluate(
         # summary.json last: it marks the folder complete (removed first by _output_folder).
         write_text(out / "episodes.jsonl", "".join(json.dumps(r, allow_nan=False) + "\n" for r in results))
         if record:
-            hooks[0].metadata["policy"] = bundle.name
-            hooks[0].write(out / "steps.parquet")
+            import json as _json
+
+            from harness.record import write_table
+
+            if table is None:
+                table = hooks[0].table()
+            metadata = {**_json.loads(table.schema.metadata[b"harness"]), "policy": bundle.name}
+            write_table(table.replace_schema_metadata({b"harness": _json.dumps(metadata).encode()}),
+                        out / "steps.parquet")
         else:
             (out / "steps.parquet").unlink(missing_ok=True)  # a previous run's record is not this run's
         write_json(out / "summary.json", summary)

@@ -208,14 +208,18 @@ class StepRecorder(EpisodeHook):
 
     def write(self, path: Path) -> None:
         """Write the record as Parquet, atomically."""
-        import pyarrow.parquet as pq
+        write_table(self.table(), path)
 
-        from harness.atomic import atomic_path
 
-        table = self.table()
-        with atomic_path(Path(path)) as tmp:
-            # Dictionary pages only for the two label columns: for floats they cost 3x the write time.
-            pq.write_table(table, tmp, use_dictionary=["vehicle", "event"], write_statistics=False)
+def write_table(table, path: Path) -> None:
+    """Write a run record's table as Parquet, atomically."""
+    import pyarrow.parquet as pq
+
+    from harness.atomic import atomic_path
+
+    with atomic_path(Path(path)) as tmp:
+        # Dictionary pages only for the two label columns: for floats they cost 3x the write time.
+        pq.write_table(table, tmp, use_dictionary=["vehicle", "event"], write_statistics=False)
 
 
 def read_record(path: Path):

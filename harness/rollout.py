@@ -78,8 +78,11 @@ class EpisodeSummaries(EpisodeHook):
 def run_episodes(scenario: Scenario, bundle: PolicyBundle, episodes: int, seed: Optional[int] = None,
                  backend: Any = "pointmass", batch: int = 256,
                  progress: Optional[Callable[[int], None]] = None,
-                 hooks: Sequence[EpisodeHook] = ()) -> list[dict]:
+                 hooks: Sequence[EpisodeHook] = (), first_episode: int = 0) -> list[dict]:
     """Run ``episodes`` episodes; episode j is drawn from seed ``seed + j`` (default: the scenario's).
+
+    ``first_episode`` starts at episode ``first_episode`` instead of 0 (a shard of a larger run: the
+    episodes, their seeds and their records are those the whole run would have).
 
     Each episode runs until its capture run reaches max(K, 10), a collision, or the step limit, so
     that one episode yields success@1, @5 and @10 (the policy does not see K). Results are in episode
@@ -97,10 +100,11 @@ def run_episodes(scenario: Scenario, bundle: PolicyBundle, episodes: int, seed: 
     target = target_policy(scenario, bundle)
     summaries = EpisodeSummaries()
     watchers = (summaries, *hooks)
-    obs_uav, obs_target = world.reset(np.arange(world.n_envs))
+    obs_uav, obs_target = world.reset(first_episode + np.arange(world.n_envs))
     for hook in watchers:
         hook.on_reset(world, np.arange(world.n_envs))
-    next_episode = world.n_envs
+    next_episode = first_episode + world.n_envs
+    last_episode = first_episode + episodes
     ended = 0
     while ended < episodes:
         step = world.step(bundle.pursuers.act(obs_uav, world), target.act(obs_target, world))
@@ -114,11 +118,11 @@ def run_episodes(scenario: Scenario, bundle: PolicyBundle, episodes: int, seed: 
         ended += len(finished)
         if progress is not None and len(finished):
             progress(len(finished))
-        restart = finished[: max(episodes - next_episode, 0)]
+        restart = finished[: max(last_episode - next_episode, 0)]
         if len(restart):
             ids = np.arange(next_episode, next_episode + len(restart))
             next_episode += len(restart)
             obs_uav, obs_target = world.restart(restart, obs_uav, obs_target, ids)
             for hook in watchers:
                 hook.on_reset(world, restart)
-    return [summaries.results[j] for j in range(episodes)]
+    return [summaries.results[j] for j in range(first_episode, last_episode)]
