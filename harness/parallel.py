@@ -82,14 +82,22 @@ def run_parallel(scenario, policy: str, settings: dict, target: Optional[str], t
     import multiprocessing
 
     done: dict[int, dict] = {}
-    with one_thread_per_worker(), ProcessPoolExecutor(max_workers=min(workers, len(jobs)),
-                                                      mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = [pool.submit(_fly_shard, job) for job in jobs]
-        for future in as_completed(futures):
-            shard = future.result()
-            done[shard["start"]] = shard
-            if progress is not None:
-                progress(len(shard["results"]))
+    with one_thread_per_worker():
+        pool = ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=multiprocessing.get_context("spawn"))
+        try:
+            futures = [pool.submit(_fly_shard, job) for job in jobs]
+            for future in as_completed(futures):
+                shard = future.result()
+                done[shard["start"]] = shard
+                if progress is not None:
+                    progress(len(shard["results"]))
+        except BaseException:
+            # Ctrl-C, SIGTERM or a failed shard: stop the workers now rather than wait for their shards.
+            for process in list(getattr(pool, "_processes", {}).values()):
+                process.terminate()
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown()
     ordered = [done[start] for start in sorted(done)]
     results = [r for shard in ordered for r in shard["results"]]
     table = None
