@@ -220,7 +220,12 @@ def test_an_interrupted_evaluation_says_what_was_kept(tmp_path, signal_name):
         time.sleep(0.1)
     time.sleep(1.0)
     proc.send_signal(getattr(signal, signal_name))
-    _, stderr = proc.communicate(timeout=60)
+    try:
+        _, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:  # never leave a run behind for the next test
+            proc.kill()
+            proc.communicate()
     assert proc.returncode == 130, stderr
     last = stderr.strip().splitlines()[-1]
     assert last.startswith("harness: error: interrupted after ") and "nothing written" in last
