@@ -292,6 +292,9 @@ def validate(
                                           "harness sweep --vary."),
     paper_data: Optional[str] = typer.Option(None, "--paper-data", metavar="DIR",
                                              help="The paper's published data: the paper-check table in the report."),
+    workers: Optional[int] = typer.Option(None, "--workers", min=1, max=256,
+                                          help="Processes for each backend's episodes (default: the cores; as "
+                                               "evaluate's, the files do not depend on it)."),
     as_json: bool = typer.Option(False, "--json", help="Print summary.json to stdout."),
 ) -> None:
     """Fly the same episodes on the point mass and on JSBSim; paired success, tracking, verdicts, report."""
@@ -329,7 +332,10 @@ def validate(
 
             rows = jsbsim_turn_sweep(matchups[0][0].jsbsim, [20.0, 25.0, 32.0], [2.5, 10.0], home=matchups[0][0].home)
         with _progress(episodes * len(matchups) * len(VALIDATION_BACKENDS), "validate") as bar:
-            summary = _fly(run_validation, matchups, episodes, seed, folder, progress=bar.update, sweep=rows)
+            from harness.parallel import default_workers
+
+            summary = _fly(run_validation, matchups, episodes, seed, folder, progress=bar.update, sweep=rows,
+                           policy=policy, workers=default_workers() if workers is None else workers)
         if sweep:
             from harness.airframe import turn_envelope
             from harness.autopilot.flight_tests import fly_step

@@ -201,21 +201,42 @@ def verdicts(scenarios: list[dict], sweep: Optional[list[dict]] = None) -> list[
     return rows
 
 
-def fly_backend(scenario, bundle, episodes: int, seed: int, backend: str, folder: Path, progress=None) -> dict:
+def fly_backend(
+    scenario,
+    bundle,
+    episodes: int,
+    seed: int,
+    backend: str,
+    folder: Path,
+    progress=None,
+    policy: Optional[str] = None,
+    workers: int = 1,
+) -> dict:
     """One scenario on one backend, recorded: writes episodes.jsonl, steps.parquet, summary.json
-    (as ``harness evaluate --record`` does) and returns (summary, episodes)."""
+    (as ``harness evaluate --record`` does) and returns (summary, episodes). With ``policy`` (the
+    bundle's specification) and ``workers`` > 1, a run large enough flies on worker processes
+    (``harness.parallel``; the files are the same)."""
     import json
     import time
 
     from harness.atomic import write_json, write_text
     from harness.metrics import summarise
-    from harness.record import StepRecorder
+    from harness.parallel import run_parallel, shards
+    from harness.record import StepRecorder, write_table
     from harness.rollout import run_episodes
     from harness.scenario import resolve_params
 
     recorder = StepRecorder()
     start = time.perf_counter()
-    results = run_episodes(scenario, bundle, episodes, seed=seed, backend=backend, progress=progress, hooks=[recorder])
+    if policy is not None and len(shards(episodes, workers, backend)) > 1:
+        results, table = run_parallel(
+            scenario, policy, {}, None, None, episodes, seed, backend, 256, workers, True, progress=progress
+        )
+    else:
+        results = run_episodes(
+            scenario, bundle, episodes, seed=seed, backend=backend, progress=progress, hooks=[recorder]
+        )
+        table = recorder.table()
     params = resolve_params(scenario)
     summary = {
         "scenario": scenario.name,
@@ -233,8 +254,11 @@ def fly_backend(scenario, bundle, episodes: int, seed: int, backend: str, folder
     }
     folder.mkdir(parents=True, exist_ok=True)
     write_text(folder / "episodes.jsonl", "".join(json.dumps(r, allow_nan=False) + "\n" for r in results))
-    recorder.metadata["policy"] = bundle.name
-    recorder.write(folder / "steps.parquet")
+    metadata = {**json.loads(table.schema.metadata[b"harness"]), "policy": bundle.name}
+    write_table(
+        table.replace_schema_metadata({b"harness": json.dumps(metadata, allow_nan=False).encode()}),
+        folder / "steps.parquet",
+    )
     write_json(folder / "summary.json", summary)
     return {"summary": summary, "episodes": results}
 
@@ -264,9 +288,17 @@ def envelope_verdicts(envelope: list[dict], ay_max: float) -> list[dict]:
 
 
 def validate(
-    matchups: list, episodes: int, seed: Optional[int], out: Path, progress=None, sweep: Optional[list[dict]] = None
+    matchups: list,
+    episodes: int,
+    seed: Optional[int],
+    out: Path,
+    progress=None,
+    sweep: Optional[list[dict]] = None,
+    policy: Optional[str] = None,
+    workers: int = 1,
 ) -> dict:
     """Fly every (scenario, bundle) of ``matchups`` on both backends; the validation summary.
+    ``policy`` (the bundles' specification) and ``workers``: as ``fly_backend``.
 
     Writes DIR/<scenario>/<backend>/{episodes.jsonl, summary.json, steps.parquet}; returns the
     content of DIR/summary.json (``policy``, ``episodes``, ``seed``, ``scenarios``, ``verdicts``).
@@ -278,7 +310,7 @@ def validate(
         base_seed = scenario.seed if seed is None else seed
         flown = {
             backend: fly_backend(
-                scenario, bundle, episodes, base_seed, backend, out / scenario.name / backend, progress
+                scenario, bundle, episodes, base_seed, backend, out / scenario.name / backend, progress, policy, workers
             )
             for backend in backends_for(scenario)
         }

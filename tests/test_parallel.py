@@ -35,3 +35,19 @@ def test_two_workers_write_what_one_writes_and_the_parent_keeps_its_environment(
     for key in ("success@1", "success@5", "success@10", "failure_causes", "mean_steps"):
         assert summaries[0][key] == summaries[1][key]
     assert {k: os.environ.get(k) for k in before} == before
+
+
+def test_validate_with_two_workers_writes_what_one_writes(tmp_path):
+    outs = {}
+    for workers in (1, 2):
+        out = tmp_path / f"v{workers}"
+        result = CliRunner().invoke(app, ["validate", "level1", "--policy", "scripted", "--episodes", "16", "--seed",
+                                          "3", "--no-turn-sweep", "--out", str(out), "--workers", str(workers)])
+        assert result.exit_code == 0, result.output
+        outs[workers] = out
+    for backend in ("pointmass", "jsbsim"):
+        one, two = (outs[w] / "level1" / backend for w in (1, 2))
+        assert (one / "episodes.jsonl").read_bytes() == (two / "episodes.jsonl").read_bytes(), backend
+        assert pq.read_table(one / "steps.parquet").equals(pq.read_table(two / "steps.parquet")), backend
+    summaries = [json.loads((outs[w] / "summary.json").read_text()) for w in (1, 2)]
+    assert summaries[0]["scenarios"][0]["paired"] == summaries[1]["scenarios"][0]["paired"]
