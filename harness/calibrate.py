@@ -16,7 +16,7 @@ from the recorded state with the commands the aircraft were given, beside the pa
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional, Sequence
+from typing import Sequence
 
 import numpy as np
 
@@ -151,9 +151,3 @@ def prediction_errors(record_path: Path, model: ReducedOrderModel, params, horiz
             out[name][label] = {"median_m": float(np.median(values)), "p90_m": float(np.percentile(values, 90)),
                                 "n": int(len(values))}
     return out
-
-
-def load_model(aircraft: str, path: Optional[Path] = None) -> ReducedOrderModel:
-    from harness.dynamics.reduced import model_path
-
-    return ReducedOrderModel.load(path or model_path(aircraft))

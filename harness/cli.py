@@ -140,9 +140,8 @@ def evaluate(
                                                "cores; small runs stay in one). Results do not depend on it."),
 ) -> None:
     """Run episodes of a scenario and report success@1/5/10 with Wilson 95 % intervals."""
-    from harness.metrics import SUCCESS_KS, summarise
+    from harness.metrics import SUCCESS_KS, run_header, summarise
     from harness.rollout import run_episodes
-    from harness.scenario import resolve_params
 
     check_backend(backend)
     check_episodes(episodes)
@@ -181,11 +180,7 @@ def evaluate(
     except KeyboardInterrupt:
         fail(f"interrupted after {done[0]} of {episodes} episodes; nothing written (rerun to start over)", code=130)
     summary = summarise(results, time.perf_counter() - start)
-    params = resolve_params(loaded)
-    summary = {"scenario": loaded.name, "preset": loaded.preset, "level": loaded.level, "policy": bundle.name,
-               "target": loaded.target.behaviour, "backend": backend, "seed": base_seed,
-               "capture_steps": loaded.capture_steps, "target_kinematics": params.target_kinematics,
-               "reward_forms": params.rewards.forms, **summary}
+    summary = {**run_header(loaded, bundle.name, backend, base_seed), **summary}
     if policy == "scripted":
         summary["scripted_settings"] = settings
     if target_from is not None:
@@ -197,15 +192,9 @@ def evaluate(
         # summary.json last: it marks the folder complete (removed first by _output_folder).
         write_text(out / "episodes.jsonl", "".join(json.dumps(r, allow_nan=False) + "\n" for r in results))
         if record:
-            import json as _json
-
             from harness.record import write_table
 
-            if table is None:
-                table = hooks[0].table()
-            metadata = {**_json.loads(table.schema.metadata[b"harness"]), "policy": bundle.name}
-            write_table(table.replace_schema_metadata({b"harness": _json.dumps(metadata).encode()}),
-                        out / "steps.parquet")
+            write_table(table if table is not None else hooks[0].table(), out / "steps.parquet", policy=bundle.name)
         else:
             (out / "steps.parquet").unlink(missing_ok=True)  # a previous run's record is not this run's
         write_json(out / "summary.json", summary)

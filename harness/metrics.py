@@ -11,6 +11,19 @@ from scipy.stats import binomtest
 from harness.world import FAILURE_CAUSES
 
 SUCCESS_KS = (1, 5, 10)
+# The paper's success@1 / @5 / @10 per curriculum level (its evaluation CSVs count the same).
+PAPER_SUCCESS = {0: (0.986, 0.970, 0.951), 1: (0.860, 0.839, 0.794), 2: (0.840, 0.821, 0.752), 3: (0.805, 0.754, 0.692)}
+
+
+def run_header(scenario, policy_name: str, backend: str, seed: int) -> dict:
+    """The keys every run summary starts with: what was flown, under which rules (docs/outputs.md)."""
+    from harness.scenario import resolve_params
+
+    params = resolve_params(scenario)
+    return {"scenario": scenario.name, "preset": scenario.preset, "level": scenario.level, "policy": policy_name,
+            "target": scenario.target.behaviour, "backend": backend, "seed": seed,
+            "capture_steps": scenario.capture_steps, "target_kinematics": params.target_kinematics,
+            "reward_forms": params.rewards.forms}
 
 
 def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:

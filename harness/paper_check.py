@@ -17,8 +17,9 @@ from typing import Callable, Optional
 
 import numpy as np
 
-G = 9.80665
-PAPER_SUCCESS = {0: (98.6, 97.0, 95.1), 1: (86.0, 83.9, 79.4), 2: (84.0, 82.1, 75.2), 3: (80.5, 75.4, 69.2)}
+from harness.airframe import G
+from harness.metrics import PAPER_SUCCESS
+
 TABLE3_STEPS = (100, 120, 140, 160)
 TABLE3_TARGET_SPEED = (0.0, 0.0, 10.0, 15.0)
 
@@ -196,9 +197,9 @@ def check(folder: Path, measure: Optional[Callable[[str, dict], dict]] = None) -
     for level in range(4):
         data = " / ".join(f"{rates.get((level, k), math.nan):.1f}" for k in (1, 5, 10))
         harness = "not measured"
-        verdict = "the CSVs match the paper" if all(
-            abs(rates.get((level, k), math.nan) - PAPER_SUCCESS[level][i]) < 0.05 for i, k in enumerate((1, 5, 10))) \
-            else "the CSVs differ from the paper"
+        paper = [100 * v for v in PAPER_SUCCESS[level]]
+        matches = all(abs(rates.get((level, k), math.nan) - paper[i]) < 0.05 for i, k in enumerate((1, 5, 10)))
+        verdict = "the CSVs match the paper" if matches else "the CSVs differ from the paper"
         if measure is not None:
             parts = []
             for backend in ("pointmass", "jsbsim"):
@@ -207,7 +208,7 @@ def check(folder: Path, measure: Optional[Callable[[str, dict], dict]] = None) -
                              f"({m['episodes']} episodes)")
             harness = "shipped policy: " + "; ".join(parts)
         claims.append({"claim": f"level {level} success@1 / @5 / @10 (%)",
-                       "paper": " / ".join(f"{v:.1f}" for v in PAPER_SUCCESS[level]), "data": data,
+                       "paper": " / ".join(f"{100 * v:.1f}" for v in PAPER_SUCCESS[level]), "data": data,
                        "harness": harness, "verdict": verdict})
     return {"folder": str(folder), "claims": claims}
 

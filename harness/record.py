@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
@@ -211,12 +212,15 @@ class StepRecorder(EpisodeHook):
         write_table(self.table(), path)
 
 
-def write_table(table, path: Path) -> None:
-    """Write a run record's table as Parquet, atomically."""
+def write_table(table, path: Path, policy: Optional[str] = None) -> None:
+    """Write a run record's table as Parquet, atomically (``policy``: the name the metadata gets)."""
     import pyarrow.parquet as pq
 
     from harness.atomic import atomic_path
 
+    if policy is not None:
+        metadata = {**json.loads(table.schema.metadata[b"harness"]), "policy": policy}
+        table = table.replace_schema_metadata({b"harness": json.dumps(metadata, allow_nan=False).encode()})
     with atomic_path(Path(path)) as tmp:
         # Dictionary pages only for the two label columns: for floats they cost 3x the write time.
         pq.write_table(table, tmp, use_dictionary=["vehicle", "event"], write_statistics=False)

@@ -16,9 +16,9 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from harness.airframe import G
 from harness.metrics import SUCCESS_KS
 
-G = 9.80665
 VALIDATION_BACKENDS = ("pointmass", "jsbsim")  # always flown; "reduced" too where the aircraft has a model
 PARITY_POINTS = 5.0  # |success difference| allowed, percentage points
 PARITY_P = 0.05  # McNemar p below this: the backends differ
@@ -220,11 +220,10 @@ def fly_backend(
     import time
 
     from harness.atomic import write_json, write_text
-    from harness.metrics import summarise
+    from harness.metrics import run_header, summarise
     from harness.parallel import run_parallel, shards
     from harness.record import StepRecorder, write_table
     from harness.rollout import run_episodes
-    from harness.scenario import resolve_params
 
     recorder = StepRecorder()
     start = time.perf_counter()
@@ -237,28 +236,14 @@ def fly_backend(
             scenario, bundle, episodes, seed=seed, backend=backend, progress=progress, hooks=[recorder]
         )
         table = recorder.table()
-    params = resolve_params(scenario)
     summary = {
-        "scenario": scenario.name,
-        "preset": scenario.preset,
-        "level": scenario.level,
-        "policy": bundle.name,
-        "target": scenario.target.behaviour,
-        "backend": backend,
-        "seed": seed,
-        "capture_steps": scenario.capture_steps,
-        "target_kinematics": params.target_kinematics,
-        "reward_forms": params.rewards.forms,
+        **run_header(scenario, bundle.name, backend, seed),
         **summarise(results, time.perf_counter() - start),
         "record": "steps.parquet",
     }
     folder.mkdir(parents=True, exist_ok=True)
     write_text(folder / "episodes.jsonl", "".join(json.dumps(r, allow_nan=False) + "\n" for r in results))
-    metadata = {**json.loads(table.schema.metadata[b"harness"]), "policy": bundle.name}
-    write_table(
-        table.replace_schema_metadata({b"harness": json.dumps(metadata, allow_nan=False).encode()}),
-        folder / "steps.parquet",
-    )
+    write_table(table, folder / "steps.parquet", policy=bundle.name)
     write_json(folder / "summary.json", summary)
     return {"summary": summary, "episodes": results}
 

@@ -7,7 +7,8 @@ import pytest
 from typer.testing import CliRunner
 
 from harness.cli import app
-from harness.paper_check import PAPER_SUCCESS, check
+from harness.metrics import PAPER_SUCCESS
+from harness.paper_check import check
 
 PAPER_DATA = Path(__file__).resolve().parents[2] / "shared" / "paper-data"
 needs_data = pytest.mark.skipif(not (PAPER_DATA / "result.xlsx").is_file(),
@@ -27,7 +28,7 @@ def test_claims_are_computed_from_the_files():
     assert pursuers["verdict"] == "consistent with a_y_max 10, not 2.5" and " 0 with a_y_max 10" in pursuers["data"]
     for level in range(4):
         row = claims[f"level {level} success@1 / @5 / @10"]
-        assert row["data"] == " / ".join(f"{v:.1f}" for v in PAPER_SUCCESS[level])  # counted from the CSVs
+        assert row["data"] == " / ".join(f"{100 * v:.1f}" for v in PAPER_SUCCESS[level])  # counted from the CSVs
     target = next(c for c in check(PAPER_DATA)["claims"] if c["claim"].startswith("level 3 target"))
     assert "velocity columns say max 14.56" in target["data"]
 

@@ -30,7 +30,7 @@ import numpy as np
 import torch
 
 from harness.atomic import staged_folder, write_json, write_text
-from harness.metrics import SUCCESS_KS
+from harness.metrics import PAPER_SUCCESS, SUCCESS_KS
 from harness.policy import ScriptedEvader, ScriptedPursuers, scripted_pursuer_settings
 from harness.scenario import Scenario, resolve_params
 from harness.train.curriculum import Curriculum, CurriculumConfig
@@ -514,7 +514,6 @@ class Trainer:
         self._truncate_logs(self.episodes)
 
 
-PAPER_SUCCESS = {0: (0.986, 0.970, 0.951), 1: (0.860, 0.839, 0.794), 2: (0.840, 0.821, 0.752), 3: (0.805, 0.754, 0.692)}
 FINAL_EVAL_SEED = 0  # evaluation seeds 0 .. 4 * 10^6: never used by training (>= 10^8) or periodic evals
 
 
