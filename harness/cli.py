@@ -77,12 +77,15 @@ def _fly(run, *args, **kwargs):
     one-line error."""
     from harness.airframe import AircraftError, TrimError
     from harness.dynamics.reduced import ModelError
+    from harness.runs import RunError
     from harness.scenario import ScenarioError
 
     try:
         return run(*args, **kwargs)
     except (AircraftError, TrimError, ScenarioError, ModelError) as error:
         fail(str(error))
+    except RunError as error:  # episodes that failed twice: not the input's fault, and not silent
+        fail(str(error), code=1)
 
 
 def _load_scenario(source: str):
@@ -138,10 +141,15 @@ def evaluate(
     workers: Optional[int] = typer.Option(None, "--workers", min=1, max=256,
                                           help="Processes to spread the episodes over (default: the machine's "
                                                "cores; small runs stay in one). Results do not depend on it."),
+    ray: Optional[str] = typer.Option(None, "--ray", metavar="ADDRESS|auto|local",
+                                      help="Fly the shards as Ray tasks: on the cluster at ADDRESS, the one "
+                                           "'ray start' runs here (auto), or a Ray started for this run (local)."),
+    resume: bool = typer.Option(False, "--resume",
+                                help="Continue the interrupted run in --out: fly only the episodes it lacks."),
 ) -> None:
     """Run episodes of a scenario and report success@1/5/10 with Wilson 95 % intervals."""
     from harness.metrics import SUCCESS_KS, run_header, summarise
-    from harness.rollout import run_episodes
+    from harness.runs import RunSpec
 
     check_backend(backend)
     check_episodes(episodes)
@@ -149,55 +157,31 @@ def evaluate(
         fail("--scripted: sets the scripted pursuers; use it with --policy scripted")
     if record and out is None:
         fail("--record: writes DIR/steps.parquet; give --out DIR")
+    if resume and out is None:
+        fail("--resume: continues the run in --out DIR; give --out DIR")
     settings = parse_teacher_settings(scripted, option="--scripted")
     loaded, bundle, donor_name = _matchup(_load_scenario(scenario), policy, settings, target, target_from)
-    if out is not None:
-        out = _output_folder(out)
     base_seed = loaded.seed if seed is None else seed
-    hooks = []
-    if record:
-        from harness.record import StepRecorder
-
-        hooks.append(StepRecorder())
-    start = time.perf_counter()
-    done = [0]
-    try:
-        with _progress(episodes, f"{loaded.name or 'scenario'} [{backend}]") as bar:
-            def advance(n: int) -> None:
-                done[0] += n
-                bar.update(n)
-
-            from harness.parallel import default_workers, run_parallel, shards
-
-            n_workers = default_workers() if workers is None else workers
-            table = None
-            if len(shards(episodes, n_workers, backend)) > 1:
-                results, table = _fly(run_parallel, loaded, policy, settings, target, target_from, episodes,
-                                      base_seed, backend, batch, n_workers, record, progress=advance)
-            else:
-                results = _fly(run_episodes, loaded, bundle, episodes, seed=base_seed, backend=backend,
-                               batch=batch, progress=advance, hooks=hooks)
-    except KeyboardInterrupt:
-        fail(f"interrupted after {done[0]} of {episodes} episodes; nothing written (rerun to start over)", code=130)
-    summary = summarise(results, time.perf_counter() - start)
+    spec = RunSpec(loaded, policy, backend, base_seed, settings, target, target_from, batch, record)
+    identity = spec.identity("evaluate", episodes, bundle.name)
+    folder = _run_folder(out, identity, resume) if out is not None else None
+    outcome = _fly_run(spec, episodes, folder, workers, ray, resume, identity,
+                       f"{loaded.name or 'scenario'} [{backend}]")
+    results = outcome.results
+    summary = summarise(results, outcome.wall_s)
     summary = {**run_header(loaded, bundle.name, backend, base_seed), **summary}
     if policy == "scripted":
         summary["scripted_settings"] = settings
     if target_from is not None:
         summary["target_policy"] = donor_name
-    summary["record"] = "steps.parquet" if record else None
-    if out is not None:
-        from harness.atomic import write_json, write_text
+    summary["record"] = "steps.parquet" if record and not outcome.errors else None
+    summary["errors"] = outcome.errors
+    if folder is not None:
+        from harness.atomic import write_json
+        from harness.runs import finish_folder
 
-        # summary.json last: it marks the folder complete (removed first by _output_folder).
-        write_text(out / "episodes.jsonl", "".join(json.dumps(r, allow_nan=False) + "\n" for r in results))
-        if record:
-            from harness.record import write_table
-
-            write_table(table if table is not None else hooks[0].table(), out / "steps.parquet", policy=bundle.name)
-        else:
-            (out / "steps.parquet").unlink(missing_ok=True)  # a previous run's record is not this run's
-        write_json(out / "summary.json", summary)
+        finish_folder(folder, outcome, bundle.name)
+        write_json(folder / "summary.json", summary)  # last: it marks the folder complete
     if as_json:
         typer.echo(json.dumps(summary, indent=2, allow_nan=False))
     else:
@@ -211,7 +195,66 @@ def evaluate(
         typer.echo(f"{loaded.name}: {episodes} episodes, {rates}")
         typer.echo(f"failures: {causes}; target mean speed {summary['mean_target_speed']:.1f} m/s; "
                    f"{summary['episodes_per_s']:.0f} episodes/s"
-                   + (f"; wrote {out}/summary.json" if out is not None else ""))
+                   + (f"; wrote {folder}/summary.json" if folder is not None else ""))
+    _report_errors(outcome, folder)
+
+
+def _report_errors(outcome, folder: Optional[Path]) -> None:
+    """Shards that failed twice: said on stderr, listed in the summary, exit 1."""
+    if not outcome.errors:
+        return
+    missing = sum(len(e["episodes"]) for e in outcome.errors)
+    first = outcome.errors[0]
+    typer.echo(f"harness: error: {missing} episodes failed twice and are missing (first: episode "
+               f"{first['episodes'][0]}: {first['error']}); the summary's errors list them"
+               + (f"; fly them with --resume --out {folder}" if folder is not None else ""), err=True)
+    raise typer.Exit(1)
+
+
+def _run_folder(out: str, identity: dict, resume: bool) -> Path:
+    """--out checked before any work; with --resume, the run it holds must be this one."""
+    from harness.atomic import check_output_folder
+    from harness.runs import RunError, check_resume
+
+    try:
+        folder = check_output_folder(Path(out) if out else "")
+        if resume:
+            check_resume(folder, identity)
+    except (ValueError, RunError) as error:
+        fail(str(error))
+    return folder
+
+
+def _fly_run(spec, episodes: int, folder: Optional[Path], workers: Optional[int], ray: Optional[str],
+             resume: bool, identity: dict, description: str):
+    """Fly a run with a progress bar (episodes, rate, time left, across workers); Ctrl-C keeps
+    every finished episode in the folder and says how to continue."""
+    from harness.parallel import ClusterError, default_workers
+    from harness.runs import fly_run
+
+    n_workers = default_workers() if workers is None else workers
+    done = [0]
+    start = time.perf_counter()
+    try:
+        with _progress(episodes, description) as bar:
+            def advance(n: int) -> None:
+                n = min(n, episodes - done[0])
+                done[0] += n
+                bar.update(n)
+
+            outcome = _fly(fly_run, spec, episodes, folder, n_workers, ray, resume, identity, progress=advance)
+    except ClusterError as error:
+        fail(str(error))
+    except KeyboardInterrupt:
+        if folder is None:
+            fail(f"interrupted after {done[0]} of {episodes} episodes; nothing written (rerun to start over)",
+                 code=130)
+        from harness.runs import read_journal
+
+        kept = len(read_journal(folder))
+        fail(f"interrupted: {kept} of {episodes} episodes kept in {folder}; continue with --resume", code=130)
+    outcome.wall_s = time.perf_counter() - start
+    return outcome
 
 
 @app.command()
@@ -284,9 +327,14 @@ def validate(
     workers: Optional[int] = typer.Option(None, "--workers", min=1, max=256,
                                           help="Processes for each backend's episodes (default: the cores; as "
                                                "evaluate's, the files do not depend on it)."),
+    ray: Optional[str] = typer.Option(None, "--ray", metavar="ADDRESS|auto|local",
+                                      help="Fly each backend's shards as Ray tasks (as evaluate --ray)."),
+    resume: bool = typer.Option(False, "--resume",
+                                help="Continue the interrupted validation in --out: fly only the missing episodes."),
     as_json: bool = typer.Option(False, "--json", help="Print summary.json to stdout."),
 ) -> None:
     """Fly the same episodes on the point mass and on JSBSim; paired success, tracking, verdicts, report."""
+    from harness.parallel import ClusterError
     from harness.report import write_report
     from harness.validate import VALIDATION_BACKENDS
     from harness.validate import validate as run_validation
@@ -313,7 +361,15 @@ def validate(
         varies.append((key, values))
     if paper_data is not None and not (Path(paper_data) / "result.xlsx").is_file():
         fail(f"--paper-data: {paper_data}: no result.xlsx; not the paper's published data folder")
-    folder = _output_folder(out)
+    from harness.runs import RUN_SCHEMA
+
+    identity = {"schema": RUN_SCHEMA, "command": "validate", "scenarios": names, "policy": matchups[0][1].name,
+                "policy_source": policy, "episodes": episodes, "seed": seed, "target": target}
+    folder = _run_folder(out, identity, resume)
+    folder = _output_folder(str(folder))
+    from harness.atomic import write_json as _write_json
+
+    _write_json(folder / "run.json", identity)
     rows = None
     try:
         if sweep:
@@ -324,7 +380,8 @@ def validate(
             from harness.parallel import default_workers
 
             summary = _fly(run_validation, matchups, episodes, seed, folder, progress=bar.update, sweep=rows,
-                           policy=policy, workers=default_workers() if workers is None else workers)
+                           policy=policy, workers=default_workers() if workers is None else workers, ray=ray,
+                           resume=resume)
         if sweep:
             from harness.airframe import turn_envelope
             from harness.autopilot.flight_tests import fly_step
@@ -353,8 +410,10 @@ def validate(
             from harness.paper_check import check
 
             summary["paper_check"] = check(Path(paper_data), _paper_measure(policy, episodes, episodes))
+    except ClusterError as error:
+        fail(str(error))
     except KeyboardInterrupt:
-        fail("interrupted; the summary was not written (rerun to start over)", code=130)
+        fail(f"interrupted; every finished episode is kept in {folder}: continue with --resume", code=130)
     written = write_report(summary, folder)
     from harness.atomic import write_json
 

@@ -1,22 +1,35 @@
-"""Episodes spread over worker processes, with results identical to one process.
+"""Where shards fly: in this process, on local worker processes, or as tasks on a Ray cluster.
 
-A run of N episodes is cut into shards of consecutive episodes; each worker flies its shard with
-``run_episodes(..., first_episode=start)``, so every episode keeps its index and its seed, and
-episodes do not depend on the batch they fly in: the merged results (episodes, summaries, run
-records) are those of a single process, whatever the number of workers. Workers start with
-``spawn`` (a fresh interpreter: JSBSim's logger and the BLAS threads are set per process) and load
-the policy themselves from its specification, so nothing but plain data crosses processes. Each
-worker runs one BLAS thread.
+A run of N episodes is cut into shards of consecutive episodes (:func:`shards`); every episode
+keeps its index and its seed, and episodes do not depend on the batch they fly in, so the merged
+results are those of a single process whatever the number of workers (``harness.runs``).
+
+:func:`execute` runs a shard function over jobs and yields each job's outcome as it arrives. A job
+that fails (the function raised, or its worker process died) is retried once with the episodes it
+had not finished; a second failure is yielded as the outcome (an exception, or a dict with
+``error``) for the caller to report.
+
+Local workers start with ``spawn`` (a fresh interpreter: JSBSim's logger and the BLAS threads are
+set per process), run one BLAS thread each, load the policy themselves from its specification (only
+plain data crosses processes), report progress through a queue, and die with the process that
+started them. Ray tasks (``ray``: an address, 'auto' or 'local') return their results to this
+process, which writes them.
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from typing import Callable, Optional
+import threading
+from typing import Callable, Iterator, Optional
 
 MIN_SHARD = {"pointmass": 2000, "reduced": 1000, "jsbsim": 8}  # smaller shards are not worth a process
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+RETRIES = 1
+
+
+class ClusterError(RuntimeError):
+    """Ray is missing or the cluster cannot be reached; one line naming ``--ray``."""
 
 
 def default_workers() -> int:
@@ -26,15 +39,16 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
-def shards(episodes: int, workers: int, backend: str) -> list[tuple[int, int]]:
-    """(start, count) of consecutive episodes: a few per worker (for progress), none below MIN_SHARD."""
+def shards(episodes: int, workers: int, backend: str, cluster: bool = False) -> list[tuple[int, int]]:
+    """(start, count) of consecutive episodes: a few per worker (for progress and retries), none
+    below MIN_SHARD; one shard in one process (or a cluster asked for with one worker)."""
     smallest = MIN_SHARD.get(backend, 16)
-    count = max(1, min(workers * 4, episodes // smallest)) if workers > 1 else 1
+    if workers > 1 or cluster:
+        count = max(1, min(workers * 4, episodes // smallest))
+    else:
+        count = 1
     bounds = [round(k * episodes / count) for k in range(count + 1)]
     return [(a, b - a) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
-
-
-THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 @contextlib.contextmanager
@@ -55,61 +69,236 @@ def one_thread_per_worker():
                 os.environ[name] = value
 
 
-def _fly_shard(job: dict) -> dict:
-    """In a worker: build the matchup, fly the shard, return plain results (and the record's table)."""
+# ---- in a local worker ------------------------------------------------------------------------------
+
+_PROGRESS = None  # the worker's progress queue
+
+
+def _die_with_parent() -> None:
+    """Linux: the kernel kills this worker when the process that started it dies (even by SIGKILL)."""
+    try:
+        import ctypes
+        import signal
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass  # elsewhere the shard's own parent check stops it at its next flush
+
+
+def _start_worker(queue) -> None:
+    global _PROGRESS
+    _die_with_parent()
     os.environ.setdefault("JSBSIM_DEBUG", "0")
-    from harness.matchup import build_matchup
-    from harness.record import StepRecorder
-    from harness.rollout import run_episodes
-
-    matchup = build_matchup(job["scenario"], job["policy"], job["settings"], job["target"], job["target_from"])
-    hooks = [StepRecorder()] if job["record"] else []
-    results = run_episodes(matchup.scenario, matchup.bundle, job["count"], seed=job["seed"], backend=job["backend"],
-                           batch=job["batch"], hooks=hooks, first_episode=job["start"])
-    return {"start": job["start"], "results": results,
-            "table": hooks[0].table() if hooks else None}
+    _PROGRESS = queue
 
 
-def run_parallel(scenario, policy: str, settings: dict, target: Optional[str], target_from: Optional[str],
-                 episodes: int, seed: int, backend: str, batch: int, workers: int, record: bool,
-                 progress: Optional[Callable[[int], None]] = None):
-    """Fly ``episodes`` on ``workers`` processes; (episode results in order, merged record table or None)."""
-    import pyarrow as pa
+def _call_in_worker(function: Callable, job: dict, key: int) -> dict:
+    if _PROGRESS is not None:
+        _PROGRESS.put(("start", key, os.getpid()))  # which process flies which job, should one die
+    return function({**job, "worker": True}, progress=_PROGRESS.put if _PROGRESS is not None else None)
 
-    jobs = [{"scenario": scenario, "policy": policy, "settings": settings, "target": target,
-             "target_from": target_from, "count": count, "seed": seed, "backend": backend, "batch": batch,
-             "record": record, "start": start} for start, count in shards(episodes, workers, backend)]
-    import multiprocessing
 
-    done: dict[int, dict] = {}
-    with one_thread_per_worker():
-        pool = ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=multiprocessing.get_context("spawn"))
+# ---- executors -----------------------------------------------------------------------------------------
+
+def execute(function: Callable, jobs: list[dict], workers: int, ray: Optional[str] = None,
+            progress: Optional[Callable[[int], None]] = None,
+            remaining: Optional[Callable[[dict], list]] = None) -> Iterator[tuple[dict, object]]:
+    """Run ``function(job, progress=...)`` over ``jobs``; yield (job, outcome) as each finishes.
+
+    ``remaining(job)`` gives the episodes a failed job still lacks (its retry flies those; none
+    left counts as done). ``workers`` 1 without ``ray`` runs in this process."""
+    if ray is not None:
+        yield from _execute_ray(function, jobs, ray, progress, remaining)
+    elif workers <= 1 or len(jobs) <= 1:
+        yield from _execute_inline(function, jobs, progress, remaining)
+    else:
+        yield from _execute_pool(function, jobs, workers, progress, remaining)
+
+
+def _retry(job: dict, remaining) -> Optional[dict]:
+    """The job's retry, or None when it has used its retries or nothing is left (then it is done)."""
+    if job.get("attempt", 0) >= RETRIES:
+        return None
+    left = remaining(job) if remaining is not None else job["episodes"]
+    return {**job, "episodes": left, "attempt": job.get("attempt", 0) + 1}
+
+
+def _execute_inline(function, jobs, progress, remaining):
+    queue = list(jobs)
+    while queue:
+        job = queue.pop(0)
         try:
-            futures = [pool.submit(_fly_shard, job) for job in jobs]
-            for future in as_completed(futures):
-                shard = future.result()
-                done[shard["start"]] = shard
-                if progress is not None:
-                    progress(len(shard["results"]))
-        except BaseException:
-            # Ctrl-C, SIGTERM or a failed shard: stop the workers now rather than wait for their shards.
-            for process in list(getattr(pool, "_processes", {}).values()):
-                process.terminate()
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
-        pool.shutdown()
-    ordered = [done[start] for start in sorted(done)]
-    results = [r for shard in ordered for r in shard["results"]]
-    table = None
-    if record:
-        tables = [shard["table"] for shard in ordered]
-        metadata = {}
-        import json
+            yield job, function(job, progress=progress)
+        except Exception as error:  # noqa: BLE001 - a shard's failure is reported, not fatal to the run
+            again = _retry(job, remaining)
+            if again is None:
+                yield job, error
+            elif again["episodes"]:
+                queue.insert(0, again)
+            else:
+                yield job, {"flown": 0}
 
-        for t in tables:
-            meta = json.loads(t.schema.metadata[b"harness"])
-            obstacles = {**metadata.get("obstacles", {}), **meta.get("obstacles", {})}
-            metadata = {**meta, "obstacles": obstacles}
-        table = pa.concat_tables([t.replace_schema_metadata(None) for t in tables])
-        table = table.replace_schema_metadata({b"harness": json.dumps(metadata, allow_nan=False).encode()})
-    return results, table
+
+def _execute_pool(function, jobs, workers, progress, remaining):
+    import itertools
+    import multiprocessing
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
+
+    context = multiprocessing.get_context("spawn")
+    queue = context.Queue()
+    stop = threading.Event()
+    flying: dict[int, int] = {}  # job key -> pid of the worker flying it
+    keys = itertools.count()
+
+    def relay() -> None:  # progress from every worker, on one thread of this process
+        import queue as queues
+
+        while not stop.is_set():
+            try:
+                message = queue.get(timeout=0.1)
+            except (queues.Empty, OSError, EOFError, ValueError):
+                continue
+            if isinstance(message, tuple):
+                flying[message[1]] = message[2]
+            elif progress is not None:
+                progress(message)
+
+    reader = threading.Thread(target=relay, daemon=True)
+    reader.start()
+    todo = list(jobs)
+    pool = None
+    try:
+        while todo:
+            running: dict = {}
+            with one_thread_per_worker():  # the workers start at the first submit
+                pool = ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=context,
+                                           initializer=_start_worker, initargs=(queue,))
+
+                def submit(job: dict) -> None:
+                    key = next(keys)
+                    running[pool.submit(_call_in_worker, function, job, key)] = (key, job)
+
+                for job in todo:
+                    submit(job)
+                todo = []
+                lost: list[tuple[int, dict]] = []
+                while running and not lost:
+                    finished, _ = wait(running, return_when=FIRST_COMPLETED)
+                    for future in finished:
+                        key, job = running.pop(future)
+                        try:
+                            outcome = future.result()
+                        except BrokenProcessPool:
+                            lost.append((key, job))
+                            continue
+                        except Exception as error:  # noqa: BLE001 - the job raised: retry it in this pool
+                            again = _retry(job, remaining)
+                            if again is None:
+                                yield job, error
+                            elif again["episodes"]:
+                                submit(again)
+                            else:
+                                yield job, {"flown": 0}
+                            continue
+                        yield job, outcome
+            if not lost:
+                pool.shutdown()
+                pool = None
+                continue
+            # A worker died and took the pool, and every job in flight, with it. Only the job whose
+            # worker died counts an attempt (the others fly again as they were), unless that
+            # cannot be told; what is left goes to a new pool.
+            processes = dict(getattr(pool, "_processes", None) or {})
+            lost += list(running.values())
+            _stop_pool(pool)
+            pool = None
+            dead = {pid for pid, process in processes.items() if process.exitcode not in (None, 0, -15)}
+            culprits = {key for key, _ in lost if flying.get(key) in dead}
+            for key, job in lost:
+                if culprits and key not in culprits:
+                    todo.append(job)
+                    continue
+                again = _retry(job, remaining)
+                if again is None:
+                    yield job, RuntimeError("its worker process died")
+                elif again["episodes"]:
+                    todo.append(again)
+                else:
+                    yield job, {"flown": 0}
+    except BaseException:
+        # Ctrl-C, SIGTERM: stop the workers now rather than wait for their shards.
+        if pool is not None:
+            _stop_pool(pool)
+        raise
+    finally:
+        stop.set()
+        reader.join(timeout=1.0)
+        queue.close()
+
+
+def _stop_pool(pool) -> None:
+    for process in list(getattr(pool, "_processes", {}).values()):
+        process.terminate()
+    pool.shutdown(wait=False, cancel_futures=True)
+
+
+def connect_ray(address: str):
+    """Connect to (or, for 'local', start) a Ray instance; :class:`ClusterError` if it cannot."""
+    try:
+        import ray
+    except ImportError:
+        raise ClusterError("--ray: Ray is not installed; pip install 'harness[ray]' (or ray) first") from None
+    env = {"env_vars": {**{name: "1" for name in THREAD_VARIABLES}, "JSBSIM_DEBUG": "0"}}
+    try:
+        if address == "local":
+            ray.init(num_cpus=default_workers(), include_dashboard=False, log_to_driver=False, runtime_env=env,
+                     configure_logging=False)
+        else:
+            ray.init(address=address, log_to_driver=False, runtime_env=env, configure_logging=False)
+    except Exception as error:  # noqa: BLE001 - Ray raises ConnectionError, RuntimeError, ValueError...
+        ray.shutdown()
+        reason = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+        raise ClusterError(f"--ray: cannot reach a Ray cluster at {address!r} ({reason})") from None
+    return ray
+
+
+def ray_workers(address: str) -> int:
+    """The cluster's CPUs (shards are cut for them)."""
+    ray = connect_ray(address)
+    return max(1, int(ray.cluster_resources().get("CPU", 1)))
+
+
+def _execute_ray(function, jobs, address, progress, remaining):
+    ray = connect_ray(address)
+    running: dict = {}
+    try:
+        task = ray.remote(num_cpus=1, max_retries=0)(_ray_call)
+        running = {task.remote(function, {**job, "folder": None}): job for job in jobs}
+        while running:
+            ready, _ = ray.wait(list(running), num_returns=1)
+            job = running.pop(ready[0])
+            try:
+                outcome = ray.get(ready[0])
+            except Exception as error:  # noqa: BLE001 - a task's exception or a lost worker
+                again = _retry(job, remaining)
+                if again is None:
+                    yield job, RuntimeError(str(error).strip().splitlines()[-1] if str(error).strip() else
+                                            type(error).__name__)
+                elif again["episodes"]:
+                    running[task.remote(function, {**again, "folder": None})] = again
+                else:
+                    yield job, {"flown": 0}
+                continue
+            if progress is not None:
+                progress(outcome["flown"])
+            yield job, outcome
+    finally:
+        for ref in running:  # interrupted: stop what is still flying
+            ray.cancel(ref, force=True)
+        ray.shutdown()
+
+
+def _ray_call(function, job):
+    """On a Ray worker: the shard's results come back to the driver, which writes them."""
+    return function(job)

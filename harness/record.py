@@ -136,12 +136,12 @@ class StepRecorder(EpisodeHook):
 
     # ---- output ---------------------------------------------------------------------------------
 
-    def _columns(self, dt: float, base_seed: int) -> dict[str, np.ndarray]:
+    def _columns(self, steps: list[dict[str, np.ndarray]], dt: float, base_seed: int) -> dict[str, np.ndarray]:
         """Every column as a flat array in row order (episode, step, vehicle); NaN / None for null."""
-        if not self._steps:
+        if not steps:
             raise ValueError("nothing recorded")
-        keys = self._steps[0].keys()
-        raw = {key: np.concatenate([row[key] for row in self._steps]) for key in keys}
+        keys = steps[0].keys()
+        raw = {key: np.concatenate([row[key] for row in steps]) for key in keys}
         order = np.lexsort((raw["step"], raw["episode"]))  # one entry per (episode, step)
         raw = {key: values[order] for key, values in raw.items()}
         n, v = len(order), N_UAVS + 1
@@ -185,9 +185,33 @@ class StepRecorder(EpisodeHook):
 
     def table(self):
         """The record as a ``pyarrow.Table``, rows sorted by episode, step, vehicle."""
+        return self._table(self._steps, self.metadata)
+
+    def take(self, episodes) -> "object":
+        """The rows of ``episodes`` (ended episodes) as a table, forgotten here: a run's journal
+        writes finished episodes as it goes while the others are still being recorded."""
+        wanted = np.asarray(sorted(episodes), dtype=np.int64)
+        taken, kept = [], []
+        for row in self._steps:
+            mine = np.isin(row["episode"], wanted)
+            if mine.all():
+                taken.append(row)
+            elif not mine.any():
+                kept.append(row)
+            else:
+                taken.append({key: values[mine] for key, values in row.items()})
+                kept.append({key: values[~mine] for key, values in row.items()})
+        self._steps = kept
+        obstacles = self.metadata.get("obstacles", {})
+        metadata = {**self.metadata, "obstacles": {str(e): obstacles[str(e)] for e in wanted.tolist()}}
+        for e in wanted.tolist():
+            obstacles.pop(str(e), None)
+        return self._table(taken, metadata)
+
+    def _table(self, steps: list[dict[str, np.ndarray]], metadata: dict):
         import pyarrow as pa
 
-        columns = self._columns(self.metadata["dt"], self.metadata["base_seed"])
+        columns = self._columns(steps, metadata["dt"], metadata["base_seed"])
         rows = len(columns["episode"])
         types = {"int64": pa.int64(), "int32": pa.int32(), "bool": pa.bool_(), "float64": pa.float64()}
         arrays = []
@@ -205,11 +229,34 @@ class StepRecorder(EpisodeHook):
             else:
                 arrays.append(pa.array(values, types[kind]))
         table = pa.Table.from_arrays(arrays, names=list(COLUMN_NAMES))
-        return table.replace_schema_metadata({b"harness": json.dumps(self.metadata, allow_nan=False).encode()})
+        return table.replace_schema_metadata({b"harness": json.dumps(metadata, allow_nan=False).encode()})
 
     def write(self, path: Path) -> None:
         """Write the record as Parquet, atomically."""
         write_table(self.table(), path)
+
+
+def merge_tables(tables: list):
+    """One run record from the records of disjoint sets of episodes (shards, a run's journal parts):
+    rows sorted by episode (then step and vehicle, as each part is), the obstacles of every episode
+    in the metadata in episode order; the same table a single recorder would have given."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    if not tables:
+        raise ValueError("no records to merge")
+    metadata: dict = {}
+    obstacles: dict = {}
+    for table in tables:
+        meta = json.loads(table.schema.metadata[b"harness"])
+        obstacles.update(meta.get("obstacles", {}))
+        metadata = meta
+    metadata["obstacles"] = {key: obstacles[key] for key in sorted(obstacles, key=int)}
+    merged = pa.concat_tables([t.replace_schema_metadata(None) for t in tables])
+    if len(tables) > 1:
+        merged = merged.take(pc.sort_indices(merged["episode"]))  # stable: steps stay in order
+    merged = merged.combine_chunks()
+    return merged.replace_schema_metadata({b"harness": json.dumps(metadata, allow_nan=False).encode()})
 
 
 def write_table(table, path: Path, policy: Optional[str] = None) -> None:

@@ -78,11 +78,16 @@ class EpisodeSummaries(EpisodeHook):
 def run_episodes(scenario: Scenario, bundle: PolicyBundle, episodes: int, seed: Optional[int] = None,
                  backend: Any = "pointmass", batch: int = 256,
                  progress: Optional[Callable[[int], None]] = None,
-                 hooks: Sequence[EpisodeHook] = (), first_episode: int = 0) -> list[dict]:
+                 hooks: Sequence[EpisodeHook] = (), first_episode: int = 0,
+                 episode_ids: Optional[Sequence[int]] = None,
+                 on_results: Optional[Callable[[list[dict]], None]] = None) -> list[dict]:
     """Run ``episodes`` episodes; episode j is drawn from seed ``seed + j`` (default: the scenario's).
 
-    ``first_episode`` starts at episode ``first_episode`` instead of 0 (a shard of a larger run: the
-    episodes, their seeds and their records are those the whole run would have).
+    ``first_episode`` starts at episode ``first_episode`` instead of 0, and ``episode_ids`` (which
+    then replaces ``episodes`` and ``first_episode``) flies exactly those episodes: a shard of a
+    larger run, or the episodes an interrupted run still lacks. The episodes, their seeds and their
+    records are those the whole run would have. ``on_results`` is called after each step with the
+    results of the episodes that ended in it (the journal of a resumable run).
 
     Each episode runs until its capture run reaches max(K, 10), a collision, or the step limit, so
     that one episode yields success@1, @5 and @10 (the policy does not see K). Results are in episode
@@ -93,6 +98,9 @@ def run_episodes(scenario: Scenario, bundle: PolicyBundle, episodes: int, seed: 
     list of dict
         One record per episode with the keys written to ``episodes.jsonl`` (docs/outputs.md).
     """
+    ids = np.asarray(episode_ids if episode_ids is not None else range(first_episode, first_episode + episodes),
+                     dtype=np.int64)
+    episodes = len(ids)
     if episodes < 1:
         raise ValueError("episodes must be at least 1")
     end_run = max(scenario.capture_steps, max(SUCCESS_KS))
@@ -100,11 +108,10 @@ def run_episodes(scenario: Scenario, bundle: PolicyBundle, episodes: int, seed: 
     target = target_policy(scenario, bundle)
     summaries = EpisodeSummaries()
     watchers = (summaries, *hooks)
-    obs_uav, obs_target = world.reset(first_episode + np.arange(world.n_envs))
+    obs_uav, obs_target = world.reset(ids[: world.n_envs])
     for hook in watchers:
         hook.on_reset(world, np.arange(world.n_envs))
-    next_episode = first_episode + world.n_envs
-    last_episode = first_episode + episodes
+    next_index = world.n_envs  # into ids: the next episode to start
     ended = 0
     while ended < episodes:
         step = world.step(bundle.pursuers.act(obs_uav, world), target.act(obs_target, world))
@@ -116,13 +123,16 @@ def run_episodes(scenario: Scenario, bundle: PolicyBundle, episodes: int, seed: 
             for hook in watchers:
                 hook.on_episode_end(world, int(env), int(world.episode_id[env]))
         ended += len(finished)
-        if progress is not None and len(finished):
-            progress(len(finished))
-        restart = finished[: max(last_episode - next_episode, 0)]
+        if len(finished):
+            if on_results is not None:
+                on_results([summaries.results[int(world.episode_id[env])] for env in finished])
+            if progress is not None:
+                progress(len(finished))
+        restart = finished[: max(episodes - next_index, 0)]
         if len(restart):
-            ids = np.arange(next_episode, next_episode + len(restart))
-            next_episode += len(restart)
-            obs_uav, obs_target = world.restart(restart, obs_uav, obs_target, ids)
+            starting = ids[next_index: next_index + len(restart)]
+            next_index += len(restart)
+            obs_uav, obs_target = world.restart(restart, obs_uav, obs_target, starting)
             for hook in watchers:
                 hook.on_reset(world, restart)
-    return [summaries.results[j] for j in range(first_episode, last_episode)]
+    return [summaries.results[int(j)] for j in ids]

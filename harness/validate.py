@@ -209,43 +209,48 @@ def fly_backend(
     backend: str,
     folder: Path,
     progress=None,
-    policy: Optional[str] = None,
+    policy: str = "scripted",
     workers: int = 1,
+    ray: Optional[str] = None,
+    resume: bool = False,
 ) -> dict:
     """One scenario on one backend, recorded: writes episodes.jsonl, steps.parquet, summary.json
-    (as ``harness evaluate --record`` does) and returns (summary, episodes). With ``policy`` (the
-    bundle's specification) and ``workers`` > 1, a run large enough flies on worker processes
-    (``harness.parallel``; the files are the same)."""
-    import json
+    (as ``harness evaluate --record`` does) and returns (summary, episodes). ``policy`` is the
+    bundle's specification ('scripted' or its folder): workers (``workers`` > 1, or Ray) load it
+    themselves. The folder is a resumable run (``harness.runs``): ``resume`` continues it.
+
+    Raises
+    ------
+    harness.runs.RunError
+        ``resume`` and the folder holds another run; or episodes failed twice (the message says which).
+    """
     import time
 
-    from harness.atomic import write_json, write_text
+    from harness.atomic import write_json
     from harness.metrics import run_header, summarise
-    from harness.parallel import run_parallel, shards
-    from harness.record import StepRecorder, write_table
-    from harness.rollout import run_episodes
+    from harness.runs import RunError, RunSpec, check_resume, finish_folder, fly_run
 
-    recorder = StepRecorder()
-    start = time.perf_counter()
-    if policy is not None and len(shards(episodes, workers, backend)) > 1:
-        results, table = run_parallel(
-            scenario, policy, {}, None, None, episodes, seed, backend, 256, workers, True, progress=progress
-        )
+    spec = RunSpec(scenario, policy, backend, seed, record=True)
+    identity = spec.identity("validate", episodes, bundle.name)
+    folder.mkdir(parents=True, exist_ok=True)
+    if resume and (folder / "run.json").exists():
+        check_resume(folder, identity)
     else:
-        results = run_episodes(
-            scenario, bundle, episodes, seed=seed, backend=backend, progress=progress, hooks=[recorder]
-        )
-        table = recorder.table()
+        resume = False  # nothing of this part flew yet
+    start = time.perf_counter()
+    outcome = fly_run(spec, episodes, folder, workers, ray, resume, identity, progress=progress)
+    if outcome.errors:
+        first = outcome.errors[0]
+        raise RunError(f"{folder}: {sum(len(e['episodes']) for e in outcome.errors)} episodes failed twice (first: "
+                       f"episode {first['episodes'][0]}: {first['error']}); fly them with --resume")
     summary = {
         **run_header(scenario, bundle.name, backend, seed),
-        **summarise(results, time.perf_counter() - start),
+        **summarise(outcome.results, time.perf_counter() - start),
         "record": "steps.parquet",
     }
-    folder.mkdir(parents=True, exist_ok=True)
-    write_text(folder / "episodes.jsonl", "".join(json.dumps(r, allow_nan=False) + "\n" for r in results))
-    write_table(table, folder / "steps.parquet", policy=bundle.name)
+    finish_folder(folder, outcome, bundle.name)
     write_json(folder / "summary.json", summary)
-    return {"summary": summary, "episodes": results}
+    return {"summary": summary, "episodes": outcome.results}
 
 
 def backends_for(scenario) -> tuple[str, ...]:
@@ -279,11 +284,13 @@ def validate(
     out: Path,
     progress=None,
     sweep: Optional[list[dict]] = None,
-    policy: Optional[str] = None,
+    policy: str = "scripted",
     workers: int = 1,
+    ray: Optional[str] = None,
+    resume: bool = False,
 ) -> dict:
     """Fly every (scenario, bundle) of ``matchups`` on both backends; the validation summary.
-    ``policy`` (the bundles' specification) and ``workers``: as ``fly_backend``.
+    ``policy`` (the bundles' specification), ``workers``, ``ray`` and ``resume``: as ``fly_backend``.
 
     Writes DIR/<scenario>/<backend>/{episodes.jsonl, summary.json, steps.parquet}; returns the
     content of DIR/summary.json (``policy``, ``episodes``, ``seed``, ``scenarios``, ``verdicts``).
@@ -295,7 +302,8 @@ def validate(
         base_seed = scenario.seed if seed is None else seed
         flown = {
             backend: fly_backend(
-                scenario, bundle, episodes, base_seed, backend, out / scenario.name / backend, progress, policy, workers
+                scenario, bundle, episodes, base_seed, backend, out / scenario.name / backend, progress, policy, workers,
+                ray, resume
             )
             for backend in backends_for(scenario)
         }

@@ -1,0 +1,335 @@
+"""Resumable runs: a run's episodes flown in shards, each finished episode kept as it ends.
+
+A run is N episodes of one matchup (:class:`RunSpec`) on one backend. Its episodes are cut into
+shards of consecutive indices, flown in this process, on worker processes or as Ray tasks
+(``harness.parallel``); every episode keeps its index and its seed, so the results do not depend on
+how the run was cut, where it flew, or how often it was interrupted.
+
+A run with a folder is resumable. While it flies the folder holds::
+
+    run.json             what the run is: command, scenario (and a digest of it), policy, backend,
+                         seed, episodes, record. ``--resume`` refuses a folder whose run.json differs.
+    episodes.jsonl       one line per finished episode, appended and flushed in the order they end
+    steps.parts/*.arrow  with --record: the finished episodes' run-record rows, one Arrow IPC file
+                         per flush, each written whole (temporary name, then renamed)
+
+Finished episodes are written at least every :data:`FLUSH_S` seconds and when a shard ends; an
+episode's record rows are written before its line in episodes.jsonl, so a line means the episode
+is complete. A run killed at any moment loses at most the episodes of the last flush interval;
+``--resume`` reads the folder and flies only the episodes without a line. When every episode has
+flown, episodes.jsonl is rewritten in episode order and the parts become ``steps.parquet``: the
+same bytes as an uninterrupted run's.
+
+A shard that fails (its worker raised or died) is flown once more, only the episodes it had not
+finished; a shard that fails again is listed in the run's ``errors``, never dropped silently.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Optional, Sequence
+
+RUN_SCHEMA = "harness-run/1"
+FLUSH_S = 0.5  # finished episodes reach the folder at least this often
+PARTS = "steps.parts"
+FAULT_VARIABLE = "HARNESS_FAULT"  # testing aid: make a worker fail (see _inject_fault)
+
+
+class RunError(ValueError):
+    """A run folder that cannot be resumed or written; one line naming the option at fault."""
+
+
+@dataclass
+class RunSpec:
+    """Everything a worker needs to fly a run's episodes: plain data, so it crosses processes and
+    machines (the policy is loaded where it flies, from its specification)."""
+
+    scenario: object  # harness.scenario.Scenario
+    policy: str  # 'scripted' or a policy folder
+    backend: str
+    seed: int
+    settings: dict = field(default_factory=dict)  # the scripted pursuers' settings
+    target: Optional[str] = None
+    target_from: Optional[str] = None
+    batch: int = 256
+    record: bool = False
+
+    def identity(self, command: str, episodes: int, policy_name: str) -> dict:
+        """What run.json says the run is; ``--resume`` compares it field by field."""
+        scenario_json = self.scenario.model_dump_json()
+        return {"schema": RUN_SCHEMA, "command": command, "scenario": self.scenario.name,
+                "scenario_sha256": hashlib.sha256(scenario_json.encode()).hexdigest(),
+                "policy": policy_name, "policy_source": self.policy, "backend": self.backend, "seed": self.seed,
+                "episodes": episodes, "record": self.record, "target": self.target,
+                "target_policy": self.target_from, "scripted_settings": self.settings}
+
+
+@dataclass
+class RunOutcome:
+    results: list[dict]  # one per finished episode, in episode order
+    table: object = None  # the merged run record (pyarrow.Table) when recorded
+    errors: list[dict] = field(default_factory=list)  # shards that failed twice: their missing episodes, error
+    resumed: int = 0  # episodes found finished in the folder
+    wall_s: float = 0.0  # set by the caller: the run's wall time
+
+
+# ---- the folder ---------------------------------------------------------------------------------
+
+def read_identity(folder: Path) -> Optional[dict]:
+    try:
+        return json.loads((Path(folder) / "run.json").read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def check_resume(folder: Path, identity: dict, option: str = "--resume") -> None:
+    """Refuse to resume ``folder`` unless it holds a run of the same identity (one line, first difference)."""
+    found = read_identity(folder)
+    if found is None or found.get("schema") != RUN_SCHEMA:
+        raise RunError(f"{option}: {folder} holds no run to resume (no readable run.json)")
+    if found.get("command") != identity["command"]:
+        raise RunError(f"{option}: {folder} holds a '{found.get('command')}' run, not '{identity['command']}'")
+    for key, value in identity.items():
+        if found.get(key) != value:
+            what = "the scenario's settings" if key == "scenario_sha256" else key
+            raise RunError(f"{option}: {folder} is a run with another {what} ({found.get(key)!r}, not {value!r}); "
+                           f"use a new --out folder or leave out {option}")
+
+
+def start_folder(folder: Path, identity: dict) -> None:
+    """A fresh run: remove what a previous run left (its journal, parts and results), write run.json."""
+    import shutil
+
+    from harness.atomic import write_json
+
+    folder = Path(folder)
+    for name in ("episodes.jsonl", "steps.parquet", "summary.json"):
+        (folder / name).unlink(missing_ok=True)
+    shutil.rmtree(folder / PARTS, ignore_errors=True)
+    write_json(folder / "run.json", identity)
+
+
+def read_journal(folder: Path) -> dict[int, dict]:
+    """The finished episodes in ``folder``'s episodes.jsonl, by index (a torn last line is ignored)."""
+    done: dict[int, dict] = {}
+    try:
+        text = (Path(folder) / "episodes.jsonl").read_text(encoding="utf-8")
+    except FileNotFoundError:
+        return done
+    for line in text.splitlines(keepends=True):
+        if not line.endswith("\n"):
+            break  # the run was killed while writing this line
+        try:
+            entry = json.loads(line)
+        except ValueError:
+            continue
+        if isinstance(entry, dict) and isinstance(entry.get("episode"), int):
+            done.setdefault(entry["episode"], entry)
+    return done
+
+
+class Journal:
+    """Appends finished episodes to a run folder: record rows first (a whole file), then the lines."""
+
+    def __init__(self, folder: Path) -> None:
+        self.folder = Path(folder)
+
+    def append(self, results: Sequence[dict], table=None) -> None:
+        if not results:
+            return
+        if table is not None:
+            import pyarrow as pa
+
+            from harness.atomic import atomic_path
+
+            first = min(r["episode"] for r in results)
+            path = self.folder / PARTS / f"{first:09d}-{os.getpid()}-{time.monotonic_ns()}.arrow"
+            with atomic_path(path) as tmp:
+                with pa.OSFile(str(tmp), "wb") as sink, pa.ipc.new_file(sink, table.schema) as writer:
+                    writer.write_table(table)
+        text = "".join(json.dumps(r, allow_nan=False) + "\n" for r in results).encode()
+        fd = os.open(self.folder / "episodes.jsonl", os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
+        try:
+            os.write(fd, text)  # one write with O_APPEND: lines from several workers never interleave
+        finally:
+            os.close(fd)
+
+
+def read_parts(folder: Path, episodes: set[int]):
+    """The run record of ``episodes`` from the folder's parts: each episode once, rows in order."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    from harness.record import merge_tables
+
+    tables, claimed = [], set()
+    for path in sorted((Path(folder) / PARTS).glob("*.arrow")):
+        try:
+            with pa.memory_map(str(path)) as source:
+                table = pa.ipc.open_file(source).read_all()
+        except (OSError, pa.ArrowException):
+            continue  # unreadable: its episodes have no line either, and fly again
+        present = set(pc.unique(table["episode"]).to_pylist())
+        mine = (present & episodes) - claimed
+        if not mine:
+            continue
+        claimed |= mine
+        if mine != present:
+            table = table.filter(pc.is_in(table["episode"], pa.array(sorted(mine), pa.int64())))
+        tables.append(table)
+    missing = episodes - claimed
+    if missing:
+        raise RunError(f"{folder}: record rows of episode {min(missing)} missing from {PARTS}/")
+    return merge_tables(tables)
+
+
+# ---- a shard, wherever it flies -----------------------------------------------------------------
+
+def _inject_fault(episode_ids: Sequence[int], attempt: int, worker: bool) -> None:
+    """Testing aid: ``HARNESS_FAULT=raise@E`` makes the shard holding episode E raise when E ends,
+    on its first attempt; ``raise@E:always`` on every attempt; ``exit@E`` kills its worker process
+    instead (a worker process only; in the run's own process it raises)."""
+    spec = os.environ.get(FAULT_VARIABLE)
+    if not spec:
+        return
+    kind, _, rest = spec.partition("@")
+    episode, _, when = rest.partition(":")
+    if int(episode) in episode_ids and (attempt == 0 or when == "always"):
+        if kind == "exit" and worker:
+            os._exit(70)
+        raise RuntimeError(f"injected fault at episode {episode} (attempt {attempt + 1})")
+
+
+def fly_shard(job: dict, progress: Optional[Callable[[int], None]] = None) -> dict:
+    """Fly ``job['episodes']`` of ``job['spec']``; journal them to ``job['folder']`` as they end, or
+    return them (results and record table) when there is no folder."""
+    from harness.matchup import build_matchup
+    from harness.record import StepRecorder
+    from harness.rollout import run_episodes
+
+    spec: RunSpec = job["spec"]
+    ids = list(job["episodes"])
+    matchup = build_matchup(spec.scenario, spec.policy, spec.settings, spec.target, spec.target_from)
+    recorder = StepRecorder() if spec.record else None
+    journal = Journal(job["folder"]) if job.get("folder") else None
+    pending: list[dict] = []
+    last = [time.monotonic()]
+    parent = os.getppid()
+
+    def flush() -> None:
+        if journal is None or not pending:
+            return
+        table = recorder.take([r["episode"] for r in pending]) if recorder is not None else None
+        journal.append(pending, table)
+        if progress is not None:
+            progress(len(pending))
+        pending.clear()
+        last[0] = time.monotonic()
+
+    def on_results(results: list[dict]) -> None:
+        _inject_fault([r["episode"] for r in results], job.get("attempt", 0), bool(job.get("worker")))
+        pending.extend(results)
+        if job.get("worker") and os.getppid() != parent:
+            os._exit(1)  # the run's process is gone: stop rather than write into a folder it no longer owns
+        if time.monotonic() - last[0] >= FLUSH_S:
+            flush()
+
+    results = run_episodes(matchup.scenario, matchup.bundle, len(ids), seed=spec.seed, backend=spec.backend,
+                           batch=spec.batch, hooks=[recorder] if recorder is not None else [], episode_ids=ids,
+                           on_results=on_results, progress=None if journal is not None else progress)
+    flush()
+    if journal is not None:
+        return {"flown": len(results)}
+    return {"flown": len(results), "results": results, "table": recorder.table() if recorder is not None else None}
+
+
+# ---- a whole run ----------------------------------------------------------------------------------
+
+def fly_run(spec: RunSpec, episodes: int, folder: Optional[Path] = None, workers: int = 1,
+            ray: Optional[str] = None, resume: bool = False, identity: Optional[dict] = None,
+            progress: Optional[Callable[[int], None]] = None) -> RunOutcome:
+    """Fly episodes 0..episodes-1 of ``spec``: in this process (``workers`` 1), on worker processes,
+    or as Ray tasks (``ray``: an address, 'auto' or 'local'). With ``folder`` the run is journaled
+    there and ``resume`` continues it (``identity``, written to run.json, must then match; check it
+    with :func:`check_resume` before calling). Returns every finished episode in order, the merged
+    record, and the shards that failed twice."""
+    from harness.parallel import execute, shards
+
+    resumed: dict[int, dict] = {}
+    if folder is not None:
+        folder = Path(folder)
+        if resume:
+            resumed = {e: r for e, r in read_journal(folder).items() if 0 <= e < episodes}
+            (folder / "summary.json").unlink(missing_ok=True)
+        else:
+            start_folder(folder, identity or {})
+    missing = [e for e in range(episodes) if e not in resumed]
+    if progress is not None and resumed:
+        progress(len(resumed))
+    returned: dict[int, dict] = {}
+    tables = []
+    errors: list[dict] = []
+    if missing:
+        jobs = [{"spec": spec, "episodes": missing[a: a + n], "folder": str(folder) if folder else None,
+                 "attempt": 0} for a, n in shards(len(missing), workers, spec.backend, ray is not None)]
+
+        def remaining(job: dict) -> list[int]:
+            if folder is None:
+                return list(job["episodes"])
+            done = read_journal(folder)
+            return [e for e in job["episodes"] if e not in done]
+
+        for job, outcome in execute(fly_shard, jobs, workers, ray=ray, progress=progress, remaining=remaining):
+            if isinstance(outcome, BaseException) or "error" in outcome:
+                message = outcome["error"] if isinstance(outcome, dict) else f"{type(outcome).__name__}: {outcome}"
+                left = remaining(job)
+                if left:
+                    errors.append({"episodes": sorted(left), "error": message})
+                continue
+            if "results" in outcome:  # flown elsewhere (no folder, or a Ray task): gathered here
+                if folder is not None:
+                    Journal(folder).append(outcome["results"], outcome["table"])
+                else:
+                    returned.update({r["episode"]: r for r in outcome["results"]})
+                    if outcome["table"] is not None:
+                        tables.append(outcome["table"])
+    if folder is not None:
+        done = read_journal(folder)
+        done = {e: r for e, r in done.items() if 0 <= e < episodes}
+    else:
+        done = returned
+    results = [done[e] for e in sorted(done)]
+    table = None
+    if spec.record and results:
+        if folder is not None:
+            table = read_parts(folder, set(done))
+        else:
+            from harness.record import merge_tables
+
+            table = merge_tables(tables)
+    if folder is not None:
+        from harness.atomic import write_text
+
+        # Episode order, whatever order they ended in; the journal stays valid for --resume.
+        write_text(folder / "episodes.jsonl", "".join(json.dumps(r, allow_nan=False) + "\n" for r in results))
+    return RunOutcome(results, table, errors, len(resumed))
+
+
+def finish_folder(folder: Path, outcome: RunOutcome, policy_name: str) -> None:
+    """A complete run's record as steps.parquet (the parts removed); an incomplete one keeps its parts."""
+    import shutil
+
+    from harness.record import write_table
+
+    folder = Path(folder)
+    if outcome.table is not None and not outcome.errors:
+        write_table(outcome.table, folder / "steps.parquet", policy=policy_name)
+    else:
+        (folder / "steps.parquet").unlink(missing_ok=True)  # a previous run's record is not this run's
+    if not outcome.errors:
+        shutil.rmtree(folder / PARTS, ignore_errors=True)
