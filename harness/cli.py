@@ -53,6 +53,14 @@ def check_backend(backend: str, option: str = "--backend") -> None:
         fail(f"{option}: unknown backend {backend!r}; available: {', '.join(BACKENDS)}")
 
 
+MAX_WORKERS = 256
+
+
+def check_workers(workers: Optional[int]) -> None:
+    if workers is not None and not 1 <= workers <= MAX_WORKERS:
+        fail(f"--workers: expected a number of processes from 1 to {MAX_WORKERS}, got {workers}")
+
+
 def check_episodes(episodes: int, option: str = "--episodes") -> None:
     if episodes > MAX_EPISODES:
         fail(f"{option}: {episodes} is more than {MAX_EPISODES}; split the run (seeds are per episode)")
@@ -86,6 +94,19 @@ def _fly(run, *args, **kwargs):
         fail(str(error))
     except RunError as error:  # episodes that failed twice: not the input's fault, and not silent
         fail(str(error), code=1)
+
+
+def _check_buildable(loaded) -> None:
+    """What flying would find wrong with the scenario (geometry that cannot be drawn, an airframe
+    that will not load), found before any output folder is touched."""
+    from harness.airframe import AircraftError
+    from harness.scenario import ScenarioError
+    from harness.world import check_buildable
+
+    try:
+        check_buildable(loaded)
+    except (ScenarioError, AircraftError) as error:
+        fail(str(error))
 
 
 def _load_scenario(source: str):
@@ -138,7 +159,7 @@ def evaluate(
                                                    "policies/maddpg-cl's target."),
     record: bool = typer.Option(False, "--record",
                                 help="Also write the run record DIR/steps.parquet (one row per vehicle per step)."),
-    workers: Optional[int] = typer.Option(None, "--workers", min=1, max=256,
+    workers: Optional[int] = typer.Option(None, "--workers",
                                           help="Processes to spread the episodes over (default: the machine's "
                                                "cores; small runs stay in one). Results do not depend on it."),
     ray: Optional[str] = typer.Option(None, "--ray", metavar="ADDRESS|auto|local",
@@ -153,6 +174,7 @@ def evaluate(
 
     check_backend(backend)
     check_episodes(episodes)
+    check_workers(workers)
     if scripted and policy != "scripted":
         fail("--scripted: sets the scripted pursuers; use it with --policy scripted")
     if record and out is None:
@@ -161,6 +183,7 @@ def evaluate(
         fail("--resume: continues the run in --out DIR; give --out DIR")
     settings = parse_teacher_settings(scripted, option="--scripted")
     loaded, bundle, donor_name = _matchup(_load_scenario(scenario), policy, settings, target, target_from)
+    _check_buildable(loaded)
     base_seed = loaded.seed if seed is None else seed
     spec = RunSpec(loaded, policy, backend, base_seed, settings, target, target_from, batch, record)
     identity = spec.identity("evaluate", episodes, bundle.name)
@@ -229,7 +252,7 @@ def _fly_run(spec, episodes: int, folder: Optional[Path], workers: Optional[int]
              resume: bool, identity: dict, description: str):
     """Fly a run with a progress bar (episodes, rate, time left, across workers); Ctrl-C keeps
     every finished episode in the folder and says how to continue."""
-    from harness.parallel import ClusterError, default_workers
+    from harness.parallel import ClusterError, default_workers, disconnect_ray
     from harness.runs import fly_run
 
     n_workers = default_workers() if workers is None else workers
@@ -242,7 +265,10 @@ def _fly_run(spec, episodes: int, folder: Optional[Path], workers: Optional[int]
                 done[0] += n
                 bar.update(n)
 
-            outcome = _fly(fly_run, spec, episodes, folder, n_workers, ray, resume, identity, progress=advance)
+            try:
+                outcome = _fly(fly_run, spec, episodes, folder, n_workers, ray, resume, identity, progress=advance)
+            finally:
+                disconnect_ray()
     except ClusterError as error:
         fail(str(error))
     except KeyboardInterrupt:
@@ -324,7 +350,7 @@ def validate(
                                           "harness sweep --vary."),
     paper_data: Optional[str] = typer.Option(None, "--paper-data", metavar="DIR",
                                              help="The paper's published data: the paper-check table in the report."),
-    workers: Optional[int] = typer.Option(None, "--workers", min=1, max=256,
+    workers: Optional[int] = typer.Option(None, "--workers",
                                           help="Processes for each backend's episodes (default: the cores; as "
                                                "evaluate's, the files do not depend on it)."),
     ray: Optional[str] = typer.Option(None, "--ray", metavar="ADDRESS|auto|local",
@@ -334,15 +360,17 @@ def validate(
     as_json: bool = typer.Option(False, "--json", help="Print summary.json to stdout."),
 ) -> None:
     """Fly the same episodes on the point mass and on JSBSim; paired success, tracking, verdicts, report."""
-    from harness.parallel import ClusterError
+    from harness.parallel import ClusterError, disconnect_ray
     from harness.report import write_report
     from harness.validate import VALIDATION_BACKENDS
     from harness.validate import validate as run_validation
 
     check_episodes(episodes * len(scenarios) * (len(VALIDATION_BACKENDS) + 1))
+    check_workers(workers)
     matchups = []
     for name in scenarios:
         loaded, bundle, _ = _matchup(_load_scenario(name), policy, {}, target, None)
+        _check_buildable(loaded)
         matchups.append((loaded, bundle))
     names = [m[0].name for m in matchups]
     if len(set(names)) != len(names):
@@ -366,12 +394,16 @@ def validate(
     identity = {"schema": RUN_SCHEMA, "command": "validate", "scenarios": names, "policy": matchups[0][1].name,
                 "policy_source": policy, "episodes": episodes, "seed": seed, "target": target}
     folder = _run_folder(out, identity, resume)
-    folder = _output_folder(str(folder))
-    from harness.atomic import write_json as _write_json
-
-    _write_json(folder / "run.json", identity)
     rows = None
     try:
+        if ray is not None:
+            from harness.parallel import connect_ray
+
+            connect_ray(ray)  # before the folder is touched
+        folder = _output_folder(str(folder))
+        from harness.atomic import write_json as _write_json
+
+        _write_json(folder / "run.json", identity)
         if sweep:
             from harness.turn_sweep import jsbsim_turn_sweep
 
@@ -414,6 +446,8 @@ def validate(
         fail(str(error))
     except KeyboardInterrupt:
         fail(f"interrupted; every finished episode is kept in {folder}: continue with --resume", code=130)
+    finally:
+        disconnect_ray()
     written = write_report(summary, folder)
     from harness.atomic import write_json
 

@@ -102,35 +102,44 @@ def _call_in_worker(function: Callable, job: dict, key: int) -> dict:
 
 def execute(function: Callable, jobs: list[dict], workers: int, ray: Optional[str] = None,
             progress: Optional[Callable[[int], None]] = None,
-            remaining: Optional[Callable[[dict], list]] = None) -> Iterator[tuple[dict, object]]:
+            remaining: Optional[Callable[[dict], list]] = None,
+            fatal: tuple[type, ...] = ()) -> Iterator[tuple[dict, object]]:
     """Run ``function(job, progress=...)`` over ``jobs``; yield (job, outcome) as each finishes.
 
     ``remaining(job)`` gives the episodes a failed job still lacks (its retry flies those; none
-    left counts as done). ``workers`` 1 without ``ray`` runs in this process."""
+    left counts as done). Exceptions of the ``fatal`` types (the input's fault: flying it again
+    cannot help) stop the run and propagate. ``workers`` 1 without ``ray`` runs in this process."""
     if ray is not None:
-        yield from _execute_ray(function, jobs, ray, progress, remaining)
+        runner = _execute_ray(function, jobs, ray, progress, remaining, fatal)
     elif workers <= 1 or len(jobs) <= 1:
-        yield from _execute_inline(function, jobs, progress, remaining)
+        runner = _execute_inline(function, jobs, progress, remaining, fatal)
     else:
-        yield from _execute_pool(function, jobs, workers, progress, remaining)
+        runner = _execute_pool(function, jobs, workers, progress, remaining, fatal)
+    try:
+        for job, outcome in runner:
+            if isinstance(outcome, fatal):
+                raise outcome
+            yield job, outcome
+    finally:
+        runner.close()  # an interrupted or failed run stops its workers
 
 
-def _retry(job: dict, remaining) -> Optional[dict]:
-    """The job's retry, or None when it has used its retries or nothing is left (then it is done)."""
-    if job.get("attempt", 0) >= RETRIES:
+def _retry(job: dict, remaining, error: Optional[BaseException] = None, fatal: tuple = ()) -> Optional[dict]:
+    """The job's retry, or None when it has used its retries or its error is fatal."""
+    if job.get("attempt", 0) >= RETRIES or isinstance(error, fatal):
         return None
     left = remaining(job) if remaining is not None else job["episodes"]
     return {**job, "episodes": left, "attempt": job.get("attempt", 0) + 1}
 
 
-def _execute_inline(function, jobs, progress, remaining):
+def _execute_inline(function, jobs, progress, remaining, fatal=()):
     queue = list(jobs)
     while queue:
         job = queue.pop(0)
         try:
             yield job, function(job, progress=progress)
         except Exception as error:  # noqa: BLE001 - a shard's failure is reported, not fatal to the run
-            again = _retry(job, remaining)
+            again = _retry(job, remaining, error, fatal)
             if again is None:
                 yield job, error
             elif again["episodes"]:
@@ -139,7 +148,7 @@ def _execute_inline(function, jobs, progress, remaining):
                 yield job, {"flown": 0}
 
 
-def _execute_pool(function, jobs, workers, progress, remaining):
+def _execute_pool(function, jobs, workers, progress, remaining, fatal=()):
     import itertools
     import multiprocessing
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -193,7 +202,7 @@ def _execute_pool(function, jobs, workers, progress, remaining):
                             lost.append((key, job))
                             continue
                         except Exception as error:  # noqa: BLE001 - the job raised: retry it in this pool
-                            again = _retry(job, remaining)
+                            again = _retry(job, remaining, error, fatal)
                             if again is None:
                                 yield job, error
                             elif again["episodes"]:
@@ -249,7 +258,11 @@ def connect_ray(address: str):
         import ray
     except ImportError:
         raise ClusterError("--ray: Ray is not installed; pip install 'harness[ray]' (or ray) first") from None
+    if ray.is_initialized():
+        return ray  # one connection for the whole command (validate flies several runs)
     env = {"env_vars": {**{name: "1" for name in THREAD_VARIABLES}, "JSBSIM_DEBUG": "0"}}
+    if address not in ("local", "auto"):
+        _probe(address)  # Ray itself retries an unreachable head for minutes
     try:
         if address == "local":
             ray.init(num_cpus=default_workers(), include_dashboard=False, log_to_driver=False, runtime_env=env,
@@ -258,9 +271,33 @@ def connect_ray(address: str):
             ray.init(address=address, log_to_driver=False, runtime_env=env, configure_logging=False)
     except Exception as error:  # noqa: BLE001 - Ray raises ConnectionError, RuntimeError, ValueError...
         ray.shutdown()
-        reason = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+        text = " ".join(str(error).split())
+        reason = text.split(". ")[0].rstrip(".") if text else type(error).__name__
         raise ClusterError(f"--ray: cannot reach a Ray cluster at {address!r} ({reason})") from None
     return ray
+
+
+def disconnect_ray() -> None:
+    """Leave the cluster (a local instance stops) if this process joined one; the command's end."""
+    import sys
+
+    ray = sys.modules.get("ray")
+    if ray is not None and ray.is_initialized():
+        ray.shutdown()
+
+
+def _probe(address: str, timeout_s: float = 5.0) -> None:
+    """A TCP connection to the head's HOST:PORT (or ray://HOST:PORT), or :class:`ClusterError`."""
+    import socket
+
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not sep or not host or not port.isdigit():
+        raise ClusterError(f"--ray: expected HOST:PORT, ray://HOST:PORT, auto or local; got {address!r}")
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout_s).close()
+    except OSError as error:
+        raise ClusterError(f"--ray: cannot reach a Ray cluster at {address!r} "
+                           f"({error.strerror or type(error).__name__})") from None
 
 
 def ray_workers(address: str) -> int:
@@ -269,7 +306,7 @@ def ray_workers(address: str) -> int:
     return max(1, int(ray.cluster_resources().get("CPU", 1)))
 
 
-def _execute_ray(function, jobs, address, progress, remaining):
+def _execute_ray(function, jobs, address, progress, remaining, fatal=()):
     ray = connect_ray(address)
     running: dict = {}
     try:
@@ -281,6 +318,10 @@ def _execute_ray(function, jobs, address, progress, remaining):
             try:
                 outcome = ray.get(ready[0])
             except Exception as error:  # noqa: BLE001 - a task's exception or a lost worker
+                cause = getattr(error, "cause", None)  # the task's own exception, inside Ray's
+                if isinstance(cause, fatal):
+                    yield job, cause
+                    continue
                 again = _retry(job, remaining)
                 if again is None:
                     yield job, RuntimeError(str(error).strip().splitlines()[-1] if str(error).strip() else
@@ -296,7 +337,6 @@ def _execute_ray(function, jobs, address, progress, remaining):
     finally:
         for ref in running:  # interrupted: stop what is still flying
             ray.cancel(ref, force=True)
-        ray.shutdown()
 
 
 def _ray_call(function, job):

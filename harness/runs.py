@@ -168,10 +168,16 @@ def read_parts(folder: Path, episodes: set[int]):
     from harness.record import merge_tables
 
     tables, claimed = [], set()
-    for path in sorted((Path(folder) / PARTS).glob("*.arrow")):
+    finished = Path(folder) / "steps.parquet"  # a finished run's record, resumed (nothing or little to fly)
+    for path in [finished] * finished.is_file() + sorted((Path(folder) / PARTS).glob("*.arrow")):
         try:
-            with pa.memory_map(str(path)) as source:
-                table = pa.ipc.open_file(source).read_all()
+            if path.suffix == ".parquet":
+                import pyarrow.parquet as pq
+
+                table = pq.read_table(path)
+            else:
+                with pa.memory_map(str(path)) as source:
+                    table = pa.ipc.open_file(source).read_all()
         except (OSError, pa.ArrowException):
             continue  # unreadable: its episodes have no line either, and fly again
         present = set(pc.unique(table["episode"]).to_pylist())
@@ -248,6 +254,18 @@ def fly_shard(job: dict, progress: Optional[Callable[[int], None]] = None) -> di
     return {"flown": len(results), "results": results, "table": recorder.table() if recorder is not None else None}
 
 
+def input_errors() -> tuple[type, ...]:
+    """Errors a run's input caused (a scenario whose geometry cannot be drawn, an aircraft that will
+    not trim, a policy that does not fit): flying the shard again cannot help, so the run stops."""
+    from harness.airframe import AircraftError, TrimError
+    from harness.dynamics.reduced import ModelError
+    from harness.matchup import MatchupError
+    from harness.policy import PolicyError
+    from harness.scenario import ScenarioError
+
+    return (AircraftError, TrimError, ModelError, MatchupError, PolicyError, ScenarioError)
+
+
 # ---- a whole run ----------------------------------------------------------------------------------
 
 def fly_run(spec: RunSpec, episodes: int, folder: Optional[Path] = None, workers: int = 1,
@@ -260,6 +278,10 @@ def fly_run(spec: RunSpec, episodes: int, folder: Optional[Path] = None, workers
     record, and the shards that failed twice."""
     from harness.parallel import execute, shards
 
+    if ray is not None:
+        from harness.parallel import connect_ray
+
+        connect_ray(ray)  # before the folder is touched: an unreachable cluster changes nothing
     resumed: dict[int, dict] = {}
     if folder is not None:
         folder = Path(folder)
@@ -284,7 +306,8 @@ def fly_run(spec: RunSpec, episodes: int, folder: Optional[Path] = None, workers
             done = read_journal(folder)
             return [e for e in job["episodes"] if e not in done]
 
-        for job, outcome in execute(fly_shard, jobs, workers, ray=ray, progress=progress, remaining=remaining):
+        for job, outcome in execute(fly_shard, jobs, workers, ray=ray, progress=progress, remaining=remaining,
+                                    fatal=input_errors()):
             if isinstance(outcome, BaseException) or "error" in outcome:
                 message = outcome["error"] if isinstance(outcome, dict) else f"{type(outcome).__name__}: {outcome}"
                 left = remaining(job)

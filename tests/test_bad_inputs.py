@@ -228,5 +228,8 @@ def test_an_interrupted_evaluation_says_what_was_kept(tmp_path, signal_name):
             proc.communicate()
     assert proc.returncode == 130, stderr
     last = stderr.strip().splitlines()[-1]
-    assert last.startswith("harness: error: interrupted after ") and "nothing written" in last
-    assert not (out / "summary.json").exists() and not (out / "episodes.jsonl").exists()
+    assert last.startswith("harness: error: interrupted: ") and last.endswith("continue with --resume"), last
+    kept = int(last.removeprefix("harness: error: interrupted: ").split()[0])
+    journal = out / "episodes.jsonl"
+    assert (journal.read_text().count("\n") if journal.exists() else 0) == kept  # what it says is there
+    assert not (out / "summary.json").exists()  # the folder does not look complete

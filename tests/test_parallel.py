@@ -1,9 +1,7 @@
-"""Episodes spread over worker processes give the files one process writes."""
+"""Shards, and validate on worker processes (evaluate's cases: test_runs.py)."""
 
 import json
-import os
 
-import pyarrow.parquet as pq
 from typer.testing import CliRunner
 
 from harness.cli import app
@@ -18,25 +16,6 @@ def test_shards_cover_the_run_in_order_and_small_runs_stay_in_one_process():
     assert sum(n for _, n in parts) == 10_000 and [s for s, _ in parts] == sorted(s for s, _ in parts)
 
 
-def test_two_workers_write_what_one_writes_and_the_parent_keeps_its_environment(tmp_path):
-    before = {k: os.environ.get(k) for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
-    outs = {}
-    for workers in (1, 2):
-        out = tmp_path / f"w{workers}"
-        result = CliRunner().invoke(app, ["evaluate", "level2", "--policy", "policies/maddpg-cl", "--backend", "jsbsim",
-                                          "--episodes", "24", "--seed", "5", "--record", "--out", str(out),
-                                          "--workers", str(workers)])
-        assert result.exit_code == 0, result.output
-        outs[workers] = out
-    assert (outs[1] / "episodes.jsonl").read_bytes() == (outs[2] / "episodes.jsonl").read_bytes()
-    one, two = (pq.read_table(outs[w] / "steps.parquet") for w in (1, 2))
-    assert one.equals(two) and one.schema.metadata == two.schema.metadata
-    summaries = [json.loads((outs[w] / "summary.json").read_text()) for w in (1, 2)]
-    for key in ("success@1", "success@5", "success@10", "failure_causes", "mean_steps"):
-        assert summaries[0][key] == summaries[1][key]
-    assert {k: os.environ.get(k) for k in before} == before
-
-
 def test_validate_with_two_workers_writes_what_one_writes(tmp_path):
     outs = {}
     for workers in (1, 2):
@@ -45,9 +24,17 @@ def test_validate_with_two_workers_writes_what_one_writes(tmp_path):
                                           "3", "--no-turn-sweep", "--out", str(out), "--workers", str(workers)])
         assert result.exit_code == 0, result.output
         outs[workers] = out
+    before = {}
     for backend in ("pointmass", "jsbsim"):
         one, two = (outs[w] / "level1" / backend for w in (1, 2))
-        assert (one / "episodes.jsonl").read_bytes() == (two / "episodes.jsonl").read_bytes(), backend
-        assert pq.read_table(one / "steps.parquet").equals(pq.read_table(two / "steps.parquet")), backend
+        for name in ("episodes.jsonl", "steps.parquet"):
+            assert (one / name).read_bytes() == (two / name).read_bytes(), (backend, name)
+            before[backend, name] = (two / name).read_bytes()
     summaries = [json.loads((outs[w] / "summary.json").read_text()) for w in (1, 2)]
     assert summaries[0]["scenarios"][0]["paired"] == summaries[1]["scenarios"][0]["paired"]
+    # A finished validation resumed: nothing left to fly, the same files.
+    result = CliRunner().invoke(app, ["validate", "level1", "--policy", "scripted", "--episodes", "16", "--seed",
+                                      "3", "--no-turn-sweep", "--out", str(outs[2]), "--resume"])
+    assert result.exit_code == 0, result.output
+    for (backend, name), content in before.items():
+        assert (outs[2] / "level1" / backend / name).read_bytes() == content, (backend, name)

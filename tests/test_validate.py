@@ -31,7 +31,7 @@ def test_validate_writes_both_backends_and_its_figures_equal_evaluate(tmp_path):
     (entry,) = summary["scenarios"]
     for backend in ("pointmass", "jsbsim"):
         folder = out / "level1" / backend
-        assert {p.name for p in folder.iterdir()} == {"episodes.jsonl", "summary.json", "steps.parquet"}
+        assert {p.name for p in folder.iterdir()} == {"run.json", "episodes.jsonl", "summary.json", "steps.parquet"}
         plain = CliRunner().invoke(app, ["evaluate", "level1", "--policy", "scripted", "--episodes", "4", "--seed", "9",
                                          "--backend", backend, "--json"])
         expected = json.loads(plain.stdout)
