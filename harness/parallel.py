@@ -184,7 +184,7 @@ def _execute_pool(function, jobs, workers, progress, remaining, fatal=()):
                 pool = ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=context,
                                            initializer=_start_worker, initargs=(queue,))
 
-                def submit(job: dict) -> None:
+                def submit(job: dict, pool=pool, running=running) -> None:
                     key = next(keys)
                     running[pool.submit(_call_in_worker, function, job, key)] = (key, job)
 

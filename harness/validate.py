@@ -302,8 +302,8 @@ def validate(
         base_seed = scenario.seed if seed is None else seed
         flown = {
             backend: fly_backend(
-                scenario, bundle, episodes, base_seed, backend, out / scenario.name / backend, progress, policy, workers,
-                ray, resume
+                scenario, bundle, episodes, base_seed, backend, out / scenario.name / backend, progress, policy,
+                workers, ray, resume
             )
             for backend in backends_for(scenario)
         }
