@@ -5,10 +5,11 @@ from __future__ import annotations
 import contextlib
 import os
 import time
-from typing import Iterator, Sequence
+from typing import Callable, Iterator, Optional, Sequence
 
 import numpy as np
 
+from harness.metrics import SUCCESS_KS
 from harness.scenario import Scenario
 
 
@@ -207,3 +208,53 @@ def bench_jsbsim(scenario: Scenario, n_envs: int = 4, min_seconds: float = 3.0, 
             "aircraft_steps_per_s": backend_rate, "bare_run_steps_per_s": bare_rate,
             "engaged_run_steps_per_s": engaged_rate, "ratio_vs_bare_run": backend_rate / bare_rate,
             "engaged_ratio_vs_bare_run": engaged_rate / bare_rate}
+
+
+def bench_validate(policy: str, episodes: int = 100, seed: int = 1_000_000, levels: Sequence[int] = (0, 1, 2, 3),
+                   workers: Sequence[int] = (1, 2), protocol_episodes: int = 1000,
+                   progress: Optional[Callable[[int], None]] = None) -> dict:
+    """The paper's protocol on JSBSim (``levels``, ``episodes`` each, success@1/5/10 from one run)
+    with each number of ``workers``, in one run: episodes/s, the speed-up of the last over the first,
+    and the projected wall time of the full protocol (``protocol_episodes`` per level).
+
+    Each worker setting flies the same episodes (the success figures must agree: checked); the
+    workers of a setting start once for all its levels, and their start-up is in the time.
+    """
+    from harness.metrics import summarise
+    from harness.parallel import WorkerPool
+    from harness.runs import RunRequest, RunSpec, fly_runs
+    from harness.scenario import load_scenario
+
+    rows = []
+    for n in workers:
+        start = time.perf_counter()
+        levels_out = []
+        requests = [RunRequest(RunSpec(load_scenario(f"level{level}"), policy, "jsbsim", seed), episodes)
+                    for level in levels]
+        with WorkerPool(n) if n > 1 else contextlib.nullcontext():
+            outcomes = fly_runs(requests, workers=n, progress=progress)  # the levels' shards in one queue
+        for level, outcome in zip(levels, outcomes):
+            if outcome.errors:
+                raise RuntimeError(f"level{level}: {outcome.errors[0]['error']}")
+            summary = summarise(outcome.results, 0.0)
+            levels_out.append({"level": level, **{f"success@{k}": summary[f"success@{k}"]["rate"]
+                                                  for k in SUCCESS_KS}})
+        wall = time.perf_counter() - start
+        rate = episodes * len(levels) / wall
+        rows.append({"workers": n, "wall_s": wall, "episodes_per_s": rate, "levels": levels_out,
+                     "projected_protocol_s": protocol_episodes * len(levels) / rate})
+    if any(row["levels"] != rows[0]["levels"] for row in rows):
+        raise RuntimeError("the worker settings disagree on the success figures: results depend on the workers")
+    report = {"policy": policy, "backend": "jsbsim", "levels": list(levels), "episodes_per_level": episodes,
+              "seed": seed, "protocol_episodes_per_level": protocol_episodes, "cores": default_cores(),
+              "runs": rows}
+    by_workers = {row["workers"]: row for row in rows}
+    if 1 in by_workers and 2 in by_workers:
+        report["speedup_2_vs_1"] = by_workers[2]["episodes_per_s"] / by_workers[1]["episodes_per_s"]
+    return report
+
+
+def default_cores() -> int:
+    from harness.parallel import default_workers
+
+    return default_workers()

@@ -300,6 +300,9 @@ def crossplay(
     backend: str = typer.Option("pointmass", "--backend", help="Dynamics backend for the fixed-wing UAVs."),
     batch: int = typer.Option(256, "--batch", min=1, help="Environments stepped at once."),
     out: Optional[str] = typer.Option(None, "--out", help="Folder for crossplay.json and crossplay.md."),
+    workers: Optional[int] = typer.Option(None, "--workers",
+                                          help="Processes for every pair's episodes (default: the cores; the "
+                                               "table does not depend on it)."),
     as_json: bool = typer.Option(False, "--json", help="Print crossplay.json to stdout."),
 ) -> None:
     """Fly every pursuers against every target on the same episodes; a table of success@10 per pair.
@@ -312,6 +315,7 @@ def crossplay(
 
     check_backend(backend)
     check_episodes(episodes * len(pursuers) * len(targets), option="--episodes (times the pairs)")
+    check_workers(workers)
     base = _load_scenario(scenario)
     seed = base.seed if seed is None else seed
     try:
@@ -322,8 +326,10 @@ def crossplay(
     try:
         with _progress(episodes * len(pursuers) * len(targets), f"{base.name or 'scenario'} crossplay [{backend}]") \
                 as bar:
+            from harness.parallel import default_workers
+
             report = _fly(fly_crossplay, base, pursuers, targets, matchups, episodes, seed, backend, batch,
-                          progress=bar.update)
+                          progress=bar.update, workers=default_workers() if workers is None else workers)
     except KeyboardInterrupt:
         fail("interrupted; nothing written (rerun to start over)", code=130)
     table = crossplay_table(report)
@@ -432,12 +438,13 @@ def validate(
                               "ay_flown": trace.ay[5::6].round(4).tolist()})
             summary["turn_sweep_steps"] = steps
         if varies:
-            from harness.policy import load_policy
             from harness.sweep import sweep as run_sweep
 
             base = matchups[0][0]
-            summary["sweeps"] = [_fly(run_sweep, base, lambda sc: load_policy(policy, sc), key, values, episodes,
-                                      base.seed if seed is None else seed, "jsbsim") for key, values in varies]
+            summary["sweeps"] = [_fly(run_sweep, base, policy, key, values, episodes,
+                                      base.seed if seed is None else seed, "jsbsim",
+                                      workers=default_workers() if workers is None else workers)
+                                 for key, values in varies]
         if paper_data is not None:
             from harness.paper_check import check
 
@@ -472,6 +479,9 @@ def replay(
     scenario: Optional[str] = typer.Option(None, "--scenario",
                                            help="Scenario for limits, airframe and home (default: the record's)."),
     out: Optional[str] = typer.Option(None, "--out", help="Folder for replay.json and replay.png."),
+    workers: Optional[int] = typer.Option(None, "--workers",
+                                          help="Processes for the recorded episodes (default: the cores; the "
+                                               "figures do not depend on it)."),
     as_json: bool = typer.Option(False, "--json", help="Print replay.json to stdout."),
 ) -> None:
     """Fly a recorded run's commands open loop on another backend; path divergence against time."""
@@ -481,6 +491,7 @@ def replay(
     from harness.scenario import ScenarioError, load_scenario
 
     check_backend(backend)
+    check_workers(workers)
     try:
         _, metadata = read_record(Path(record))
     except RecordError as error:
@@ -494,7 +505,10 @@ def replay(
             loaded = _load_scenario("level0")
     folder = _output_folder(out, ("replay.json",)) if out is not None else None
     try:
-        result = _fly(run_replay, Path(record), backend, loaded)
+        from harness.parallel import default_workers
+
+        result = _fly(run_replay, Path(record), backend, loaded,
+                      workers=default_workers() if workers is None else workers)
     except KeyboardInterrupt:
         fail("interrupted; nothing written", code=130)
     if folder is not None:
@@ -581,14 +595,18 @@ def sweep_cmd(
     episodes: int = typer.Option(100, "--episodes", min=1, help="Episodes per value (the same seeds)."),
     seed: Optional[int] = typer.Option(None, "--seed", min=0),
     out: Optional[str] = typer.Option(None, "--out", help="Folder for sweep.json and sweep.png."),
+    workers: Optional[int] = typer.Option(None, "--workers",
+                                          help="Processes for the episodes of every value (default: the cores; "
+                                               "the results do not depend on it)."),
     as_json: bool = typer.Option(False, "--json", help="Print sweep.json to stdout."),
 ) -> None:
     """Success@1/5/10 with Wilson intervals at each value of one scenario key."""
-    from harness.policy import load_policy
+    from harness.parallel import default_workers
     from harness.scenario import ScenarioError
     from harness.sweep import parse_vary, plot_sweep, sweep, varied
 
     check_backend(backend)
+    check_workers(workers)
     try:
         key, values = parse_vary(vary)
     except ValueError as error:
@@ -605,8 +623,8 @@ def sweep_cmd(
     seed = base.seed if seed is None else seed
     try:
         with _progress(episodes * len(values), f"{base.name} sweep [{backend}]") as bar:
-            result = _fly(sweep, base, lambda s: load_policy(policy, s), key, values, episodes, seed, backend,
-                          progress=bar.update)
+            result = _fly(sweep, base, policy, key, values, episodes, seed, backend, progress=bar.update,
+                          workers=default_workers() if workers is None else workers)
     except KeyboardInterrupt:
         fail("interrupted; nothing written", code=130)
     result["policy"] = policy
@@ -792,6 +810,32 @@ def bench_jsbsim_cmd(
     typer.echo(f"  ratio_vs_bare_run {report['ratio_vs_bare_run']:.2f}")
 
 
+@bench_app.command("validate")
+def bench_validate_cmd(
+    policy: str = typer.Option("policies/maddpg-cl", "--policy", help="'scripted' or a policy folder."),
+    episodes: int = typer.Option(100, "--episodes", min=1, help="Episodes per level (the protocol has 1000)."),
+    seed: int = typer.Option(1_000_000, "--seed", min=0, help="Base seed of every level."),
+    as_json: bool = typer.Option(False, "--json"),
+) -> None:
+    """The paper's protocol (levels 0-3) on JSBSim with 1 and 2 workers: episodes/s, speed-up, projected time."""
+    from harness.bench import bench_validate
+
+    _matchup(_load_scenario("level0"), policy, {}, None, None)  # a bad --policy fails before any flying
+    with _progress(episodes * 4 * 2, "bench validate") as bar:
+        report = {"benchmark": "validate", **_fly(bench_validate, policy, episodes, seed, progress=bar.update)}
+    if as_json:
+        typer.echo(json.dumps(report, indent=2))
+        return
+    typer.echo(f"paper protocol on JSBSim ({report['policy']}, levels 0-3, {episodes} episodes each, "
+               f"{report['cores']} cores)")
+    for row in report["runs"]:
+        rates = ", ".join(f"L{r['level']} {r['success@10'] * 100:.0f} %" for r in row["levels"])
+        typer.echo(f"  {row['workers']} worker(s): {row['episodes_per_s']:6.2f} episodes/s; 4 x 1000 episodes in "
+                   f"{row['projected_protocol_s'] / 60:5.1f} min (success@10 {rates})")
+    if "speedup_2_vs_1" in report:
+        typer.echo(f"  speedup_2_vs_1 {report['speedup_2_vs_1']:.2f}")
+
+
 @bench_app.command("learner")
 def bench_learner_cmd(
     seconds: float = typer.Option(4.0, "--seconds", min=0.2, help="Time per learner (split in two rounds)."),
@@ -880,6 +924,10 @@ def train(
         help="Episodes per level in each periodic evaluation (default 200; allowed with --resume)."),
     final_eval_episodes: int = typer.Option(1000, "--final-eval-episodes", min=0),
     export: Optional[Path] = typer.Option(None, "--export", help="Copy the final policies here (e.g. policies/)."),
+    workers: Optional[int] = typer.Option(None, "--workers",
+                                          help="Processes for the evaluations' episodes (default: the cores; "
+                                               "evaluations smaller than a shard stay in one; figures do not "
+                                               "depend on it)."),
 ) -> None:
     """Train MADDPG with the curriculum; checkpoints every few minutes, --resume after an interrupt."""
     import shlex
@@ -890,6 +938,7 @@ def train(
 
     if preset not in ("paper-data", "paper-table"):
         fail(f"--preset: unknown preset {preset!r}")
+    check_workers(workers)
     from typing import get_args
 
     from harness.scenario import RewardForms, TargetKinematics
@@ -978,8 +1027,10 @@ def train(
     if eval_episodes is not None:
         config.eval_episodes = eval_episodes
     try:
+        from harness.parallel import default_workers
+
         trainer = Trainer(config, out, command=command, resume=resume, log=lambda m: tqdm_write(m),
-                          resumes=resumes)
+                          resumes=resumes, workers=default_workers() if workers is None else workers)
     except (FileExistsError, FileNotFoundError) as error:
         fail(str(error))
     from tqdm import tqdm

@@ -103,11 +103,10 @@ def build_matchup(scenario: Scenario, policy: str, settings: dict, target: Optio
     return Matchup(scenario, bundle, donor_name)
 
 
-def crossplay_matchups(base: Scenario, pursuers: Sequence[str], targets: Sequence[str]
-                       ) -> list[list[Optional[Matchup]]]:
-    """Every pair set up before any flies (a bad last column fails at once): rows of ``pursuers``
-    ('scripted', 'scripted:KEY=VALUE,...' or a folder) by columns of ``targets`` (stationary, evader,
-    own, or a folder whose learned target flies). None where a scripted row meets 'own'."""
+def crossplay_cells(pursuers: Sequence[str], targets: Sequence[str]) -> list[list[Optional[tuple]]]:
+    """(policy, scripted settings, target behaviour, target folder) per pair: rows of ``pursuers``
+    ('scripted', 'scripted:KEY=VALUE,...' or a folder) by columns of ``targets`` (stationary,
+    evader, own, or a folder whose learned target flies). None where a scripted row meets 'own'."""
     rows = []
     for spec in pursuers:
         name, _, assignments = spec.partition(":")
@@ -118,38 +117,54 @@ def crossplay_matchups(base: Scenario, pursuers: Sequence[str], targets: Sequenc
             raise MatchupError(f"--pursuers: {spec!r}: settings after ':' belong to 'scripted' only")
         else:
             rows.append((spec, {}))
-    matchups: list[list[Optional[Matchup]]] = []
+    cells: list[list[Optional[tuple]]] = []
     for policy, settings in rows:
-        matchups.append([])
+        cells.append([])
         for column in targets:
             if column == "own" and policy == "scripted":
-                matchups[-1].append(None)  # the scripted pursuers have no target of their own
+                cells[-1].append(None)  # the scripted pursuers have no target of their own
                 continue
             target = "learned" if column == "own" else column if column in CROSSPLAY_BEHAVIOURS else None
             target_from = None if column == "own" or column in CROSSPLAY_BEHAVIOURS else column
-            matchups[-1].append(build_matchup(base, policy, settings, target, target_from,
-                                              options=("--pursuers", "--targets", "--targets")))
-    return matchups
+            cells[-1].append((policy, settings, target, target_from))
+    return cells
+
+
+def crossplay_matchups(base: Scenario, pursuers: Sequence[str], targets: Sequence[str]
+                       ) -> list[list[Optional[Matchup]]]:
+    """Every pair of :func:`crossplay_cells` set up before any flies (a bad last column fails at once)."""
+    return [[None if cell is None else build_matchup(base, *cell, options=("--pursuers", "--targets", "--targets"))
+             for cell in row] for row in crossplay_cells(pursuers, targets)]
 
 
 def fly_crossplay(base: Scenario, pursuers: Sequence[str], targets: Sequence[str],
                   matchups: list[list[Optional[Matchup]]], episodes: int, seed: int, backend: str = "pointmass",
-                  batch: int = 256, progress: Optional[Callable[[int], None]] = None) -> dict:
-    """Fly every pair on the same ``episodes`` from ``seed``; the ``crossplay.json`` report."""
+                  batch: int = 256, progress: Optional[Callable[[int], None]] = None, workers: int = 1) -> dict:
+    """Fly every pair on the same ``episodes`` from ``seed`` (all pairs' shards together on
+    ``workers`` processes); the ``crossplay.json`` report."""
     from harness.metrics import summarise
-    from harness.rollout import run_episodes
+    from harness.runs import RunError, RunRequest, RunSpec, fly_runs
 
+    specs = crossplay_cells(pursuers, targets)
+    flat = [(r, c) for r, row in enumerate(specs) for c, cell in enumerate(row) if cell is not None]
+    start = time.perf_counter()
+    outcomes = fly_runs([RunRequest(RunSpec(base, specs[r][c][0], backend, seed, specs[r][c][1], specs[r][c][2],
+                                            specs[r][c][3], batch), episodes) for r, c in flat],
+                        workers=workers, progress=progress)
+    wall = time.perf_counter() - start
+    flown = dict(zip(flat, outcomes))
     cells: list[list[Optional[dict]]] = []
-    for row_spec, row in zip(pursuers, matchups):
+    for r, (row_spec, row) in enumerate(zip(pursuers, matchups)):
         cells.append([])
-        for column, matchup in zip(targets, row):
+        for c, (column, matchup) in enumerate(zip(targets, row)):
             if matchup is None:
                 cells[-1].append(None)
                 continue
-            start = time.perf_counter()
-            results = run_episodes(matchup.scenario, matchup.bundle, episodes, seed=seed, backend=backend,
-                                   batch=batch, progress=progress)
-            summary = summarise(results, time.perf_counter() - start)
+            outcome = flown[r, c]
+            if outcome.errors:
+                raise RunError(f"{row_spec} against {column}: {len(outcome.errors[0]['episodes'])} episodes failed "
+                               f"twice ({outcome.errors[0]['error']})")
+            summary = summarise(outcome.results, wall)
             cells[-1].append({"pursuers": row_spec, "target": column, "policy": matchup.bundle.name,
                               "target_behaviour": matchup.scenario.target.behaviour,
                               "target_policy": matchup.target_policy, **summary})

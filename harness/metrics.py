@@ -6,7 +6,6 @@ from collections import Counter
 from typing import Iterable, Sequence
 
 import numpy as np
-from scipy.stats import binomtest
 
 from harness.world import FAILURE_CAUSES
 
@@ -30,6 +29,8 @@ def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[f
     """Wilson score interval for a binomial proportion (scipy's ``binomtest``)."""
     if n == 0:
         return 0.0, 1.0
+    from scipy.stats import binomtest  # imported here: workers that only fly episodes start faster
+
     ci = binomtest(int(successes), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
     return float(ci.low), float(ci.high)
 

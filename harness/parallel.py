@@ -19,11 +19,12 @@ process, which writes them.
 from __future__ import annotations
 
 import contextlib
+import itertools
 import os
 import threading
 from typing import Callable, Iterator, Optional
 
-MIN_SHARD = {"pointmass": 2000, "reduced": 1000, "jsbsim": 8}  # smaller shards are not worth a process
+MIN_SHARD = {"pointmass": 2000, "reduced": 1000, "jsbsim": 4}  # smaller shards are not worth a process
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 RETRIES = 1
 
@@ -44,7 +45,9 @@ def shards(episodes: int, workers: int, backend: str, cluster: bool = False) -> 
     below MIN_SHARD; one shard in one process (or a cluster asked for with one worker)."""
     smallest = MIN_SHARD.get(backend, 16)
     if workers > 1 or cluster:
-        count = max(1, min(workers * 4, episodes // smallest))
+        count = max(1, min(workers * 2, episodes // smallest))
+        if count > workers:
+            count -= count % workers  # whole rounds: no worker waits alone on a last shard
     else:
         count = 1
     bounds = [round(k * episodes / count) for k in range(count + 1)]
@@ -148,44 +151,92 @@ def _execute_inline(function, jobs, progress, remaining, fatal=()):
                 yield job, {"flown": 0}
 
 
-def _execute_pool(function, jobs, workers, progress, remaining, fatal=()):
-    import itertools
-    import multiprocessing
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-    from concurrent.futures.process import BrokenProcessPool
+class WorkerPool:
+    """Local worker processes kept for several runs (validate's backends and levels, a benchmark):
+    they start once. :func:`execute` uses the pool of the innermost ``with WorkerPool(n)`` block."""
 
-    context = multiprocessing.get_context("spawn")
-    queue = context.Queue()
-    stop = threading.Event()
-    flying: dict[int, int] = {}  # job key -> pid of the worker flying it
-    keys = itertools.count()
+    current: Optional["WorkerPool"] = None
 
-    def relay() -> None:  # progress from every worker, on one thread of this process
+    def __init__(self, workers: int) -> None:
+        import multiprocessing
+
+        self.workers = workers
+        self.context = multiprocessing.get_context("spawn")
+        self.queue = self.context.Queue()
+        self.executor = None
+        self.flying: dict[int, int] = {}  # job key -> pid of the worker flying it
+        self.progress: Optional[Callable[[int], None]] = None
+        self._stop = threading.Event()
+        self._reader = threading.Thread(target=self._relay, daemon=True)
+        self._reader.start()
+        self._outer: Optional[WorkerPool] = None
+
+    def _relay(self) -> None:  # progress from every worker, on one thread of this process
         import queue as queues
 
-        while not stop.is_set():
+        while not self._stop.is_set():
             try:
-                message = queue.get(timeout=0.1)
+                message = self.queue.get(timeout=0.1)
             except (queues.Empty, OSError, EOFError, ValueError):
                 continue
             if isinstance(message, tuple):
-                flying[message[1]] = message[2]
-            elif progress is not None:
-                progress(message)
+                self.flying[message[1]] = message[2]
+            elif self.progress is not None:
+                self.progress(message)
 
-    reader = threading.Thread(target=relay, daemon=True)
-    reader.start()
+    def started(self):
+        """The executor, started if it is not running (again, after a worker died)."""
+        if self.executor is None:
+            from concurrent.futures import ProcessPoolExecutor
+
+            self.executor = ProcessPoolExecutor(max_workers=self.workers, mp_context=self.context,
+                                                initializer=_start_worker, initargs=(self.queue,))
+        return self.executor
+
+    def stop_workers(self) -> None:
+        if self.executor is not None:
+            _stop_pool(self.executor)
+            self.executor = None
+
+    def close(self) -> None:
+        if self.executor is not None:
+            self.executor.shutdown()
+            self.executor = None
+        self._stop.set()
+        self._reader.join(timeout=1.0)
+        self.queue.close()
+
+    def __enter__(self) -> "WorkerPool":
+        self._outer, WorkerPool.current = WorkerPool.current, self
+        return self
+
+    def __exit__(self, kind, error, trace) -> None:
+        WorkerPool.current = self._outer
+        if kind is not None:
+            self.stop_workers()  # interrupted or failed: stop the workers now
+        self.close()
+
+
+_KEYS = itertools.count()  # job keys, unique across the runs of a shared pool
+
+
+def _execute_pool(function, jobs, workers, progress, remaining, fatal=()):
+    from concurrent.futures import FIRST_COMPLETED, wait
+    from concurrent.futures.process import BrokenProcessPool
+
+    shared = WorkerPool.current if WorkerPool.current is not None and WorkerPool.current.workers == workers else None
+    owner = shared or WorkerPool(min(workers, len(jobs)))
+    owner.progress, flying = progress, owner.flying
     todo = list(jobs)
     pool = None
     try:
         while todo:
             running: dict = {}
             with one_thread_per_worker():  # the workers start at the first submit
-                pool = ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=context,
-                                           initializer=_start_worker, initargs=(queue,))
+                pool = owner.started()
 
                 def submit(job: dict, pool=pool, running=running) -> None:
-                    key = next(keys)
+                    key = next(_KEYS)
                     running[pool.submit(_call_in_worker, function, job, key)] = (key, job)
 
                 for job in todo:
@@ -212,7 +263,6 @@ def _execute_pool(function, jobs, workers, progress, remaining, fatal=()):
                             continue
                         yield job, outcome
             if not lost:
-                pool.shutdown()
                 pool = None
                 continue
             # A worker died and took the pool, and every job in flight, with it. Only the job whose
@@ -220,7 +270,7 @@ def _execute_pool(function, jobs, workers, progress, remaining, fatal=()):
             # cannot be told; what is left goes to a new pool.
             processes = dict(getattr(pool, "_processes", None) or {})
             lost += list(running.values())
-            _stop_pool(pool)
+            owner.stop_workers()
             pool = None
             dead = {pid for pid, process in processes.items() if process.exitcode not in (None, 0, -15)}
             culprits = {key for key, _ in lost if flying.get(key) in dead}
@@ -237,13 +287,12 @@ def _execute_pool(function, jobs, workers, progress, remaining, fatal=()):
                     yield job, {"flown": 0}
     except BaseException:
         # Ctrl-C, SIGTERM: stop the workers now rather than wait for their shards.
-        if pool is not None:
-            _stop_pool(pool)
+        owner.stop_workers()
         raise
     finally:
-        stop.set()
-        reader.join(timeout=1.0)
-        queue.close()
+        owner.progress = None
+        if shared is None:
+            owner.close()
 
 
 def _stop_pool(pool) -> None:

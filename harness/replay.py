@@ -14,8 +14,12 @@ from typing import Optional
 import numpy as np
 
 
-def replay(record_path: Path, backend: str = "jsbsim", scenario=None, batch: int = 64) -> dict:
+def replay(record_path: Path, backend: str = "jsbsim", scenario=None, batch: int = 64, workers: int = 1) -> dict:
     """Replay ``record_path`` (a run record) on ``backend``; divergence statistics per step.
+
+    Chunks of ``batch`` episodes fly on ``workers`` processes (the statistics do not depend on
+    either: every episode flies alone from its own seed, and medians and percentiles do not depend
+    on the order of the samples).
 
     Returns ``{"record", "backend", "episodes", "time_s", "position_divergence_m": {"median", "p90"},
     "heading_divergence_deg": {"median", "p90"}, "median_exceeds": {"safe_radius_s",
@@ -23,7 +27,7 @@ def replay(record_path: Path, backend: str = "jsbsim", scenario=None, batch: int
     episodes still flying; the times at which the median position divergence first exceeds the
     record's r_safe and capture radius (null if never).
     """
-    from harness.dynamics import make_backend
+    from harness.parallel import MIN_SHARD, execute
     from harness.record import read_record
     from harness.scenario import Scenario, resolve_params
 
@@ -36,8 +40,9 @@ def replay(record_path: Path, backend: str = "jsbsim", scenario=None, batch: int
     lengths = frame.groupby("episode")["step"].max().to_dict()
     horizon = int(max(lengths.values()))
     by_episode = {e: g for e, g in frame.groupby("episode")}
-    divergence = [[] for _ in range(horizon + 1)]
-    heading = [[] for _ in range(horizon + 1)]
+    if workers > 1:  # chunks small enough that every worker has some, none below a shard's worth
+        batch = max(MIN_SHARD.get(backend, 16), min(batch, -(-len(episodes) // (2 * workers))))
+    jobs = []
     for start in range(0, len(episodes), batch):
         chunk = episodes[start:start + batch]
         n = len(chunk)
@@ -53,20 +58,19 @@ def replay(record_path: Path, backend: str = "jsbsim", scenario=None, batch: int
             pos_rec[i, steps, uav] = rows[["x", "y"]].to_numpy()
             vel_rec[i, steps, uav] = rows[["vx", "vy"]].to_numpy()
             cmd[i, steps, uav] = np.nan_to_num(rows[["ax_cmd", "ay_cmd"]].to_numpy())
-        fleet = make_backend(backend, params, n, scenario)
-        pos, vel = pos_rec[:, 0].copy(), vel_rec[:, 0].copy()
-        fleet.reset(np.arange(n), pos, vel, seeds=[int(e) for e in chunk])
-        length = np.array([lengths[e] for e in chunk])
-        for k in range(1, horizon + 1):
-            active = length >= k
-            if not active.any():
-                break
-            pos, vel = fleet.step(pos, vel, cmd[:, k], active)
-            gap = np.hypot(*(pos[active] - pos_rec[active, k]).reshape(-1, 2).T)
-            divergence[k] += list(gap)
-            a = np.arctan2(vel[active, ..., 1], vel[active, ..., 0])
-            b = np.arctan2(vel_rec[active, k, ..., 1], vel_rec[active, k, ..., 0])
-            heading[k] += list(np.degrees(np.abs((a - b + np.pi) % (2 * np.pi) - np.pi)).reshape(-1))
+        jobs.append({"episodes": [int(e) for e in chunk], "backend": backend, "scenario": scenario,
+                     "pos_rec": pos_rec, "vel_rec": vel_rec, "cmd": cmd,
+                     "length": np.array([lengths[e] for e in chunk])})
+    divergence = [[] for _ in range(horizon + 1)]
+    heading = [[] for _ in range(horizon + 1)]
+    from harness.runs import input_errors
+
+    for job, outcome in execute(replay_chunk, jobs, workers, fatal=input_errors()):
+        if isinstance(outcome, BaseException):
+            raise outcome
+        for k in range(horizon + 1):
+            divergence[k] += outcome["divergence"][k]
+            heading[k] += outcome["heading"][k]
     steps = [k for k in range(1, horizon + 1) if divergence[k]]
     median = [float(np.median(divergence[k])) for k in steps]
     dt = metadata.get("dt", params.dt)
@@ -84,6 +88,34 @@ def replay(record_path: Path, backend: str = "jsbsim", scenario=None, batch: int
                                        "p90": [float(np.percentile(heading[k], 90)) for k in steps]},
             "median_exceeds": {"safe_radius_s": first_above(metadata.get("safe_radius", params.safe_radius)),
                                "capture_radius_s": first_above(metadata.get("capture_radius", params.capture_radius))}}
+
+
+def replay_chunk(job: dict, progress=None) -> dict:
+    """Fly one chunk of recorded episodes open loop (in any process); per step, the UAVs' position
+    (m) and heading (deg) divergences from the record."""
+    from harness.dynamics import make_backend
+    from harness.scenario import resolve_params
+
+    pos_rec, vel_rec, cmd, length = job["pos_rec"], job["vel_rec"], job["cmd"], job["length"]
+    n, horizon = pos_rec.shape[0], pos_rec.shape[1] - 1
+    fleet = make_backend(job["backend"], resolve_params(job["scenario"]), n, job["scenario"])
+    pos, vel = pos_rec[:, 0].copy(), vel_rec[:, 0].copy()
+    fleet.reset(np.arange(n), pos, vel, seeds=job["episodes"])
+    divergence = [[] for _ in range(horizon + 1)]
+    heading = [[] for _ in range(horizon + 1)]
+    for k in range(1, horizon + 1):
+        active = length >= k
+        if not active.any():
+            break
+        pos, vel = fleet.step(pos, vel, cmd[:, k], active)
+        gap = np.hypot(*(pos[active] - pos_rec[active, k]).reshape(-1, 2).T)
+        divergence[k] += [float(g) for g in gap]
+        a = np.arctan2(vel[active, ..., 1], vel[active, ..., 0])
+        b = np.arctan2(vel_rec[active, k, ..., 1], vel_rec[active, k, ..., 0])
+        heading[k] += [float(h) for h in np.degrees(np.abs((a - b + np.pi) % (2 * np.pi) - np.pi)).reshape(-1)]
+    if progress is not None:
+        progress(n)
+    return {"divergence": divergence, "heading": heading}
 
 
 def plot_replay(result: dict, path: Path) -> Path:

@@ -268,6 +268,18 @@ def input_errors() -> tuple[type, ...]:
 
 # ---- a whole run ----------------------------------------------------------------------------------
 
+@dataclass
+class RunRequest:
+    """One run of :func:`fly_runs`: ``episodes`` of ``spec``, journaled to ``folder`` if given
+    (``resume`` continues it; ``identity`` is what run.json says)."""
+
+    spec: RunSpec
+    episodes: int
+    folder: Optional[Path] = None
+    resume: bool = False
+    identity: Optional[dict] = None
+
+
 def fly_run(spec: RunSpec, episodes: int, folder: Optional[Path] = None, workers: int = 1,
             ray: Optional[str] = None, resume: bool = False, identity: Optional[dict] = None,
             progress: Optional[Callable[[int], None]] = None) -> RunOutcome:
@@ -276,71 +288,88 @@ def fly_run(spec: RunSpec, episodes: int, folder: Optional[Path] = None, workers
     there and ``resume`` continues it (``identity``, written to run.json, must then match; check it
     with :func:`check_resume` before calling). Returns every finished episode in order, the merged
     record, and the shards that failed twice."""
+    return fly_runs([RunRequest(spec, episodes, folder, resume, identity)], workers, ray, progress)[0]
+
+
+def fly_runs(requests: Sequence[RunRequest], workers: int = 1, ray: Optional[str] = None,
+             progress: Optional[Callable[[int], None]] = None) -> list[RunOutcome]:
+    """Several runs' shards through one executor, so that no worker waits for the slowest shard of
+    one run before the next run starts (a protocol's levels, validate's backends); as :func:`fly_run`
+    for each."""
     from harness.parallel import execute, shards
 
     if ray is not None:
         from harness.parallel import connect_ray
 
-        connect_ray(ray)  # before the folder is touched: an unreachable cluster changes nothing
-    resumed: dict[int, dict] = {}
-    if folder is not None:
-        folder = Path(folder)
-        if resume:
-            resumed = {e: r for e, r in read_journal(folder).items() if 0 <= e < episodes}
-            (folder / "summary.json").unlink(missing_ok=True)
-        else:
-            start_folder(folder, identity or {})
-    missing = [e for e in range(episodes) if e not in resumed]
-    if progress is not None and resumed:
-        progress(len(resumed))
-    returned: dict[int, dict] = {}
-    tables = []
-    errors: list[dict] = []
-    if missing:
-        jobs = [{"spec": spec, "episodes": missing[a: a + n], "folder": str(folder) if folder else None,
-                 "attempt": 0} for a, n in shards(len(missing), workers, spec.backend, ray is not None)]
+        connect_ray(ray)  # before any folder is touched: an unreachable cluster changes nothing
+    states = []
+    jobs = []
+    for index, request in enumerate(requests):
+        folder = Path(request.folder) if request.folder is not None else None
+        resumed: dict[int, dict] = {}
+        if folder is not None:
+            if request.resume:
+                resumed = {e: r for e, r in read_journal(folder).items() if 0 <= e < request.episodes}
+                (folder / "summary.json").unlink(missing_ok=True)
+            else:
+                start_folder(folder, request.identity or {})
+        missing = [e for e in range(request.episodes) if e not in resumed]
+        if progress is not None and resumed:
+            progress(len(resumed))
+        states.append({"folder": folder, "resumed": len(resumed), "returned": {}, "tables": [], "errors": []})
+        jobs += [{"spec": request.spec, "episodes": missing[a: a + n], "folder": str(folder) if folder else None,
+                  "attempt": 0, "run": index}
+                 for a, n in shards(len(missing), workers, request.spec.backend, ray is not None)]
 
-        def remaining(job: dict) -> list[int]:
-            if folder is None:
-                return list(job["episodes"])
-            done = read_journal(folder)
-            return [e for e in job["episodes"] if e not in done]
+    def remaining(job: dict) -> list[int]:
+        folder = states[job["run"]]["folder"]
+        if folder is None:
+            return list(job["episodes"])
+        done = read_journal(folder)
+        return [e for e in job["episodes"] if e not in done]
 
+    if jobs:
         for job, outcome in execute(fly_shard, jobs, workers, ray=ray, progress=progress, remaining=remaining,
                                     fatal=input_errors()):
+            state = states[job["run"]]
             if isinstance(outcome, BaseException) or "error" in outcome:
                 message = outcome["error"] if isinstance(outcome, dict) else f"{type(outcome).__name__}: {outcome}"
                 left = remaining(job)
                 if left:
-                    errors.append({"episodes": sorted(left), "error": message})
+                    state["errors"].append({"episodes": sorted(left), "error": message})
                 continue
             if "results" in outcome:  # flown elsewhere (no folder, or a Ray task): gathered here
-                if folder is not None:
-                    Journal(folder).append(outcome["results"], outcome["table"])
+                if state["folder"] is not None:
+                    Journal(state["folder"]).append(outcome["results"], outcome["table"])
                 else:
-                    returned.update({r["episode"]: r for r in outcome["results"]})
+                    state["returned"].update({r["episode"]: r for r in outcome["results"]})
                     if outcome["table"] is not None:
-                        tables.append(outcome["table"])
+                        state["tables"].append(outcome["table"])
+    return [_gather(request, state) for request, state in zip(requests, states)]
+
+
+def _gather(request: RunRequest, state: dict) -> RunOutcome:
+    """A run's finished episodes in order and its merged record; its journal rewritten in order."""
+    folder = state["folder"]
     if folder is not None:
-        done = read_journal(folder)
-        done = {e: r for e, r in done.items() if 0 <= e < episodes}
+        done = {e: r for e, r in read_journal(folder).items() if 0 <= e < request.episodes}
     else:
-        done = returned
+        done = state["returned"]
     results = [done[e] for e in sorted(done)]
     table = None
-    if spec.record and results:
+    if request.spec.record and results:
         if folder is not None:
             table = read_parts(folder, set(done))
         else:
             from harness.record import merge_tables
 
-            table = merge_tables(tables)
+            table = merge_tables(state["tables"])
     if folder is not None:
         from harness.atomic import write_text
 
         # Episode order, whatever order they ended in; the journal stays valid for --resume.
         write_text(folder / "episodes.jsonl", "".join(json.dumps(r, allow_nan=False) + "\n" for r in results))
-    return RunOutcome(results, table, errors, len(resumed))
+    return RunOutcome(results, table, state["errors"], state["resumed"])
 
 
 def finish_folder(folder: Path, outcome: RunOutcome, policy_name: str) -> None:

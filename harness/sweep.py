@@ -41,18 +41,26 @@ def varied(base, key: str, value):
     return load_scenario(data)
 
 
-def sweep(base, bundle_for, key: str, values: Sequence, episodes: int, seed: int, backend: str,
-          progress=None) -> dict:
-    """Fly ``episodes`` episodes (the same seeds) at each value of ``key``; the sweep.json content."""
+def sweep(base, policy: str, key: str, values: Sequence, episodes: int, seed: int, backend: str,
+          progress=None, workers: int = 1) -> dict:
+    """Fly ``episodes`` episodes (the same seeds) of ``policy`` ('scripted' or a folder) at each value
+    of ``key``, the values' shards together on ``workers`` processes; the sweep.json content."""
     from harness.metrics import summarise
-    from harness.rollout import run_episodes
+    from harness.runs import RunRequest, RunSpec, fly_runs
 
     scenarios = [varied(base, key, value) for value in values]  # every value checked before any flies
+    start = time.perf_counter()
+    outcomes = fly_runs([RunRequest(RunSpec(scenario, policy, backend, seed), episodes) for scenario in scenarios],
+                        workers=workers, progress=progress)
+    wall = time.perf_counter() - start
     rows = []
-    for value, scenario in zip(values, scenarios):
-        start = time.perf_counter()
-        summary = summarise(run_episodes(scenario, bundle_for(scenario), episodes, seed=seed, backend=backend,
-                                         progress=progress), time.perf_counter() - start)
+    for value, outcome in zip(values, outcomes):
+        if outcome.errors:
+            from harness.runs import RunError
+
+            raise RunError(f"--vary {key}={value}: {len(outcome.errors[0]['episodes'])} episodes failed twice "
+                           f"({outcome.errors[0]['error']})")
+        summary = summarise(outcome.results, wall)
         rows.append({"value": value, **{f"success@{k}": summary[f"success@{k}"] for k in SUCCESS_KS},
                      "failure_causes": summary["failure_causes"]})
     return {"scenario": base.name, "backend": backend, "key": key, "values": list(values), "episodes": episodes,

@@ -10,6 +10,7 @@ were the coordinated turns the paper assumes. Sinks read the records only.
 
 from __future__ import annotations
 
+import contextlib
 import math
 from pathlib import Path
 from typing import Optional, Sequence
@@ -295,6 +296,13 @@ def validate(
     Writes DIR/<scenario>/<backend>/{episodes.jsonl, summary.json, steps.parquet}; returns the
     content of DIR/summary.json (``policy``, ``episodes``, ``seed``, ``scenarios``, ``verdicts``).
     """
+    from harness.parallel import WorkerPool
+
+    with WorkerPool(workers) if workers > 1 and ray is None else contextlib.nullcontext():
+        return _validate(matchups, episodes, seed, out, progress, sweep, policy, workers, ray, resume)
+
+
+def _validate(matchups, episodes, seed, out, progress, sweep, policy, workers, ray, resume) -> dict:
     import pandas as pd
 
     entries = []

@@ -9,7 +9,7 @@ from harness.parallel import shards
 
 
 def test_shards_cover_the_run_in_order_and_small_runs_stay_in_one_process():
-    assert shards(24, 2, "jsbsim") == [(0, 8), (8, 8), (16, 8)]
+    assert shards(24, 2, "jsbsim") == [(0, 6), (6, 6), (12, 6), (18, 6)]
     assert shards(300, 2, "pointmass") == [(0, 300)]  # not worth a process
     assert shards(24, 1, "jsbsim") == [(0, 24)]
     parts = shards(10_000, 2, "pointmass")
@@ -38,3 +38,32 @@ def test_validate_with_two_workers_writes_what_one_writes(tmp_path):
     assert result.exit_code == 0, result.output
     for (backend, name), content in before.items():
         assert (outs[2] / "level1" / backend / name).read_bytes() == content, (backend, name)
+
+
+def test_sweep_crossplay_and_replay_on_two_workers_give_the_one_process_figures(tmp_path):
+    def run(*args):
+        result = CliRunner().invoke(app, [*args])
+        assert result.exit_code == 0, result.output
+        return json.loads(result.stdout)
+
+    def without_wall(report):
+        return _drop(report, {"wall_time_s", "episodes_per_s"})
+
+    sweep = ["sweep", "level1", "--policy", "scripted", "--vary", "jsbsim.wind.east_mps=0,4", "--backend", "jsbsim",
+             "--episodes", "8", "--seed", "2", "--json"]
+    assert run(*sweep, "--workers", "1") == run(*sweep, "--workers", "2")
+    cross = ["crossplay", "level1", "--pursuers", "scripted", "--targets", "stationary", "--targets", "evader",
+             "--backend", "jsbsim", "--episodes", "8", "--seed", "2", "--json"]
+    assert without_wall(run(*cross, "--workers", "1")) == without_wall(run(*cross, "--workers", "2"))
+    record = tmp_path / "pm"
+    run("evaluate", "level1", "--episodes", "8", "--seed", "2", "--record", "--out", str(record), "--json")
+    replay = ["replay", str(record / "steps.parquet"), "--json"]
+    assert run(*replay, "--workers", "1") == run(*replay, "--workers", "2")
+
+
+def _drop(value, keys):
+    if isinstance(value, dict):
+        return {k: _drop(v, keys) for k, v in value.items() if k not in keys}
+    if isinstance(value, list):
+        return [_drop(v, keys) for v in value]
+    return value

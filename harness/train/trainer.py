@@ -181,8 +181,9 @@ class Trainer:
 
     def __init__(self, config: TrainConfig, run_dir: Path, command: str = "", resume: bool = False,
                  log: Callable[[str], None] = lambda s: print(s, file=sys.stderr),
-                 resumes: Sequence[str] = ()):
+                 resumes: Sequence[str] = (), workers: int = 1):
         self.config, self.run_dir, self.command, self.log = config, Path(run_dir), command, log
+        self.workers = workers  # processes for the evaluations' episodes: not in the config (no effect on results)
         self.resumes = list(resumes)  # the commands that continued the run, in order (config.json, cards)
         torch.set_num_threads(config.threads)
         self.params = resolve_params(level_scenario(config, 0))
@@ -392,16 +393,14 @@ class Trainer:
     def evaluate_levels(self, episodes: int, seed: int) -> dict[int, dict]:
         """Greedy evaluation of the current actors on every level (learned target)."""
         from harness.metrics import summarise
-        from harness.policy import load_policy
-        from harness.rollout import run_episodes
+        from harness.runs import RunRequest, RunSpec, fly_runs
 
         tmp = self.run_dir / "policies" / ".eval"
         self.export(tmp, evaluation=None)
-        out = {}
-        for level in self.config.curriculum.levels:
-            scenario = level_scenario(self.config, level)
-            results = run_episodes(scenario, load_policy(tmp, scenario), episodes, seed=seed)
-            out[level] = summarise(results, 1.0)
+        levels = self.config.curriculum.levels
+        outcomes = fly_runs([RunRequest(RunSpec(level_scenario(self.config, level), str(tmp), "pointmass", seed),
+                                        episodes) for level in levels], workers=self.workers)
+        out = {level: summarise(_complete(outcome, level), 1.0) for level, outcome in zip(levels, outcomes)}
         shutil.rmtree(tmp, ignore_errors=True)
         return out
 
@@ -517,20 +516,31 @@ class Trainer:
 FINAL_EVAL_SEED = 0  # evaluation seeds 0 .. 4 * 10^6: never used by training (>= 10^8) or periodic evals
 
 
-def evaluate_policy_folder(folder: Path, config: TrainConfig, episodes: int, seed: int = FINAL_EVAL_SEED) -> dict:
-    """success@1/5/10 on every level (learned target), beside the paper's figures."""
+def _complete(outcome, level: int) -> list[dict]:
+    """A run's episodes; episodes that failed twice are an error here (an evaluation must be whole)."""
+    if outcome.errors:
+        raise RuntimeError(f"evaluation of level {level}: {len(outcome.errors[0]['episodes'])} episodes failed twice "
+                           f"({outcome.errors[0]['error']})")
+    return outcome.results
+
+
+def evaluate_policy_folder(folder: Path, config: TrainConfig, episodes: int, seed: int = FINAL_EVAL_SEED,
+                           workers: int = 1) -> dict:
+    """success@1/5/10 on every level (learned target), beside the paper's figures; the levels' episodes
+    on ``workers`` processes (the figures do not depend on it)."""
     from harness.metrics import summarise
-    from harness.policy import load_policy
-    from harness.rollout import run_episodes
+    from harness.runs import RunRequest, RunSpec, fly_runs
 
     out = {"episodes_per_level": episodes, "seed": seed, "backend": "pointmass",
            "target_kinematics": config.target_kinematics, "levels": {}}
-    for level in config.curriculum.levels:
-        scenario = level_scenario(config, level)
+    levels = config.curriculum.levels
+    start = time.perf_counter()
+    outcomes = fly_runs([RunRequest(RunSpec(level_scenario(config, level), str(folder), "pointmass",
+                                            seed + 1_000_000 * level), episodes) for level in levels], workers=workers)
+    wall = time.perf_counter() - start
+    for level, outcome in zip(levels, outcomes):
         level_seed = seed + 1_000_000 * level
-        start = time.perf_counter()
-        summary = summarise(run_episodes(scenario, load_policy(folder, scenario), episodes, seed=level_seed),
-                            time.perf_counter() - start)
+        summary = summarise(_complete(outcome, level), wall)
         out["levels"][f"level{level}"] = {
             "seed": level_seed,
             **{f"success@{k}": {key: round(float(v), 4) for key, v in summary[f"success@{k}"].items()}
@@ -559,7 +569,7 @@ def finish_run(trainer: Trainer, export: Optional[Path] = None, log: Callable[[s
             for name in ("training.png", "evaluations.csv"):
                 shutil.copy2(run_dir / name, folder / name)
         if config.final_eval_episodes > 0:
-            evaluation = evaluate_policy_folder(folder, config, config.final_eval_episodes)
+            evaluation = evaluate_policy_folder(folder, config, config.final_eval_episodes, workers=trainer.workers)
             card_path = folder / "card.yaml"
             card = yaml.safe_load(card_path.read_text())
             card["evaluation"] = evaluation
