@@ -187,6 +187,7 @@ def bench_jsbsim(scenario: Scenario, n_envs: int = 4, min_seconds: float = 3.0, 
     backend_time = time.perf_counter() - start
     aircraft_steps = flown_steps * 3 * fleet.frames
     backend_rate = aircraft_steps / backend_time
+    split = _jsbsim_time_split(scenario, bundle, n_envs, episodes, seed)
 
     def loop_rate(fdm, engage: bool) -> float:
         trim(fdm, 25.0, altitude=scenario.home.altitude_m, aircraft=settings.aircraft)
@@ -207,10 +208,56 @@ def bench_jsbsim(scenario: Scenario, n_envs: int = 4, min_seconds: float = 3.0, 
             "decision_steps": flown_steps, "aircraft_steps": aircraft_steps,
             "aircraft_steps_per_s": backend_rate, "bare_run_steps_per_s": bare_rate,
             "engaged_run_steps_per_s": engaged_rate, "ratio_vs_bare_run": backend_rate / bare_rate,
-            "engaged_ratio_vs_bare_run": engaged_rate / bare_rate}
+            "engaged_ratio_vs_bare_run": engaged_rate / bare_rate, "time_split": split}
 
 
-def bench_validate(policy: str, episodes: int = 100, seed: int = 1_000_000, levels: Sequence[int] = (0, 1, 2, 3),
+def _jsbsim_time_split(scenario: Scenario, bundle, n_envs: int, episodes: int, seed: int) -> dict:
+    """Where the backend's time goes, as fractions of a second pass over the same episodes with
+    timers on: ``run`` (JSBSim's C++ step, autopilot included), ``load`` and ``trim`` (a fresh FDM
+    and its trim per aircraft per episode), ``preroll`` (the rest of an aircraft's start),
+    ``aircraft_python`` (commands written, state read and converted, upset checks) and ``world``
+    (everything else: policy, observations, lasers, collisions, rewards, the runner)."""
+    from harness.dynamics import jsbsim_fleet
+    from harness.dynamics.jsbsim_fleet import JSBSimFleet
+    from harness.rollout import run_episodes
+    from harness.scenario import resolve_params
+
+    spent = dict.fromkeys(("run", "load", "trim", "start", "aircraft_python"), 0.0)
+
+    def timed(function, key):
+        def wrapper(*args, **kwargs):
+            t0 = time.perf_counter()
+            try:
+                return function(*args, **kwargs)
+            finally:
+                spent[key] += time.perf_counter() - t0
+        return wrapper
+
+    fleet = JSBSimFleet(resolve_params(scenario), n_envs, scenario.jsbsim, scenario.home)
+    for row in fleet.aircraft:
+        for craft in row:
+            craft.advance = timed(craft.advance, "run")
+            craft.start = timed(craft.start, "start")
+            for name in ("command", "read", "upset"):
+                setattr(craft, name, timed(getattr(craft, name), "aircraft_python"))
+    saved = jsbsim_fleet.load_aircraft, jsbsim_fleet.trim
+    jsbsim_fleet.load_aircraft = timed(saved[0], "load")
+    jsbsim_fleet.trim = timed(saved[1], "trim")
+    try:
+        t0 = time.perf_counter()
+        for k in range(0, episodes, n_envs * 4):
+            run_episodes(scenario, bundle, n_envs * 4, seed=seed + k, backend=fleet, batch=n_envs)
+        total = time.perf_counter() - t0
+    finally:
+        jsbsim_fleet.load_aircraft, jsbsim_fleet.trim = saved
+    preroll = spent["start"] - spent["load"] - spent["trim"]
+    parts = {"run": spent["run"], "load": spent["load"], "trim": spent["trim"], "preroll": preroll,
+             "aircraft_python": spent["aircraft_python"]}
+    parts["world"] = total - sum(parts.values())
+    return {name: value / total for name, value in parts.items()}
+
+
+def bench_validate(policy: str, episodes: int = 200, seed: int = 1_000_000, levels: Sequence[int] = (0, 1, 2, 3),
                    workers: Sequence[int] = (1, 2), protocol_episodes: int = 1000,
                    progress: Optional[Callable[[int], None]] = None) -> dict:
     """The paper's protocol on JSBSim (``levels``, ``episodes`` each, success@1/5/10 from one run)

@@ -808,12 +808,13 @@ def bench_jsbsim_cmd(
     typer.echo(f"  engaged:  {report['engaged_run_steps_per_s']:10.0f} steps/s (run() alone, autopilot engaged: "
                f"{report['engaged_ratio_vs_bare_run']:.2f} of bare)")
     typer.echo(f"  ratio_vs_bare_run {report['ratio_vs_bare_run']:.2f}")
+    typer.echo("  time split: " + ", ".join(f"{name} {share * 100:.0f} %" for name, share in report["time_split"].items()))
 
 
 @bench_app.command("validate")
 def bench_validate_cmd(
     policy: str = typer.Option("policies/maddpg-cl", "--policy", help="'scripted' or a policy folder."),
-    episodes: int = typer.Option(100, "--episodes", min=1, help="Episodes per level (the protocol has 1000)."),
+    episodes: int = typer.Option(200, "--episodes", min=1, help="Episodes per level (the protocol has 1000)."),
     seed: int = typer.Option(1_000_000, "--seed", min=0, help="Base seed of every level."),
     as_json: bool = typer.Option(False, "--json"),
 ) -> None:
