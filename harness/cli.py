@@ -23,6 +23,8 @@ airframe_app = typer.Typer(no_args_is_help=True, help="JSBSim airframes: trim an
 app.add_typer(airframe_app, name="airframe")
 autopilot_app = typer.Typer(no_args_is_help=True, help="Autopilot design from the airframe's linearisation.")
 app.add_typer(autopilot_app, name="autopilot")
+record_app = typer.Typer(no_args_is_help=True, help="Run records: conversions for ground tools.")
+app.add_typer(record_app, name="record")
 
 def fail(message: str, code: int = 2) -> None:
     """One line on stderr and a non-zero exit: the CLI's answer to bad input."""
@@ -470,6 +472,123 @@ def validate(
                    f"{p['ci_high'] * 100:+.1f}], McNemar p {p['mcnemar_p']:.3g})")
     failed = [v["check"] for v in summary["verdicts"] if v["holds"] is False]
     typer.echo(f"{len(summary['verdicts'])} verdicts, {len(failed)} do not hold; report: {written['report_html']}")
+
+
+def _speed(text: str) -> Optional[float]:
+    if text == "max":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value) or value <= 0:
+        fail(f"--speed: expected 'max' or a positive factor of real time (1.0 = real time), got {text!r}")
+    return value
+
+
+@app.command()
+def stream(
+    source: str = typer.Argument(..., help="A scenario (file or shipped name) to fly, or a run record (.parquet) "
+                                           "to replay."),
+    mavlink: Optional[str] = typer.Option(None, "--mavlink", metavar="URL",
+                                          help="Where to send, e.g. udpout:127.0.0.1:14550 (QGroundControl's port)."),
+    policy: str = typer.Option("scripted", "--policy", help="With a scenario: 'scripted' or a policy folder."),
+    backend: str = typer.Option("pointmass", "--backend", help="With a scenario: the UAVs' dynamics."),
+    episodes: int = typer.Option(1, "--episodes", min=1, help="With a scenario: episodes to fly and stream."),
+    seed: Optional[int] = typer.Option(None, "--seed", min=0, help="With a scenario: base seed."),
+    speed: str = typer.Option("1.0", "--speed", metavar="1.0|max|FACTOR",
+                              help="Pace: 1.0 real time, FACTOR times real time, max as fast as it goes."),
+    rate_hz: float = typer.Option(10.0, "--rate-hz", min=1.0, max=50.0, help="State messages per second of "
+                                                                             "simulated time."),
+    tlog: Optional[Path] = typer.Option(None, "--tlog", help="Also write what was sent as a .tlog."),
+    signing_key: Optional[Path] = typer.Option(None, "--signing-key", metavar="FILE",
+                                               help="Sign every packet (MAVLink 2): 32 raw bytes, 64 hex digits or "
+                                                    "a passphrase."),
+    record: bool = typer.Option(False, "--record", help="With a scenario: write DIR/steps.parquet of what was "
+                                                        "streamed."),
+    out: Optional[str] = typer.Option(None, "--out", help="Folder for --record."),
+) -> None:
+    """Stream a run to a ground station as MAVLink 2: one system per vehicle (docs/mavlink.md)."""
+    from harness.mavlink_stream import StreamError, read_signing_key, stream_record
+    from harness.record import RecordError, read_record
+
+    pace = _speed(speed)
+    if mavlink is None and tlog is None:
+        fail("--mavlink: give where to send (e.g. udpout:127.0.0.1:14550), or --tlog FILE to only write the log")
+    if record and out is None:
+        fail("--record: writes DIR/steps.parquet; give --out DIR")
+    try:
+        key = read_signing_key(signing_key) if signing_key is not None else None
+        if mavlink is not None:
+            from harness.mavlink_stream import _connect
+
+            _connect(mavlink, 255).close()  # the address is checked before anything flies
+    except StreamError as error:
+        fail(str(error))
+    if tlog is not None:
+        from harness.atomic import check_output_folder
+
+        try:
+            check_output_folder(tlog.parent if str(tlog.parent) else Path("."), option="--tlog")
+        except ValueError as error:
+            fail(str(error))
+    folder = _output_folder(out, ("steps.parquet",)) if out is not None else None
+    if source.endswith(".parquet"):
+        try:
+            table, metadata = read_record(Path(source))
+        except RecordError as error:
+            fail(str(error))
+    else:
+        check_backend(backend)
+        check_episodes(episodes)
+        loaded, bundle, _ = _matchup(_load_scenario(source), policy, {}, None, None)
+        _check_buildable(loaded)
+        from harness.record import StepRecorder
+        from harness.rollout import run_episodes
+
+        recorder = StepRecorder()
+        with _progress(episodes, f"{loaded.name} [{backend}] flying") as bar:
+            _fly(run_episodes, loaded, bundle, episodes, seed=loaded.seed if seed is None else seed,
+                 backend=backend, hooks=[recorder], progress=bar.update)
+        table = recorder.table()
+        metadata = json.loads(table.schema.metadata[b"harness"])
+        if folder is not None:
+            from harness.record import write_table
+
+            write_table(table, folder / "steps.parquet", policy=bundle.name)
+    try:
+        with _progress(len(set(table["episode"].to_pylist())), "streaming") as bar:
+            counts = stream_record(table, metadata, mavlink, rate_hz, pace, tlog, key, progress=bar.update)
+    except StreamError as error:
+        fail(str(error))
+    except KeyboardInterrupt:
+        fail("interrupted; the stream stopped" + (f" ({tlog} holds what was sent)" if tlog else ""), code=130)
+    typer.echo(f"streamed {counts['episodes']} episodes ({counts['messages']} messages, "
+               f"{counts['sim_time_s']:.1f} s simulated)" + (f" to {mavlink}" if mavlink else "")
+               + (f"; wrote {tlog}" if tlog else ""))
+
+
+@record_app.command("to-tlog")
+def record_to_tlog(
+    record: str = typer.Argument(..., help="A run record (steps.parquet)."),
+    out: Path = typer.Option(..., "--out", help="The .tlog to write."),
+    rate_hz: float = typer.Option(10.0, "--rate-hz", min=1.0, max=50.0, help="State messages per simulated second."),
+    signing_key: Optional[Path] = typer.Option(None, "--signing-key", metavar="FILE", help="Sign the packets."),
+) -> None:
+    """The .tlog a stream of the record would write (ending now), without streaming."""
+    from harness.atomic import atomic_path
+    from harness.mavlink_stream import StreamError, read_signing_key, record_duration_s, stream_record
+    from harness.record import RecordError, read_record
+
+    try:
+        table, metadata = read_record(Path(record))
+        key = read_signing_key(signing_key) if signing_key is not None else None
+    except (RecordError, StreamError) as error:
+        fail(str(error))
+    start = time.time() - record_duration_s(table, rate_hz)  # real wall clock, never in the future
+    with atomic_path(out) as tmp:
+        counts = stream_record(table, metadata, None, rate_hz, None, tmp, key, wall_start_s=start)
+    typer.echo(f"wrote {out}: {counts['episodes']} episodes, {counts['messages']} messages")
 
 
 @app.command()

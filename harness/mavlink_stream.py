@@ -1,0 +1,392 @@
+"""MAVLink 2 from a run record: what a ground station (QGroundControl, MAVProxy) shows of a run.
+
+A sink of the run record (``harness.record``): it reads the table, never the world or a backend.
+One MAVLink system per vehicle (system ids 1-3 the UAVs, 4 the target, component 1), each on its
+own connection, with
+
+- HEARTBEAT at 1 Hz of simulated time: MAV_TYPE_FIXED_WING (UAVs) or MAV_TYPE_QUADROTOR (target),
+  MAV_AUTOPILOT_GENERIC; armed, MAV_STATE_ACTIVE and custom mode 1 while an episode runs, disarmed,
+  MAV_STATE_STANDBY and custom mode 0 in the second between episodes;
+- GLOBAL_POSITION_INT, ATTITUDE, VFR_HUD, SYS_STATUS and GPS_RAW_INT at ``rate_hz``;
+- NAMED_VALUE_FLOAT ``ax_cmd``, ``ay_cmd``, ``ax_ach``, ``ay_ach`` (m/s^2) at ``rate_hz``;
+- STATUSTEXT when an episode starts and ends (with what ended it), and the episode's obstacles and
+  capture circle once at its start. STATUSTEXT rather than a MISSION_ITEM_INT fence: a fence is
+  uploaded by the ground station through the mission protocol's handshake, which a one-way stream
+  cannot hold, and obstacles change every episode; every ground station shows STATUSTEXT.
+
+Positions come from the record's arena metres about the scenario's home (``harness.geodetic``).
+The record holds decision steps (every ``dt``, 0.5 s in the paper's world); samples between two
+steps are interpolated linearly (positions, velocities, altitude, roll, pitch), and commands hold
+their step's value. JSBSim records carry the aircraft's altitude, airspeed, roll and pitch; on the
+point mass the vehicles fly level at home's altitude, with the bank of a coordinated turn,
+atan(a_y / g), as roll and no pitch (the point mass has no attitude: this is what it implies).
+
+A ``.tlog`` is what was sent: for each message, 8 bytes of big-endian microseconds since the Unix
+epoch (a real wall-clock start plus simulated time, never a time in the future), then the raw
+message; pymavlink's ``mavutil.mavlink_connection(FILE)`` and ``mavlogdump.py`` read it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import struct
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Iterator, Optional
+
+import numpy as np
+
+G = 9.80665
+SYSTEM_IDS = {"uav_0": 1, "uav_1": 2, "uav_2": 3, "target": 4}
+COMPONENT_ID = 1
+IDLE_S = 1.0  # simulated seconds of disarmed heartbeats between episodes
+PARAMETERS = ("DT", "V_MIN", "V_MAX", "AY_MAX", "R_CAP", "R_SAFE")  # answered to PARAM_REQUEST_*
+
+
+class StreamError(ValueError):
+    """Bad input to the MAVLink sink; one line naming the option or file."""
+
+
+def _mavlink():
+    from pymavlink.dialects.v20 import common  # MAVLink 2 without touching MAVLINK20 in the environment
+
+    return common
+
+
+def read_signing_key(path: Path) -> bytes:
+    """A 32-byte MAVLink 2 signing key: a file of 32 raw bytes, of 64 hex digits, or of a passphrase
+    (its SHA-256, as MAVProxy's ``signing setup PASSPHRASE``)."""
+    try:
+        data = Path(path).read_bytes()
+    except OSError as error:
+        raise StreamError(f"--signing-key: {path}: cannot be read ({error.strerror or error})") from None
+    if len(data) == 32:
+        return data
+    text = data.strip()
+    if not text:
+        raise StreamError(f"--signing-key: {path}: empty")
+    try:
+        if len(text) == 64:
+            return bytes.fromhex(text.decode("ascii"))
+    except (UnicodeDecodeError, ValueError):
+        pass
+    return hashlib.sha256(text).digest()
+
+
+@dataclass
+class Sample:
+    """One vehicle at one instant, in the units MAVLink wants converted from."""
+
+    lat_deg: float
+    lon_deg: float
+    alt_m: float
+    vx: float  # m/s east
+    vy: float  # m/s north
+    roll_deg: float
+    pitch_deg: float
+    yaw_deg: float  # compass, clockwise from north
+    airspeed: float
+    ax_cmd: float
+    ay_cmd: float
+    ax_ach: float
+    ay_ach: float
+
+
+def episode_samples(frame, episode: int, metadata: dict, rate_hz: float) -> Iterator[tuple[float, dict]]:
+    """(time since the episode's start, {vehicle: Sample}) at ``rate_hz`` for one recorded episode."""
+    from harness.geodetic import ArenaFrame
+    from harness.scenario import HomePosition
+
+    home = HomePosition(**metadata["home"])
+    arena = ArenaFrame.from_home(home)
+    dt = float(metadata["dt"])
+    rows = frame[frame["episode"] == episode]
+    per_vehicle = {}
+    for vehicle, group in rows.groupby("vehicle", observed=True):
+        group = group.sort_values("step")
+        t = group["time_s"].to_numpy()
+        columns = {name: group[name].to_numpy(dtype=float) for name in
+                   ("x", "y", "vx", "vy", "ax_cmd", "ay_cmd", "ax_achieved", "ay_achieved", "altitude_m",
+                    "airspeed", "roll_deg", "pitch_deg")}
+        per_vehicle[str(vehicle)] = (t, columns)
+    end = max(t[-1] for t, _ in per_vehicle.values())
+    times = np.arange(0.0, end + 1e-9, 1.0 / rate_hz)
+    interpolated = {}
+    for vehicle, (t, c) in per_vehicle.items():
+        def lin(name, c=c, t=t):
+            values = c[name]
+            if np.isnan(values).all():
+                return None
+            return np.interp(times, t, np.nan_to_num(values))
+
+        def held(name, c=c, t=t):  # a step's command and mean acceleration hold over the step that ends there
+            index = np.clip(np.searchsorted(t, times, side="left"), 0, len(t) - 1)
+            return np.nan_to_num(c[name][index])
+
+        x, y, vx, vy = lin("x"), lin("y"), lin("vx"), lin("vy")
+        ay = held("ay_achieved")
+        altitude, roll, pitch, airspeed = lin("altitude_m"), lin("roll_deg"), lin("pitch_deg"), lin("airspeed")
+        if altitude is None:  # a point mass: level flight at home's altitude, coordinated-turn bank
+            altitude = np.full_like(times, home.altitude_m)
+            roll = -np.degrees(np.arctan(ay / G)) if vehicle != "target" else np.zeros_like(times)
+            pitch = np.zeros_like(times)
+            airspeed = np.hypot(vx, vy)
+        lat, lon = arena.to_geodetic(x, y)
+        interpolated[vehicle] = (lat, lon, altitude, vx, vy, roll, pitch, airspeed, held("ax_cmd"), held("ay_cmd"),
+                                 held("ax_achieved"), ay)
+    for k, t in enumerate(times):
+        out = {}
+        for vehicle, (lat, lon, alt, vx, vy, roll, pitch, airspeed, axc, ayc, axa, aya) in interpolated.items():
+            yaw = (90.0 - math.degrees(math.atan2(vy[k], vx[k]))) % 360.0 if math.hypot(vx[k], vy[k]) > 1e-6 else 0.0
+            out[vehicle] = Sample(float(lat[k]), float(lon[k]), float(alt[k]), float(vx[k]), float(vy[k]),
+                                  float(roll[k]), float(pitch[k]), yaw, float(airspeed[k]), float(axc[k]),
+                                  float(ayc[k]), float(axa[k]), float(aya[k]))
+        yield float(t), out
+
+
+class Vehicle:
+    """One MAVLink system: its encoder (sequence numbers, signing) and its connection."""
+
+    def __init__(self, name: str, connection, key: Optional[bytes], sent: Callable[[bytes, "Vehicle"], None]):
+        mavlink = _mavlink()
+        self.name = name
+        self.system = SYSTEM_IDS[name]
+        self.connection = connection
+        self._sent = sent
+        self.mav = mavlink.MAVLink(self, srcSystem=self.system, srcComponent=COMPONENT_ID)
+        if key is not None:
+            self.mav.signing.secret_key = key
+            self.mav.signing.link_id = self.system
+            self.mav.signing.sign_outgoing = True
+            self.mav.signing.timestamp = int((max(time.time(), 1420070400) - 1420070400) * 100_000)
+        self.inbox = mavlink.MAVLink(None, srcSystem=255, srcComponent=0)  # parses what the ground sends
+
+    def write(self, buffer: bytes) -> None:  # the encoder's file
+        if self.connection is not None:
+            self.connection.write(bytes(buffer))
+        self._sent(bytes(buffer), self)
+
+    def send(self, message) -> None:
+        self.mav.send(message)
+
+
+class MavlinkStream:
+    """Sends a run record's episodes as MAVLink (see the module docstring); paces them, answers
+    parameter requests, writes the tlog."""
+
+    def __init__(self, url: Optional[str], params: dict, rate_hz: float = 10.0, speed: Optional[float] = 1.0,
+                 tlog: Optional[Path] = None, key: Optional[bytes] = None, wall_start_s: Optional[float] = None):
+        self.rate_hz = rate_hz
+        self.speed = speed  # None: as fast as possible
+        self.params = params
+        self.sim_time = 0.0  # simulated seconds since the stream began
+        self.wall_start = time.time() if wall_start_s is None else wall_start_s
+        self._pace_start = time.perf_counter()
+        self._tlog = open(tlog, "wb") if tlog is not None else None
+        self.sent = 0
+        self.vehicles = {name: Vehicle(name, _connect(url, SYSTEM_IDS[name]) if url else None, key, self._record)
+                         for name in SYSTEM_IDS}
+        self._last_heartbeat = -math.inf
+        self._running = False
+        self._boot = time.perf_counter()
+
+    def _record(self, buffer: bytes, vehicle: Vehicle) -> None:
+        self.sent += 1
+        if self._tlog is not None:
+            usec = int((self.wall_start + self.sim_time) * 1e6) & ~3
+            self._tlog.write(struct.pack(">Q", usec) + buffer)
+
+    def close(self) -> None:
+        if self._tlog is not None:
+            self._tlog.close()
+            self._tlog = None
+        for vehicle in self.vehicles.values():
+            if vehicle.connection is not None:
+                vehicle.connection.close()
+
+    # ---- what is sent ---------------------------------------------------------------------------
+
+    def _heartbeats(self) -> None:
+        m = _mavlink()
+        for vehicle in self.vehicles.values():
+            kind = m.MAV_TYPE_QUADROTOR if vehicle.name == "target" else m.MAV_TYPE_FIXED_WING
+            base = m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (m.MAV_MODE_FLAG_SAFETY_ARMED if self._running else 0)
+            state = m.MAV_STATE_ACTIVE if self._running else m.MAV_STATE_STANDBY
+            vehicle.send(m.MAVLink_heartbeat_message(kind, m.MAV_AUTOPILOT_GENERIC, base, 1 if self._running else 0,
+                                                     state, 3))
+        self._last_heartbeat = self.sim_time
+
+    def _maybe_heartbeat(self) -> None:
+        if self.sim_time - self._last_heartbeat >= 1.0 - 1e-9:
+            self._heartbeats()
+
+    def text(self, message: str, severity: int = 6, vehicles=None) -> None:
+        m = _mavlink()
+        for vehicle in (vehicles or self.vehicles.values()):
+            vehicle.send(m.MAVLink_statustext_message(severity, message[:50].encode()))
+
+    def _state(self, samples: dict) -> None:
+        m = _mavlink()
+        boot_ms = int(round(self.sim_time * 1000)) & 0xFFFFFFFF
+        for name, s in samples.items():
+            vehicle = self.vehicles[name]
+            speed = math.hypot(s.vx, s.vy)
+            vehicle.send(m.MAVLink_global_position_int_message(
+                boot_ms, int(round(s.lat_deg * 1e7)), int(round(s.lon_deg * 1e7)), int(round(s.alt_m * 1000)),
+                int(round(s.alt_m * 1000)), int(round(s.vy * 100)), int(round(s.vx * 100)), 0,
+                int(round(s.yaw_deg * 100)) % 36000))
+            vehicle.send(m.MAVLink_attitude_message(boot_ms, math.radians(s.roll_deg), math.radians(s.pitch_deg),
+                                                    math.radians(s.yaw_deg if s.yaw_deg <= 180 else s.yaw_deg - 360),
+                                                    0.0, 0.0, 0.0))
+            vehicle.send(m.MAVLink_vfr_hud_message(s.airspeed, speed, int(round(s.yaw_deg)) % 360,
+                                                   50 if self._running else 0, s.alt_m, 0.0))
+            sensors = m.MAV_SYS_STATUS_SENSOR_GPS | m.MAV_SYS_STATUS_SENSOR_3D_GYRO
+            vehicle.send(m.MAVLink_sys_status_message(sensors, sensors, sensors, 0, 12600, -1, -1, 0, 0, 0, 0, 0, 0))
+            vehicle.send(m.MAVLink_gps_raw_int_message(
+                int((self.wall_start + self.sim_time) * 1e6), 3, int(round(s.lat_deg * 1e7)),
+                int(round(s.lon_deg * 1e7)), int(round(s.alt_m * 1000)), 100, 100, int(round(speed * 100)),
+                int(round(s.yaw_deg * 100)) % 36000, 12))
+            if name != "target":
+                for label, value in (("ax_cmd", s.ax_cmd), ("ay_cmd", s.ay_cmd), ("ax_ach", s.ax_ach),
+                                     ("ay_ach", s.ay_ach)):
+                    vehicle.send(m.MAVLink_named_value_float_message(boot_ms, label.encode(), value))
+
+    def _answer_requests(self) -> None:
+        """PARAM_REQUEST_LIST / PARAM_REQUEST_READ from the ground: PARAM_VALUE of the run's parameters."""
+        m = _mavlink()
+        for vehicle in self.vehicles.values():
+            if vehicle.connection is None:
+                continue
+            while True:
+                try:
+                    data = vehicle.connection.recv(4096)
+                except (OSError, ValueError):
+                    data = b""
+                if not data:
+                    break
+                try:
+                    messages = vehicle.inbox.parse_buffer(data) or []
+                except Exception:  # noqa: BLE001 - a garbled or foreign packet is ignored
+                    messages = []
+                for message in messages:
+                    kind = message.get_type()
+                    if kind == "PARAM_REQUEST_LIST" and message.target_system in (0, vehicle.system):
+                        wanted = list(range(len(PARAMETERS)))
+                    elif kind == "PARAM_REQUEST_READ" and message.target_system in (0, vehicle.system):
+                        name = message.param_id.rstrip("\x00") if isinstance(message.param_id, str) else ""
+                        wanted = [PARAMETERS.index(name)] if name in PARAMETERS else (
+                            [message.param_index] if 0 <= message.param_index < len(PARAMETERS) else [])
+                    else:
+                        continue
+                    for index in wanted:
+                        name = PARAMETERS[index]
+                        vehicle.send(m.MAVLink_param_value_message(name.encode(), float(self.params[name]),
+                                                                   m.MAV_PARAM_TYPE_REAL32, len(PARAMETERS), index))
+
+    # ---- pacing ---------------------------------------------------------------------------------
+
+    def _advance(self, seconds: float) -> None:
+        self.sim_time += seconds
+        if self.speed is not None:
+            due = self._pace_start + self.sim_time / self.speed
+            while True:
+                self._answer_requests()
+                left = due - time.perf_counter()
+                if left <= 0:
+                    break
+                time.sleep(min(left, 0.02))
+        else:
+            self._answer_requests()
+
+    def idle(self, seconds: float = IDLE_S) -> None:
+        """Disarmed heartbeats for ``seconds`` of simulated time (between episodes, at the end)."""
+        self._running = False
+        steps = max(1, int(round(seconds * self.rate_hz)))
+        for _ in range(steps):
+            self._maybe_heartbeat()
+            self._advance(1.0 / self.rate_hz)
+
+    def episode(self, frame, episode: int, metadata: dict) -> None:
+        """Stream one recorded episode."""
+        rows = frame[frame["episode"] == episode]
+        seed = int(rows["seed"].iloc[0])
+        self._running = True
+        self._heartbeats()
+        self.text(f"episode {episode} (seed {seed}) starts")
+        obstacles = metadata.get("obstacles", {}).get(str(episode), [])
+        self.text(f"capture circle r={metadata.get('capture_radius', 0):g} m around the target; "
+                  f"{len(obstacles)} obstacles", vehicles=[self.vehicles["target"]])
+        for x, y, radius in obstacles:
+            self.text(f"obstacle x={x:.0f} y={y:.0f} r={radius:.0f} m", vehicles=[self.vehicles["target"]])
+        events = rows[rows["event"] != ""]
+        first = True
+        for t, samples in episode_samples(frame, episode, metadata, self.rate_hz):
+            if not first:
+                self._advance(1.0 / self.rate_hz)
+            first = False
+            self._maybe_heartbeat()
+            self._state(samples)
+        for vehicle, group in events.groupby("vehicle", observed=True):
+            cause = str(group["event"].iloc[-1])
+            self.text(f"episode {episode}: {cause}", severity=6 if cause == "success" else 4,
+                      vehicles=[self.vehicles[str(vehicle)]])
+        self.idle()
+
+
+def _connect(url: str, system: int):
+    """A pymavlink connection for one system; :class:`StreamError` for an address it cannot open."""
+    from pymavlink import mavutil
+
+    kinds = ("udpout:", "udpin:", "udp:", "tcp:", "tcpin:", "udpbcast:")
+    if not url.startswith(kinds) or ":" not in url.split(":", 1)[1]:
+        raise StreamError(f"--mavlink: expected udpout:HOST:PORT, udpin:HOST:PORT, tcp:HOST:PORT or tcpin:HOST:PORT; "
+                          f"got {url!r}")
+    host, _, port = url.split(":", 1)[1].rpartition(":")
+    if not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise StreamError(f"--mavlink: {url!r}: expected HOST:PORT with a port from 1 to 65535")
+    try:
+        return mavutil.mavlink_connection(url, source_system=system, source_component=COMPONENT_ID)
+    except Exception as error:  # noqa: BLE001 - socket errors, name resolution
+        raise StreamError(f"--mavlink: {url!r}: cannot connect ({error})") from None
+
+
+def stream_record(table, metadata: dict, url: Optional[str], rate_hz: float = 10.0, speed: Optional[float] = 1.0,
+                  tlog: Optional[Path] = None, key: Optional[bytes] = None, episodes=None,
+                  wall_start_s: Optional[float] = None, progress: Optional[Callable[[int], None]] = None) -> dict:
+    """Stream every episode of a run record (or ``episodes``); returns counts for the summary."""
+    params = run_parameters(metadata)
+    frame = table.to_pandas()
+    chosen = sorted(frame["episode"].unique()) if episodes is None else list(episodes)
+    stream = MavlinkStream(url, params, rate_hz, speed, tlog, key, wall_start_s)
+    try:
+        stream.idle()
+        for episode in chosen:
+            stream.episode(frame, int(episode), metadata)
+            if progress is not None:
+                progress(1)
+    finally:
+        stream.close()
+    return {"episodes": len(chosen), "messages": stream.sent, "sim_time_s": stream.sim_time}
+
+
+def run_parameters(metadata: dict) -> dict:
+    """The parameters answered to PARAM_REQUEST_*: the record's dt, radii, and the scenario's limits."""
+    from harness.scenario import ScenarioError, load_scenario, resolve_params
+
+    try:
+        params = resolve_params(load_scenario(metadata.get("scenario") or "level0"))
+    except ScenarioError:
+        params = resolve_params(load_scenario("level0"))
+    return {"DT": metadata.get("dt", params.dt), "V_MIN": params.v_min, "V_MAX": params.v_max,
+            "AY_MAX": params.ay_max, "R_CAP": metadata.get("capture_radius", params.capture_radius),
+            "R_SAFE": metadata.get("safe_radius", params.safe_radius)}
+
+
+def record_duration_s(table, rate_hz: float) -> float:
+    """Simulated seconds a stream of the record lasts (for a tlog that ends now)."""
+    frame = table.select(["episode", "time_s"]).to_pandas()
+    per_episode = frame.groupby("episode")["time_s"].max()
+    ticks = sum(int(np.floor(t * rate_hz + 1e-9)) for t in per_episode) / rate_hz
+    return IDLE_S * (len(per_episode) + 1) + ticks
