@@ -927,7 +927,8 @@ def bench_jsbsim_cmd(
     typer.echo(f"  engaged:  {report['engaged_run_steps_per_s']:10.0f} steps/s (run() alone, autopilot engaged: "
                f"{report['engaged_ratio_vs_bare_run']:.2f} of bare)")
     typer.echo(f"  ratio_vs_bare_run {report['ratio_vs_bare_run']:.2f}")
-    typer.echo("  time split: " + ", ".join(f"{name} {share * 100:.0f} %" for name, share in report["time_split"].items()))
+    split = report["time_split"]
+    typer.echo("  time split: " + ", ".join(f"{name} {share * 100:.0f} %" for name, share in split.items()))
 
 
 @bench_app.command("validate")

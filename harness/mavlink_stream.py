@@ -101,7 +101,6 @@ def episode_samples(frame, episode: int, metadata: dict, rate_hz: float) -> Iter
 
     home = HomePosition(**metadata["home"])
     arena = ArenaFrame.from_home(home)
-    dt = float(metadata["dt"])
     rows = frame[frame["episode"] == episode]
     per_vehicle = {}
     for vehicle, group in rows.groupby("vehicle", observed=True):
