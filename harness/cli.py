@@ -169,6 +169,9 @@ def evaluate(
                                            "'ray start' runs here (auto), or a Ray started for this run (local)."),
     resume: bool = typer.Option(False, "--resume",
                                 help="Continue the interrupted run in --out: fly only the episodes it lacks."),
+    rrd: Optional[Path] = typer.Option(None, "--rrd", metavar="FILE",
+                                       help="Also write a rerun recording of the first episodes (docs/rerun.md)."),
+    spawn: bool = typer.Option(False, "--spawn", help="With --rrd: open the rerun viewer on it."),
 ) -> None:
     """Run episodes of a scenario and report success@1/5/10 with Wilson 95 % intervals."""
     from harness.metrics import SUCCESS_KS, run_header, summarise
@@ -187,12 +190,16 @@ def evaluate(
     loaded, bundle, donor_name = _matchup(_load_scenario(scenario), policy, settings, target, target_from)
     _check_buildable(loaded)
     base_seed = loaded.seed if seed is None else seed
-    spec = RunSpec(loaded, policy, backend, base_seed, settings, target, target_from, batch, record)
+    _check_rrd(rrd)
+    spec = RunSpec(loaded, policy, backend, base_seed, settings, target, target_from, batch, record or rrd is not None)
     identity = spec.identity("evaluate", episodes, bundle.name)
     folder = _run_folder(out, identity, resume) if out is not None else None
     outcome = _fly_run(spec, episodes, folder, workers, ray, resume, identity,
                        f"{loaded.name or 'scenario'} [{backend}]")
     results = outcome.results
+    drawn = outcome.table
+    if not record:
+        outcome.table = None  # drawn for --rrd only: no steps.parquet
     summary = summarise(results, outcome.wall_s)
     summary = {**run_header(loaded, bundle.name, backend, base_seed), **summary}
     if policy == "scripted":
@@ -207,6 +214,9 @@ def evaluate(
 
         finish_folder(folder, outcome, bundle.name)
         write_json(folder / "summary.json", summary)  # last: it marks the folder complete
+    if rrd is not None and drawn is not None:
+        _write_rrd(rrd, {f"{loaded.name or 'run'}/{backend}": (drawn, json.loads(drawn.schema.metadata[b"harness"]))},
+                   spawn)
     if as_json:
         typer.echo(json.dumps(summary, indent=2, allow_nan=False))
     else:
@@ -222,6 +232,33 @@ def evaluate(
                    f"{summary['episodes_per_s']:.0f} episodes/s"
                    + (f"; wrote {folder}/summary.json" if folder is not None else ""))
     _report_errors(outcome, folder)
+
+
+def _check_rrd(rrd: Optional[Path]) -> None:
+    if rrd is None:
+        return
+    from harness.atomic import check_output_folder
+
+    try:
+        check_output_folder(rrd.parent if str(rrd.parent) else Path("."), option="--rrd")
+    except ValueError as error:
+        fail(str(error))
+    if rrd.exists() and rrd.is_dir():
+        fail(f"--rrd: {rrd} is a folder; give a file name (e.g. run.rrd)")
+
+
+def _write_rrd(rrd: Path, runs: dict, spawn: bool = False, episodes: Optional[int] = None) -> None:
+    """The rerun recording, written whole (temporary name, then renamed); --spawn opens the viewer."""
+    from harness.atomic import atomic_path
+    from harness.rerun_sink import MAX_EPISODES, open_viewer, write_rrd
+
+    with atomic_path(rrd) as tmp:
+        logged = write_rrd(tmp, runs, max_episodes=episodes or MAX_EPISODES)
+    typer.echo(f"wrote {rrd} ({logged['episodes']} episodes of {', '.join(logged['runs'])})", err=True)
+    if spawn:
+        why = open_viewer(rrd)
+        if why is not None:
+            typer.echo(f"harness: --spawn: {why}", err=True)
 
 
 def _report_errors(outcome, folder: Optional[Path]) -> None:
@@ -365,6 +402,9 @@ def validate(
                                       help="Fly each backend's shards as Ray tasks (as evaluate --ray)."),
     resume: bool = typer.Option(False, "--resume",
                                 help="Continue the interrupted validation in --out: fly only the missing episodes."),
+    rrd: Optional[Path] = typer.Option(None, "--rrd", metavar="FILE",
+                                       help="Also write a rerun recording: every backend's first episodes, side "
+                                            "by side."),
     as_json: bool = typer.Option(False, "--json", help="Print summary.json to stdout."),
 ) -> None:
     """Fly the same episodes on the point mass and on JSBSim; paired success, tracking, verdicts, report."""
@@ -375,6 +415,7 @@ def validate(
 
     check_episodes(episodes * len(scenarios) * (len(VALIDATION_BACKENDS) + 1))
     check_workers(workers)
+    _check_rrd(rrd)
     matchups = []
     for name in scenarios:
         loaded, bundle, _ = _matchup(_load_scenario(name), policy, {}, target, None)
@@ -461,6 +502,12 @@ def validate(
     from harness.atomic import write_json
 
     write_json(folder / "summary.json", summary)  # last: it marks the folder complete
+    if rrd is not None:
+        from harness.record import read_record
+
+        _write_rrd(rrd, {f"{entry['scenario']}/{backend}":
+                         read_record(folder / entry["scenario"] / backend / "steps.parquet")
+                         for entry in summary["scenarios"] for backend in entry["backends"]})
     if as_json:
         typer.echo(json.dumps(summary, indent=2, allow_nan=False))
         return
@@ -507,12 +554,14 @@ def stream(
     record: bool = typer.Option(False, "--record", help="With a scenario: write DIR/steps.parquet of what was "
                                                         "streamed."),
     out: Optional[str] = typer.Option(None, "--out", help="Folder for --record."),
+    rrd: Optional[Path] = typer.Option(None, "--rrd", metavar="FILE", help="Also write a rerun recording."),
 ) -> None:
     """Stream a run to a ground station as MAVLink 2: one system per vehicle (docs/mavlink.md)."""
     from harness.mavlink_stream import StreamError, read_signing_key, stream_record
     from harness.record import RecordError, read_record
 
     pace = _speed(speed)
+    _check_rrd(rrd)
     if mavlink is None and tlog is None:
         fail("--mavlink: give where to send (e.g. udpout:127.0.0.1:14550), or --tlog FILE to only write the log")
     if record and out is None:
@@ -563,6 +612,9 @@ def stream(
         fail(str(error))
     except KeyboardInterrupt:
         fail("interrupted; the stream stopped" + (f" ({tlog} holds what was sent)" if tlog else ""), code=130)
+    if rrd is not None:
+        run_name = f"{metadata.get('scenario') or 'run'}/{metadata.get('backend') or 'record'}"
+        _write_rrd(rrd, {run_name: (table, metadata)})
     typer.echo(f"streamed {counts['episodes']} episodes ({counts['messages']} messages, "
                f"{counts['sim_time_s']:.1f} s simulated)" + (f" to {mavlink}" if mavlink else "")
                + (f"; wrote {tlog}" if tlog else ""))
@@ -589,6 +641,30 @@ def record_to_tlog(
     with atomic_path(out) as tmp:
         counts = stream_record(table, metadata, None, rate_hz, None, tmp, key, wall_start_s=start)
     typer.echo(f"wrote {out}: {counts['episodes']} episodes, {counts['messages']} messages")
+
+
+@record_app.command("to-rrd")
+def record_to_rrd(
+    records: list[str] = typer.Argument(..., help="Run records (steps.parquet); several lie side by side."),
+    out: Path = typer.Option(..., "--out", help="The .rrd to write."),
+    episodes: int = typer.Option(20, "--episodes", min=1, help="Episodes of each record drawn (the first ones)."),
+    spawn: bool = typer.Option(False, "--spawn", help="Open the rerun viewer on it."),
+) -> None:
+    """A rerun recording of run records (docs/rerun.md)."""
+    from harness.record import RecordError, read_record
+
+    _check_rrd(out)
+    runs = {}
+    for path in records:
+        try:
+            table, metadata = read_record(Path(path))
+        except RecordError as error:
+            fail(str(error))
+        name = f"{metadata.get('scenario') or 'run'}/{metadata.get('backend') or 'record'}"
+        while name in runs:
+            name += "_"
+        runs[name] = (table, metadata)
+    _write_rrd(out, runs, spawn, episodes)
 
 
 @app.command()
