@@ -557,7 +557,7 @@ def stream(
     rrd: Optional[Path] = typer.Option(None, "--rrd", metavar="FILE", help="Also write a rerun recording."),
 ) -> None:
     """Stream a run to a ground station as MAVLink 2: one system per vehicle (docs/mavlink.md)."""
-    from harness.mavlink_stream import StreamError, read_signing_key, stream_record
+    from harness.mavlink_stream import StreamError, read_signing_key
     from harness.record import RecordError, read_record
 
     pace = _speed(speed)
@@ -587,37 +587,56 @@ def stream(
             table, metadata = read_record(Path(source))
         except RecordError as error:
             fail(str(error))
+        frame = table.to_pandas()
+        chosen = sorted(frame["episode"].unique())
+        source_episodes = ((frame[frame["episode"] == e], metadata) for e in chosen)
+        total, flown = len(chosen), None
     else:
         check_backend(backend)
         check_episodes(episodes)
         loaded, bundle, _ = _matchup(_load_scenario(source), policy, {}, None, None)
         _check_buildable(loaded)
-        from harness.record import StepRecorder
-        from harness.rollout import run_episodes
+        flown = []
+        source_episodes = _fly_each(loaded, bundle, backend, episodes, loaded.seed if seed is None else seed, flown)
+        total = episodes
+    from harness.mavlink_stream import stream_episodes
 
-        recorder = StepRecorder()
-        with _progress(episodes, f"{loaded.name} [{backend}] flying") as bar:
-            _fly(run_episodes, loaded, bundle, episodes, seed=loaded.seed if seed is None else seed,
-                 backend=backend, hooks=[recorder], progress=bar.update)
-        table = recorder.table()
+    try:
+        with _progress(total, "streaming") as bar:
+            counts = _fly(stream_episodes, source_episodes, mavlink, rate_hz, pace, tlog, key, progress=bar.update)
+    except StreamError as error:
+        fail(str(error))
+    except KeyboardInterrupt:
+        fail("interrupted; the stream stopped" + (f" ({tlog} holds what was sent)" if tlog else ""), code=130)
+    if flown is not None:  # what was streamed, as one run record
+        from harness.record import merge_tables
+
+        table = merge_tables(flown)
         metadata = json.loads(table.schema.metadata[b"harness"])
         if folder is not None:
             from harness.record import write_table
 
             write_table(table, folder / "steps.parquet", policy=bundle.name)
-    try:
-        with _progress(len(set(table["episode"].to_pylist())), "streaming") as bar:
-            counts = stream_record(table, metadata, mavlink, rate_hz, pace, tlog, key, progress=bar.update)
-    except StreamError as error:
-        fail(str(error))
-    except KeyboardInterrupt:
-        fail("interrupted; the stream stopped" + (f" ({tlog} holds what was sent)" if tlog else ""), code=130)
     if rrd is not None:
         run_name = f"{metadata.get('scenario') or 'run'}/{metadata.get('backend') or 'record'}"
         _write_rrd(rrd, {run_name: (table, metadata)})
     typer.echo(f"streamed {counts['episodes']} episodes ({counts['messages']} messages, "
                f"{counts['sim_time_s']:.1f} s simulated)" + (f" to {mavlink}" if mavlink else "")
                + (f"; wrote {tlog}" if tlog else ""))
+
+
+def _fly_each(loaded, bundle, backend: str, episodes: int, seed: int, flown: list):
+    """Each episode flown as it is wanted (its results and record do not depend on the batch), its
+    record rows and metadata yielded for the stream; the tables gathered in ``flown``."""
+    from harness.record import StepRecorder
+    from harness.rollout import run_episodes
+
+    for episode in range(episodes):
+        recorder = StepRecorder()
+        run_episodes(loaded, bundle, 1, seed=seed, backend=backend, hooks=[recorder], episode_ids=[episode])
+        table = recorder.table()
+        flown.append(table)
+        yield table.to_pandas(), json.loads(table.schema.metadata[b"harness"])
 
 
 @record_app.command("to-tlog")

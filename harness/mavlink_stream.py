@@ -355,19 +355,34 @@ def stream_record(table, metadata: dict, url: Optional[str], rate_hz: float = 10
                   tlog: Optional[Path] = None, key: Optional[bytes] = None, episodes=None,
                   wall_start_s: Optional[float] = None, progress: Optional[Callable[[int], None]] = None) -> dict:
     """Stream every episode of a run record (or ``episodes``); returns counts for the summary."""
-    params = run_parameters(metadata)
     frame = table.to_pandas()
     chosen = sorted(frame["episode"].unique()) if episodes is None else list(episodes)
-    stream = MavlinkStream(url, params, rate_hz, speed, tlog, key, wall_start_s)
+    return stream_episodes(((frame[frame["episode"] == e], metadata) for e in chosen), url, rate_hz, speed, tlog,
+                           key, wall_start_s, progress, params=run_parameters(metadata))
+
+
+def stream_episodes(episodes, url: Optional[str], rate_hz: float = 10.0, speed: Optional[float] = 1.0,
+                    tlog: Optional[Path] = None, key: Optional[bytes] = None, wall_start_s: Optional[float] = None,
+                    progress: Optional[Callable[[int], None]] = None, params: Optional[dict] = None) -> dict:
+    """Stream episodes as they come: ``episodes`` yields (record rows of one episode as a pandas
+    frame, the record's metadata), e.g. each episode as soon as it has flown."""
+    stream = None
+    count = 0
     try:
-        stream.idle()
-        for episode in chosen:
-            stream.episode(frame, int(episode), metadata)
+        for frame, metadata in episodes:
+            if stream is None:
+                stream = MavlinkStream(url, params or run_parameters(metadata), rate_hz, speed, tlog, key,
+                                       wall_start_s)
+                stream.idle()
+            stream.episode(frame, int(frame["episode"].iloc[0]), metadata)
+            count += 1
             if progress is not None:
                 progress(1)
     finally:
-        stream.close()
-    return {"episodes": len(chosen), "messages": stream.sent, "sim_time_s": stream.sim_time}
+        if stream is not None:
+            stream.close()
+    return {"episodes": count, "messages": stream.sent if stream else 0,
+            "sim_time_s": stream.sim_time if stream else 0.0}
 
 
 def run_parameters(metadata: dict) -> dict:
