@@ -58,9 +58,34 @@ def write_rrd(path: Path, runs: dict, max_episodes: int = MAX_EPISODES, applicat
             logged["entities"] += _log_episode(recording, rr, f"{root}/episode_{int(episode)}",
                                                frame[frame["episode"] == episode], metadata, home_altitude)
             logged["episodes"] += 1
+    recording.send_blueprint(_blueprint(list(runs)))
     recording.flush()
     recording.disconnect()
     return logged
+
+
+def _blueprint(names: list[str]):
+    """The layout the viewer opens with: the first episode of every run in 3-D, and its lateral
+    accelerations (commanded and achieved), bank and speed against time. Everything else is in the
+    entity tree, one click away."""
+    import rerun.blueprint as rrb
+
+    first = [f"+ /{name}/arena" for name in names] + [f"+ /{name}/episode_0/**" for name in names]
+    series = {q: [f"+ /{name}/episode_0/uav_0/series/{q}" for name in names] for q in SERIES}
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial3DView(name="episode 0", origin="/", contents=first),
+            rrb.Vertical(
+                rrb.TimeSeriesView(name="uav_0 a_y commanded (m/s^2)", contents=series["ay_cmd"]),
+                rrb.TimeSeriesView(name="uav_0 a_y achieved (m/s^2)", contents=series["ay_achieved"]),
+                rrb.TimeSeriesView(name="uav_0 bank (deg)", contents=series["bank_deg"]),
+                rrb.TimeSeriesView(name="uav_0 speed (m/s)", contents=series["speed"]),
+            ),
+            column_shares=[3, 2],
+        ),
+        rrb.TimePanel(state="expanded"),
+        collapse_panels=True,
+    )
 
 
 def _log_episode(recording, rr, base: str, rows, metadata: dict, home_altitude: float) -> int:
