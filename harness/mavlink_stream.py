@@ -327,10 +327,12 @@ class MavlinkStream:
             first = False
             self._maybe_heartbeat()
             self._state(samples)
-        for vehicle, group in events.groupby("vehicle", observed=True):
-            cause = str(group["event"].iloc[-1])
-            self.text(f"episode {episode}: {cause}", severity=6 if cause == "success" else 4,
-                      vehicles=[self.vehicles[str(vehicle)]])
+        causes = {str(v): str(g["event"].iloc[-1]) for v, g in events.groupby("vehicle", observed=True)}
+        if causes and set(causes.values()) <= {"success", "timeout"}:
+            outcome = next(iter(causes.values()))
+        else:  # who ended it, and how: every system says it, whichever a ground station watches
+            outcome = ", ".join(f"{v} {c}" for v, c in causes.items() if v != "target" or c != "target")
+        self.text(f"episode {episode}: {outcome or 'ended'}", severity=6 if outcome == "success" else 4)
         self.idle()
 
 
