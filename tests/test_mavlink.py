@@ -275,5 +275,7 @@ def test_ten_minutes_in_real_time_lose_no_message_and_keep_the_pace(tmp_path):
     lost = 0
     for seqs in sequences.values():
         lost += sum((b - a - 1) % 256 for a, b in zip(seqs, seqs[1:]))
+    print(f"\nstreamed {counts['messages']} messages over {counts['sim_time_s']:.1f} s simulated in {wall:.2f} s; "
+          f"received {received}, lost {lost}; pace {wall / counts['sim_time_s']:.5f}")
     assert lost == 0 and received == counts["messages"]  # every message sent (parameter answers included) arrived
     assert abs(wall / counts["sim_time_s"] - 1.0) < 0.01, (wall, counts["sim_time_s"])
