@@ -597,7 +597,8 @@ def stream(
         loaded, bundle, _ = _matchup(_load_scenario(source), policy, {}, None, None)
         _check_buildable(loaded)
         flown = []
-        source_episodes = _fly_each(loaded, bundle, backend, episodes, loaded.seed if seed is None else seed, flown)
+        source_episodes = _fly_each(loaded, bundle, backend, episodes, loaded.seed if seed is None else seed, flown,
+                                    rate_hz)
         total = episodes
     from harness.mavlink_stream import stream_episodes
 
@@ -625,18 +626,25 @@ def stream(
                + (f"; wrote {tlog}" if tlog else ""))
 
 
-def _fly_each(loaded, bundle, backend: str, episodes: int, seed: int, flown: list):
+def _fly_each(loaded, bundle, backend: str, episodes: int, seed: int, flown: list, rate_hz: float):
     """Each episode flown as it is wanted (its results and record do not depend on the batch), its
-    record rows and metadata yielded for the stream; the tables gathered in ``flown``."""
+    record rows, metadata and the aircraft's sub-step states (JSBSim) yielded for the stream; the
+    tables gathered in ``flown``."""
+    from harness.dynamics import SubstepSampling, make_backend
+    from harness.mavlink_stream import SubstepFeed
     from harness.record import StepRecorder
     from harness.rollout import run_episodes
+    from harness.scenario import resolve_params
 
+    fleet = make_backend(backend, resolve_params(loaded), 1, loaded)
+    if isinstance(fleet, SubstepSampling):
+        fleet.sample_substeps(rate_hz)
     for episode in range(episodes):
-        recorder = StepRecorder()
-        run_episodes(loaded, bundle, 1, seed=seed, backend=backend, hooks=[recorder], episode_ids=[episode])
+        recorder, feed = StepRecorder(), SubstepFeed()
+        run_episodes(loaded, bundle, 1, seed=seed, backend=fleet, hooks=[recorder, feed], episode_ids=[episode])
         table = recorder.table()
         flown.append(table)
-        yield table.to_pandas(), json.loads(table.schema.metadata[b"harness"])
+        yield table.to_pandas(), json.loads(table.schema.metadata[b"harness"]), feed.samples
 
 
 @record_app.command("to-tlog")

@@ -15,9 +15,10 @@ own connection, with
   cannot hold, and obstacles change every episode; every ground station shows STATUSTEXT.
 
 Positions come from the record's arena metres about the scenario's home (``harness.geodetic``).
-The record holds decision steps (every ``dt``, 0.5 s in the paper's world); samples between two
-steps are interpolated linearly (positions, velocities, altitude, roll, pitch), and commands hold
-their step's value. JSBSim records carry the aircraft's altitude, airspeed, roll and pitch; on the
+The record holds decision steps (every ``dt``, 0.5 s in the paper's world); between two steps, a
+live JSBSim run sends the aircraft's own states (:class:`SubstepFeed`), anything else is
+interpolated linearly (positions, velocities, altitude, roll, pitch); commands hold their step's
+value. JSBSim records carry the aircraft's altitude, airspeed, roll and pitch; on the
 point mass the vehicles fly level at home's altitude, with the bank of a coordinated turn,
 atan(a_y / g), as roll and no pitch (the point mass has no attitude: this is what it implies).
 
@@ -94,8 +95,36 @@ class Sample:
     ay_ach: float
 
 
-def episode_samples(frame, episode: int, metadata: dict, rate_hz: float) -> Iterator[tuple[float, dict]]:
-    """(time since the episode's start, {vehicle: Sample}) at ``rate_hz`` for one recorded episode."""
+class SubstepFeed:
+    """A hook on the episode runner: the aircraft's states inside each decision step, from a backend
+    that samples them (``harness.dynamics.SubstepSampling``: JSBSim's frames), per vehicle as
+    (time since the episode's start, state) for :func:`episode_samples`."""
+
+    def __init__(self) -> None:
+        self.samples: dict[str, list] = {}
+
+    def on_reset(self, world, envs) -> None:
+        self.samples = {}
+
+    def on_step(self, world, result) -> None:
+        from harness.dynamics import SubstepSampling
+
+        if not isinstance(world.backend, SubstepSampling):
+            return
+        dt = world.params.dt
+        for (env, uav), samples in world.backend.substeps().items():
+            start = (int(world.steps[env]) - 1) * dt
+            self.samples.setdefault(f"uav_{uav}", []).extend((start + t, state) for t, state in samples)
+
+    def on_episode_end(self, world, env, episode) -> None:
+        pass
+
+
+def episode_samples(frame, episode: int, metadata: dict, rate_hz: float,
+                    substeps: Optional[dict] = None) -> Iterator[tuple[float, dict]]:
+    """(time since the episode's start, {vehicle: Sample}) at ``rate_hz`` for one recorded episode;
+    ``substeps`` (a :class:`SubstepFeed`'s samples) replace the interpolation between decision
+    steps by the aircraft's own states."""
     from harness.geodetic import ArenaFrame
     from harness.scenario import HomePosition
 
@@ -109,12 +138,22 @@ def episode_samples(frame, episode: int, metadata: dict, rate_hz: float) -> Iter
         columns = {name: group[name].to_numpy(dtype=float) for name in
                    ("x", "y", "vx", "vy", "ax_cmd", "ay_cmd", "ax_achieved", "ay_achieved", "altitude_m",
                     "airspeed", "roll_deg", "pitch_deg")}
+        fine = (substeps or {}).get(str(vehicle))
+        if fine:  # the aircraft's own states between the decision steps, after the recorded step 0
+            names = {"x": "x", "y": "y", "vx": "vx", "vy": "vy", "altitude_m": "altitude", "airspeed": "airspeed",
+                     "roll_deg": "roll_deg", "pitch_deg": "pitch_deg"}
+            t_fine = np.array([t[0]] + [when for when, _ in fine])
+            for column, key in names.items():
+                columns[column + "@fine"] = np.array([columns[column][0]] + [state[key] for _, state in fine])
+            columns["@t"] = t_fine
         per_vehicle[str(vehicle)] = (t, columns)
     end = max(t[-1] for t, _ in per_vehicle.values())
     times = np.arange(0.0, end + 1e-9, 1.0 / rate_hz)
     interpolated = {}
     for vehicle, (t, c) in per_vehicle.items():
         def lin(name, c=c, t=t):
+            if name + "@fine" in c:
+                return np.interp(times, c["@t"], c[name + "@fine"])
             values = c[name]
             if np.isnan(values).all():
                 return None
@@ -307,8 +346,8 @@ class MavlinkStream:
             self._maybe_heartbeat()
             self._advance(1.0 / self.rate_hz)
 
-    def episode(self, frame, episode: int, metadata: dict) -> None:
-        """Stream one recorded episode."""
+    def episode(self, frame, episode: int, metadata: dict, substeps: Optional[dict] = None) -> None:
+        """Stream one recorded episode (``substeps``: see :func:`episode_samples`)."""
         rows = frame[frame["episode"] == episode]
         seed = int(rows["seed"].iloc[0])
         self._running = True
@@ -321,7 +360,7 @@ class MavlinkStream:
             self.text(f"obstacle x={x:.0f} y={y:.0f} r={radius:.0f} m", vehicles=[self.vehicles["target"]])
         events = rows[rows["event"] != ""]
         first = True
-        for t, samples in episode_samples(frame, episode, metadata, self.rate_hz):
+        for t, samples in episode_samples(frame, episode, metadata, self.rate_hz, substeps):
             if not first:
                 self._advance(1.0 / self.rate_hz)
             first = False
@@ -367,16 +406,17 @@ def stream_episodes(episodes, url: Optional[str], rate_hz: float = 10.0, speed: 
                     tlog: Optional[Path] = None, key: Optional[bytes] = None, wall_start_s: Optional[float] = None,
                     progress: Optional[Callable[[int], None]] = None, params: Optional[dict] = None) -> dict:
     """Stream episodes as they come: ``episodes`` yields (record rows of one episode as a pandas
-    frame, the record's metadata), e.g. each episode as soon as it has flown."""
+    frame, the record's metadata, and optionally the aircraft's sub-step samples), e.g. each
+    episode as soon as it has flown."""
     stream = None
     count = 0
     try:
-        for frame, metadata in episodes:
+        for frame, metadata, *fine in episodes:
             if stream is None:
                 stream = MavlinkStream(url, params or run_parameters(metadata), rate_hz, speed, tlog, key,
                                        wall_start_s)
                 stream.idle()
-            stream.episode(frame, int(frame["episode"].iloc[0]), metadata)
+            stream.episode(frame, int(frame["episode"].iloc[0]), metadata, fine[0] if fine else None)
             count += 1
             if progress is not None:
                 progress(1)

@@ -279,3 +279,24 @@ def test_ten_minutes_in_real_time_lose_no_message_and_keep_the_pace(tmp_path):
           f"received {received}, lost {lost}; pace {wall / counts['sim_time_s']:.5f}")
     assert lost == 0 and received == counts["messages"]  # every message sent (parameter answers included) arrived
     assert abs(wall / counts["sim_time_s"] - 1.0) < 0.01, (wall, counts["sim_time_s"])
+
+
+def test_a_jsbsim_stream_sends_the_aircrafts_own_states_between_decision_steps(tmp_path):
+    from pymavlink import mavutil
+
+    tlog, out = tmp_path / "js.tlog", tmp_path / "js"
+    invoke("stream", "level1", "--backend", "jsbsim", "--episodes", "1", "--seed", "3", "--speed", "max", "--tlog",
+           tlog, "--record", "--out", out)
+    table, metadata = read_record(out / "steps.parquet")
+    uav = table.to_pandas().query("vehicle == 'uav_0'").set_index("step")
+    log = mavutil.mavlink_connection(str(tlog))
+    rolls = {}
+    while (m := log.recv_match(type="ATTITUDE")) is not None:
+        if m.get_srcSystem() == 1:
+            rolls[round(m.time_boot_ms / 100)] = np.degrees(m.roll)  # tenths of a second, 1 s of idle first
+    at_steps = [(rolls[10 + 5 * k], uav.loc[k, "roll_deg"]) for k in uav.index if 10 + 5 * k in rolls]
+    assert len(at_steps) == len(uav) and max(abs(a - b) for a, b in at_steps) < 0.5
+    # Between two steps the roll is the aircraft's, not a straight line between the steps' rolls.
+    linear = [abs(rolls[10 + 5 * k + j] - (uav.loc[k, "roll_deg"] * (5 - j) + uav.loc[k + 1, "roll_deg"] * j) / 5)
+              for k in uav.index[:-1] for j in (1, 2, 3, 4)]
+    assert max(linear) > 0.5

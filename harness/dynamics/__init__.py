@@ -51,6 +51,19 @@ class FixedWingBackend(Protocol):
         ``saturated`` -> (N, 3) comma-joined limiter flags; empty for a backend without them."""
 
 
+@runtime_checkable
+class SubstepSampling(Protocol):
+    """A backend that can also report states inside a decision step (JSBSim: its frames), for sinks
+    that show more than the decision steps (the MAVLink stream at 10 Hz)."""
+
+    def sample_substeps(self, rate_hz: float) -> None:
+        """From now on, keep the state every 1 / ``rate_hz`` s of each step (0 stops)."""
+
+    def substeps(self) -> dict:
+        """The last step's samples: {(env, uav): [(seconds into the step, state dict), ...]}, the
+        state as ``FlyingAircraft.read`` gives it; the last sample is the step's end."""
+
+
 def make_backend(backend, params: "WorldParams", n_envs: int, scenario: "Scenario") -> FixedWingBackend:
     """A backend by name (one of :data:`BACKENDS`), or an already built backend passed through."""
     if backend == "pointmass":

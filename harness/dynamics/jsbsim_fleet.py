@@ -188,6 +188,16 @@ class JSBSimFleet:
         self.upset_reason = np.full((n_envs, n_uavs), "", dtype=object)
         self._telemetry = {name: np.full((n_envs, n_uavs), np.nan) for name in TELEMETRY_COLUMNS}
         self._saturated = np.full((n_envs, n_uavs), "", dtype=object)
+        self._sample_every = 0  # frames between sub-step samples (0: none)
+        self._substeps: dict = {}
+
+    def sample_substeps(self, rate_hz: float) -> None:
+        """Keep the state every 1 / ``rate_hz`` s inside each step (rounded to whole frames); reading
+        the state between frames does not change the flight."""
+        self._sample_every = max(1, round(self.settings.rate_hz / rate_hz)) if rate_hz > 0 else 0
+
+    def substeps(self) -> dict:
+        return self._substeps
 
     def telemetry(self) -> dict[str, np.ndarray]:
         return {**{name: values.copy() for name, values in self._telemetry.items()},
@@ -221,10 +231,20 @@ class JSBSimFleet:
              active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         new_pos, new_vel = pos.copy(), vel.copy()
         duration = self.params.dt
+        self._substeps = {}
         for env in np.flatnonzero(active):
             for i, craft in enumerate(self.aircraft[env]):
                 craft.command(float(accel[env, i, 0]), float(accel[env, i, 1]), duration)
-                craft.advance(self.frames)
+                if self._sample_every:
+                    samples, done = [], 0
+                    while done < self.frames:
+                        chunk = min(self._sample_every, self.frames - done)
+                        craft.advance(chunk)
+                        done += chunk
+                        samples.append((done * craft.dt, craft.read()))
+                    self._substeps[int(env), i] = samples
+                else:
+                    craft.advance(self.frames)
                 state = craft.read()
                 self._store(env, i, state)
                 new_pos[env, i] = (state["x"], state["y"])
