@@ -704,6 +704,8 @@ def replay(
     workers: Optional[int] = typer.Option(None, "--workers",
                                           help="Processes for the recorded episodes (default: the cores; the "
                                                "figures do not depend on it)."),
+    rrd: Optional[Path] = typer.Option(None, "--rrd", metavar="FILE",
+                                       help="Also write a rerun recording: recorded and replayed paths side by side."),
     as_json: bool = typer.Option(False, "--json", help="Print replay.json to stdout."),
 ) -> None:
     """Fly a recorded run's commands open loop on another backend; path divergence against time."""
@@ -714,6 +716,7 @@ def replay(
 
     check_backend(backend)
     check_workers(workers)
+    _check_rrd(rrd)
     try:
         _, metadata = read_record(Path(record))
     except RecordError as error:
@@ -729,8 +732,9 @@ def replay(
     try:
         from harness.parallel import default_workers
 
+        paths = [] if rrd is not None else None
         result = _fly(run_replay, Path(record), backend, loaded,
-                      workers=default_workers() if workers is None else workers)
+                      workers=default_workers() if workers is None else workers, paths=paths)
     except KeyboardInterrupt:
         fail("interrupted; nothing written", code=130)
     if folder is not None:
@@ -738,6 +742,13 @@ def replay(
 
         plot_replay(result, folder / "replay.png")
         write_json(folder / "replay.json", result)
+    if rrd is not None:
+        from harness.replay import flown_frame
+
+        recorded = read_record(Path(record))[0]
+        name = metadata.get("scenario") or "run"
+        _write_rrd(rrd, {f"{name}/recorded_{metadata.get('backend')}": (recorded, metadata),
+                         f"{name}/replayed_{backend}": (flown_frame(paths, metadata.get("dt", 0.5)), metadata)})
     if as_json:
         typer.echo(json.dumps(result, indent=2, allow_nan=False))
         return

@@ -14,12 +14,13 @@ from typing import Optional
 import numpy as np
 
 
-def replay(record_path: Path, backend: str = "jsbsim", scenario=None, batch: int = 64, workers: int = 1) -> dict:
+def replay(record_path: Path, backend: str = "jsbsim", scenario=None, batch: int = 64, workers: int = 1,
+           paths: Optional[list] = None) -> dict:
     """Replay ``record_path`` (a run record) on ``backend``; divergence statistics per step.
 
     Chunks of ``batch`` episodes fly on ``workers`` processes (the statistics do not depend on
     either: every episode flies alone from its own seed, and medians and percentiles do not depend
-    on the order of the samples).
+    on the order of the samples). A list given as ``paths`` receives each chunk's flown paths.
 
     Returns ``{"record", "backend", "episodes", "time_s", "position_divergence_m": {"median", "p90"},
     "heading_divergence_deg": {"median", "p90"}, "median_exceeds": {"safe_radius_s",
@@ -59,6 +60,7 @@ def replay(record_path: Path, backend: str = "jsbsim", scenario=None, batch: int
             vel_rec[i, steps, uav] = rows[["vx", "vy"]].to_numpy()
             cmd[i, steps, uav] = np.nan_to_num(rows[["ax_cmd", "ay_cmd"]].to_numpy())
         jobs.append({"episodes": [int(e) for e in chunk], "backend": backend, "scenario": scenario,
+                     "paths": paths is not None,
                      "pos_rec": pos_rec, "vel_rec": vel_rec, "cmd": cmd,
                      "length": np.array([lengths[e] for e in chunk])})
     divergence = [[] for _ in range(horizon + 1)]
@@ -71,6 +73,8 @@ def replay(record_path: Path, backend: str = "jsbsim", scenario=None, batch: int
         for k in range(horizon + 1):
             divergence[k] += outcome["divergence"][k]
             heading[k] += outcome["heading"][k]
+        if paths is not None:  # the flown paths, for the rerun sink (flown_frame)
+            paths.append(outcome)
     steps = [k for k in range(1, horizon + 1) if divergence[k]]
     median = [float(np.median(divergence[k])) for k in steps]
     dt = metadata.get("dt", params.dt)
@@ -103,11 +107,23 @@ def replay_chunk(job: dict, progress=None) -> dict:
     fleet.reset(np.arange(n), pos, vel, seeds=job["episodes"])
     divergence = [[] for _ in range(horizon + 1)]
     heading = [[] for _ in range(horizon + 1)]
+    keep = job.get("paths", False)
+    flown = {"x": np.full((n, horizon + 1, 3), np.nan), "y": np.full((n, horizon + 1, 3), np.nan),
+             "vx": np.full((n, horizon + 1, 3), np.nan), "vy": np.full((n, horizon + 1, 3), np.nan)} if keep else {}
+    if keep:
+        flown["x"][:, 0], flown["y"][:, 0] = pos[..., 0], pos[..., 1]
+        flown["vx"][:, 0], flown["vy"][:, 0] = vel[..., 0], vel[..., 1]
     for k in range(1, horizon + 1):
         active = length >= k
         if not active.any():
             break
         pos, vel = fleet.step(pos, vel, cmd[:, k], active)
+        if keep:
+            for name, values in (("x", pos[..., 0]), ("y", pos[..., 1]), ("vx", vel[..., 0]), ("vy", vel[..., 1])):
+                flown[name][active, k] = values[active]
+            for name, values in fleet.telemetry().items():
+                if name in ("altitude_m", "roll_deg", "pitch_deg", "bank_deg", "load_factor", "airspeed"):
+                    flown.setdefault(name, np.full((n, horizon + 1, 3), np.nan))[active, k] = values[active]
         gap = np.hypot(*(pos[active] - pos_rec[active, k]).reshape(-1, 2).T)
         divergence[k] += [float(g) for g in gap]
         a = np.arctan2(vel[active, ..., 1], vel[active, ..., 0])
@@ -115,7 +131,33 @@ def replay_chunk(job: dict, progress=None) -> dict:
         heading[k] += [float(h) for h in np.degrees(np.abs((a - b + np.pi) % (2 * np.pi) - np.pi)).reshape(-1)]
     if progress is not None:
         progress(n)
-    return {"divergence": divergence, "heading": heading}
+    return {"divergence": divergence, "heading": heading, "episodes": job["episodes"], "length": length,
+            "flown": flown}
+
+
+def flown_frame(chunks: list[dict], dt: float):
+    """The replayed paths as run-record rows (a pandas frame with the record's columns; what the
+    replay does not have is null), for the rerun sink."""
+    import pandas as pd
+
+    from harness.record import COLUMN_NAMES
+
+    rows = []
+    for chunk in chunks:
+        for i, episode in enumerate(chunk["episodes"]):
+            steps = np.arange(int(chunk["length"][i]) + 1)
+            for uav in range(3):
+                part = {name: values[i, steps, uav] for name, values in chunk["flown"].items()}
+                part.update(episode=episode, step=steps, time_s=steps * dt, vehicle=f"uav_{uav}")
+                part["speed"] = np.hypot(part["vx"], part["vy"])
+                part["heading_deg"] = np.degrees(np.arctan2(part["vy"], part["vx"]))
+                rows.append(pd.DataFrame(part))
+    frame = pd.concat(rows, ignore_index=True)
+    for name in COLUMN_NAMES:
+        if name not in frame:
+            frame[name] = "" if name == "event" else (False if name == "capture" else np.nan)
+    frame["seed"] = frame["episode"]
+    return frame[list(COLUMN_NAMES)].sort_values(["episode", "step", "vehicle"], kind="stable")
 
 
 def plot_replay(result: dict, path: Path) -> Path:

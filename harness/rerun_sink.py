@@ -41,6 +41,7 @@ def _quaternions(heading_deg: np.ndarray, pitch_deg: np.ndarray, roll_deg: np.nd
 
 def write_rrd(path: Path, runs: dict, max_episodes: int = MAX_EPISODES, application: str = "harness") -> dict:
     """Write ``runs`` ({name: (record table, metadata)}) to ``path``; returns what was logged."""
+    import pandas as pd
     import rerun as rr
 
     recording = rr.RecordingStream(application, recording_id=f"{application}-{Path(path).stem}")
@@ -52,7 +53,7 @@ def write_rrd(path: Path, runs: dict, max_episodes: int = MAX_EPISODES, applicat
         width, height = metadata.get("arena", [1000.0, 1000.0])
         walls = [[0, 0, 0], [width, 0, 0], [width, height, 0], [0, height, 0], [0, 0, 0]]
         recording.log(f"{root}/arena", rr.LineStrips3D([walls], colors=[[160, 160, 160]]), static=True)
-        frame = table.to_pandas()
+        frame = table if isinstance(table, pd.DataFrame) else table.to_pandas()  # a record, or rows like one
         home_altitude = metadata.get("home", {}).get("altitude_m", 0.0)
         for episode in sorted(frame["episode"].unique())[:max_episodes]:
             logged["entities"] += _log_episode(recording, rr, f"{root}/episode_{int(episode)}",

@@ -119,3 +119,19 @@ def test_a_record_of_another_schema_is_refused_and_nothing_is_written(tmp_path, 
     result = CliRunner().invoke(app, ["record", "to-rrd", str(tmp_path / "old.parquet"), "--out", str(tmp_path / "x.rrd")])
     assert result.exit_code == 2 and result.stderr.count("\n") == 1 and "harness-record/0" in result.stderr
     assert not (tmp_path / "x.rrd").exists()
+
+
+def test_replay_rrd_draws_the_recorded_and_the_replayed_paths(tmp_path):
+    invoke("evaluate", "level1", "--episodes", "2", "--seed", "5", "--record", "--out", tmp_path / "pm", "--workers", "1")
+    plain = invoke("replay", tmp_path / "pm" / "steps.parquet", "--json", "--workers", "1").stdout
+    drawn = invoke("replay", tmp_path / "pm" / "steps.parquet", "--json", "--workers", "1", "--rrd",
+                   tmp_path / "rep.rrd").stdout
+    assert plain == drawn  # the figures do not change
+    content = chunks(tmp_path / "rep.rrd")
+    table, _ = read_record(tmp_path / "pm" / "steps.parquet")
+    rows = table.to_pandas().query("episode == 0 and vehicle == 'uav_0'")
+    recorded, replayed = (content[f"/level1/{run}/episode_0/uav_0"] for run in ("recorded_pointmass", "replayed_jsbsim"))
+    assert len(recorded) == len(replayed) == len(rows)
+    assert numbers(replayed[0][1][0])[:2] == pytest.approx(numbers(recorded[0][1][0])[:2], abs=0.01)  # same start
+    end_gap = np.hypot(*(np.array(numbers(replayed[-1][1][0])[:2]) - np.array(numbers(recorded[-1][1][0])[:2])))
+    assert end_gap > 1.0  # JSBSim does not fly the point mass's path
