@@ -405,6 +405,7 @@ def validate(
     rrd: Optional[Path] = typer.Option(None, "--rrd", metavar="FILE",
                                        help="Also write a rerun recording: every backend's first episodes, side "
                                             "by side."),
+    spawn: bool = typer.Option(False, "--spawn", help="With --rrd: open the rerun viewer on it."),
     as_json: bool = typer.Option(False, "--json", help="Print summary.json to stdout."),
 ) -> None:
     """Fly the same episodes on the point mass and on JSBSim; paired success, tracking, verdicts, report."""
@@ -507,7 +508,7 @@ def validate(
 
         _write_rrd(rrd, {f"{entry['scenario']}/{backend}":
                          read_record(folder / entry["scenario"] / backend / "steps.parquet")
-                         for entry in summary["scenarios"] for backend in entry["backends"]})
+                         for entry in summary["scenarios"] for backend in entry["backends"]}, spawn)
     if as_json:
         typer.echo(json.dumps(summary, indent=2, allow_nan=False))
         return
@@ -555,6 +556,7 @@ def stream(
                                                         "streamed."),
     out: Optional[str] = typer.Option(None, "--out", help="Folder for --record."),
     rrd: Optional[Path] = typer.Option(None, "--rrd", metavar="FILE", help="Also write a rerun recording."),
+    spawn: bool = typer.Option(False, "--spawn", help="With --rrd: open the rerun viewer on it."),
 ) -> None:
     """Stream a run to a ground station as MAVLink 2: one system per vehicle (docs/mavlink.md)."""
     from harness.mavlink_stream import StreamError, read_signing_key
@@ -620,7 +622,7 @@ def stream(
             write_table(table, folder / "steps.parquet", policy=bundle.name)
     if rrd is not None:
         run_name = f"{metadata.get('scenario') or 'run'}/{metadata.get('backend') or 'record'}"
-        _write_rrd(rrd, {run_name: (table, metadata)})
+        _write_rrd(rrd, {run_name: (table, metadata)}, spawn)
     typer.echo(f"streamed {counts['episodes']} episodes ({counts['messages']} messages, "
                f"{counts['sim_time_s']:.1f} s simulated)" + (f" to {mavlink}" if mavlink else "")
                + (f"; wrote {tlog}" if tlog else ""))
@@ -706,6 +708,7 @@ def replay(
                                                "figures do not depend on it)."),
     rrd: Optional[Path] = typer.Option(None, "--rrd", metavar="FILE",
                                        help="Also write a rerun recording: recorded and replayed paths side by side."),
+    spawn: bool = typer.Option(False, "--spawn", help="With --rrd: open the rerun viewer on it."),
     as_json: bool = typer.Option(False, "--json", help="Print replay.json to stdout."),
 ) -> None:
     """Fly a recorded run's commands open loop on another backend; path divergence against time."""
@@ -748,7 +751,8 @@ def replay(
         recorded = read_record(Path(record))[0]
         name = metadata.get("scenario") or "run"
         _write_rrd(rrd, {f"{name}/recorded_{metadata.get('backend')}": (recorded, metadata),
-                         f"{name}/replayed_{backend}": (flown_frame(paths, metadata.get("dt", 0.5)), metadata)})
+                         f"{name}/replayed_{backend}": (flown_frame(paths, metadata.get("dt", 0.5)), metadata)},
+                   spawn)
     if as_json:
         typer.echo(json.dumps(result, indent=2, allow_nan=False))
         return
