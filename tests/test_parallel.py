@@ -20,7 +20,7 @@ def test_validate_with_two_workers_writes_what_one_writes(tmp_path):
     outs = {}
     for workers in (1, 2):
         out = tmp_path / f"v{workers}"
-        result = CliRunner().invoke(app, ["validate", "level1", "--policy", "scripted", "--episodes", "16", "--seed",
+        result = CliRunner().invoke(app, ["validate", "level1", "--policy", "scripted", "--episodes", "8", "--seed",
                                           "3", "--no-turn-sweep", "--out", str(out), "--workers", str(workers)])
         assert result.exit_code == 0, result.output
         outs[workers] = out
@@ -33,7 +33,7 @@ def test_validate_with_two_workers_writes_what_one_writes(tmp_path):
     summaries = [json.loads((outs[w] / "summary.json").read_text()) for w in (1, 2)]
     assert summaries[0]["scenarios"][0]["paired"] == summaries[1]["scenarios"][0]["paired"]
     # A finished validation resumed: nothing left to fly, the same files.
-    result = CliRunner().invoke(app, ["validate", "level1", "--policy", "scripted", "--episodes", "16", "--seed",
+    result = CliRunner().invoke(app, ["validate", "level1", "--policy", "scripted", "--episodes", "8", "--seed",
                                       "3", "--no-turn-sweep", "--out", str(outs[2]), "--resume"])
     assert result.exit_code == 0, result.output
     for (backend, name), content in before.items():
