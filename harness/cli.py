@@ -87,12 +87,14 @@ def _fly(run, *args, **kwargs):
     one-line error."""
     from harness.airframe import AircraftError, TrimError
     from harness.dynamics.reduced import ModelError
+    from harness.matchup import MatchupError
+    from harness.policy import PolicyError
     from harness.runs import RunError
     from harness.scenario import ScenarioError
 
     try:
         return run(*args, **kwargs)
-    except (AircraftError, TrimError, ScenarioError, ModelError) as error:
+    except (AircraftError, TrimError, ScenarioError, ModelError, MatchupError, PolicyError) as error:
         fail(str(error))
     except RunError as error:  # episodes that failed twice: not the input's fault, and not silent
         fail(str(error), code=1)

@@ -59,6 +59,14 @@ class RunSpec:
     batch: int = 256
     record: bool = False
 
+    def __post_init__(self) -> None:
+        # Folders by absolute path: a worker (a Ray node above all) need not share this process's
+        # working directory, only the files at the same place.
+        for name in ("policy", "target_from"):
+            value = getattr(self, name)
+            if value not in (None, "scripted") and Path(value).exists():
+                setattr(self, name, str(Path(value).resolve()))
+
     def identity(self, command: str, episodes: int, policy_name: str) -> dict:
         """What run.json says the run is; ``--resume`` compares it field by field."""
         scenario_json = self.scenario.model_dump_json()

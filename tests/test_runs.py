@@ -169,3 +169,23 @@ def test_bad_workers_or_cluster_is_one_line_and_overwrites_nothing(reference, ar
     message = result.stderr.strip()
     assert message.count("\n") == 0 and needle in message, message
     assert _snapshot(reference) == before
+
+
+@pytest.mark.slow
+def test_a_ray_cluster_started_with_ray_start_gets_the_same_files(reference, tmp_path):
+    """The cluster path as the docs give it: `ray start --head`, then --ray HOST:PORT."""
+    pytest.importorskip("ray")
+    import tempfile
+
+    ray_cli = Path(sys.executable).with_name("ray")
+    port = 6390
+    env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0"}
+    short = tempfile.mkdtemp(prefix="ray-", dir="/tmp")  # Ray's socket paths must stay under 108 characters
+    subprocess.run([str(ray_cli), "start", "--head", f"--port={port}", "--num-cpus=2", "--include-dashboard=false",
+                    f"--temp-dir={short}"], check=True, capture_output=True, env=env, timeout=180)
+    try:
+        result = evaluate(tmp_path / "cluster", "--ray", f"127.0.0.1:{port}", "--workers", "2")
+        assert result.exit_code == 0, result.output
+        same_files(reference, tmp_path / "cluster")
+    finally:
+        subprocess.run([str(ray_cli), "stop", "--force"], capture_output=True, env=env, timeout=120)
