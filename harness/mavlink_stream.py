@@ -44,6 +44,7 @@ SYSTEM_IDS = {"uav_0": 1, "uav_1": 2, "uav_2": 3, "target": 4}
 COMPONENT_ID = 1
 IDLE_S = 1.0  # simulated seconds of disarmed heartbeats between episodes
 PARAMETERS = ("DT", "V_MIN", "V_MAX", "AY_MAX", "R_CAP", "R_SAFE")  # answered to PARAM_REQUEST_*
+LISTENING = ("udpin:", "udp:", "tcpin:")  # addresses that wait for the ground station to call
 
 
 class StreamError(ValueError):
@@ -224,8 +225,11 @@ class MavlinkStream:
         self._pace_start = time.perf_counter()
         self._tlog = open(tlog, "wb") if tlog is not None else None
         self.sent = 0
-        self.vehicles = {name: Vehicle(name, _connect(url, SYSTEM_IDS[name]) if url else None, key, self._record)
-                         for name in SYSTEM_IDS}
+        # A connection per system where the address sends (udpout, tcp); one shared by the four where it
+        # listens (udpin, tcpin: one port can be bound once).
+        shared = _connect(url, SYSTEM_IDS["uav_0"]) if url and url.startswith(LISTENING) else None
+        self.vehicles = {name: Vehicle(name, shared or (_connect(url, SYSTEM_IDS[name]) if url else None), key,
+                                       self._record) for name in SYSTEM_IDS}
         self._last_heartbeat = -math.inf
         self._running = False
         self._boot = time.perf_counter()
@@ -293,35 +297,39 @@ class MavlinkStream:
 
     def _answer_requests(self) -> None:
         """PARAM_REQUEST_LIST / PARAM_REQUEST_READ from the ground: PARAM_VALUE of the run's parameters."""
-        m = _mavlink()
-        for vehicle in self.vehicles.values():
-            if vehicle.connection is None:
-                continue
+        connections = {id(v.connection): v for v in self.vehicles.values() if v.connection is not None}
+        for reader in connections.values():
             while True:
                 try:
-                    data = vehicle.connection.recv(4096)
+                    data = reader.connection.recv(4096)
                 except (OSError, ValueError):
                     data = b""
                 if not data:
                     break
                 try:
-                    messages = vehicle.inbox.parse_buffer(data) or []
+                    messages = reader.inbox.parse_buffer(data) or []
                 except Exception:  # noqa: BLE001 - a garbled or foreign packet is ignored
                     messages = []
                 for message in messages:
                     kind = message.get_type()
-                    if kind == "PARAM_REQUEST_LIST" and message.target_system in (0, vehicle.system):
-                        wanted = list(range(len(PARAMETERS)))
-                    elif kind == "PARAM_REQUEST_READ" and message.target_system in (0, vehicle.system):
-                        name = message.param_id.rstrip("\x00") if isinstance(message.param_id, str) else ""
-                        wanted = [PARAMETERS.index(name)] if name in PARAMETERS else (
-                            [message.param_index] if 0 <= message.param_index < len(PARAMETERS) else [])
-                    else:
+                    if kind not in ("PARAM_REQUEST_LIST", "PARAM_REQUEST_READ"):
                         continue
-                    for index in wanted:
-                        name = PARAMETERS[index]
-                        vehicle.send(m.MAVLink_param_value_message(name.encode(), float(self.params[name]),
-                                                                   m.MAV_PARAM_TYPE_REAL32, len(PARAMETERS), index))
+                    for vehicle in self.vehicles.values():
+                        if vehicle.connection is reader.connection and message.target_system in (0, vehicle.system):
+                            self._answer(vehicle, message)
+
+    def _answer(self, vehicle: Vehicle, message) -> None:
+        m = _mavlink()
+        if message.get_type() == "PARAM_REQUEST_LIST":
+            wanted = list(range(len(PARAMETERS)))
+        else:
+            name = message.param_id.rstrip("\x00") if isinstance(message.param_id, str) else ""
+            wanted = [PARAMETERS.index(name)] if name in PARAMETERS else (
+                [message.param_index] if 0 <= message.param_index < len(PARAMETERS) else [])
+        for index in wanted:
+            name = PARAMETERS[index]
+            vehicle.send(m.MAVLink_param_value_message(name.encode(), float(self.params[name]),
+                                                       m.MAV_PARAM_TYPE_REAL32, len(PARAMETERS), index))
 
     # ---- pacing ---------------------------------------------------------------------------------
 

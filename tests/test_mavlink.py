@@ -300,3 +300,32 @@ def test_a_jsbsim_stream_sends_the_aircrafts_own_states_between_decision_steps(t
     linear = [abs(rolls[10 + 5 * k + j] - (uav.loc[k, "roll_deg"] * (5 - j) + uav.loc[k + 1, "roll_deg"] * j) / 5)
               for k in uav.index[:-1] for j in (1, 2, 3, 4)]
     assert max(linear) > 0.5
+
+
+def test_a_listening_address_serves_all_four_systems_to_the_station_that_calls(jsbsim_record):
+    port = free_port()
+    station = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    station.settimeout(0.2)
+    parser = mavlink.MAVLink(None)
+    parser.robust_parsing = True
+    seen = set()
+    stream = threading.Thread(target=invoke, args=("stream", jsbsim_record, "--mavlink", f"udpin:127.0.0.1:{port}",
+                                                   "--speed", "5"))
+    stream.start()
+    request = mavlink.MAVLink_param_request_list_message(0, 0).pack(mavlink.MAVLink(None, srcSystem=255))
+    try:
+        deadline, asked = time.monotonic() + 60, 0.0
+        while stream.is_alive() and time.monotonic() < deadline:
+            if time.monotonic() - asked > 0.5:  # the ground station calls; the stream answers it
+                station.sendto(request, ("127.0.0.1", port))
+                asked = time.monotonic()
+            try:
+                data = station.recv(65536)
+            except (socket.timeout, ConnectionRefusedError):
+                continue
+            seen |= {(m.get_srcSystem(), m.get_type()) for m in parser.parse_buffer(data) or []}
+    finally:
+        stream.join(timeout=60)
+        station.close()
+    for system in (1, 2, 3, 4):
+        assert (system, "HEARTBEAT") in seen and (system, "PARAM_VALUE") in seen, system
