@@ -349,12 +349,6 @@ def _probe(address: str, timeout_s: float = 5.0) -> None:
                            f"({error.strerror or type(error).__name__})") from None
 
 
-def ray_workers(address: str) -> int:
-    """The cluster's CPUs (shards are cut for them)."""
-    ray = connect_ray(address)
-    return max(1, int(ray.cluster_resources().get("CPU", 1)))
-
-
 def _execute_ray(function, jobs, address, progress, remaining, fatal=()):
     ray = connect_ray(address)
     running: dict = {}

@@ -82,7 +82,6 @@ class RunOutcome:
     results: list[dict]  # one per finished episode, in episode order
     table: object = None  # the merged run record (pyarrow.Table) when recorded
     errors: list[dict] = field(default_factory=list)  # shards that failed twice: their missing episodes, error
-    resumed: int = 0  # episodes found finished in the folder
     wall_s: float = 0.0  # set by the caller: the run's wall time
 
 
@@ -324,7 +323,7 @@ def fly_runs(requests: Sequence[RunRequest], workers: int = 1, ray: Optional[str
         missing = [e for e in range(request.episodes) if e not in resumed]
         if progress is not None and resumed:
             progress(len(resumed))
-        states.append({"folder": folder, "resumed": len(resumed), "returned": {}, "tables": [], "errors": []})
+        states.append({"folder": folder, "returned": {}, "tables": [], "errors": []})
         jobs += [{"spec": request.spec, "episodes": missing[a: a + n], "folder": str(folder) if folder else None,
                   "attempt": 0, "run": index}
                  for a, n in shards(len(missing), workers, request.spec.backend, ray is not None)]
@@ -377,7 +376,7 @@ def _gather(request: RunRequest, state: dict) -> RunOutcome:
 
         # Episode order, whatever order they ended in; the journal stays valid for --resume.
         write_text(folder / "episodes.jsonl", "".join(json.dumps(r, allow_nan=False) + "\n" for r in results))
-    return RunOutcome(results, table, state["errors"], state["resumed"])
+    return RunOutcome(results, table, state["errors"])
 
 
 def finish_folder(folder: Path, outcome: RunOutcome, policy_name: str) -> None:
