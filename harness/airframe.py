@@ -25,6 +25,15 @@ G = 9.80665
 STALL_ALPHA_DEG = {"aerosonde-uav": 12.0}  # from the airframe's lift table (SOURCES.md)
 
 
+def coordinated_roll_deg(ay):
+    """The bank of a coordinated level turn at the arena's lateral acceleration ``ay`` (m/s^2,
+    positive left), in the aircraft's convention (positive right wing down): -atan(a_y / g). What
+    the point mass's accelerations imply for an attitude, and what JSBSim's bank is checked against."""
+    import numpy as np
+
+    return -np.degrees(np.arctan(np.asarray(ay, dtype=float) / G))
+
+
 @contextlib.contextmanager
 def stdout_to_stderr():
     """JSBSim's C++ messages (load errors among them) go to stdout; send them to stderr instead, so

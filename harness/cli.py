@@ -236,17 +236,22 @@ def evaluate(
     _report_errors(outcome, folder)
 
 
-def _check_rrd(rrd: Optional[Path]) -> None:
-    if rrd is None:
+def _check_output_file(path: Optional[Path], option: str, example: str) -> None:
+    """An output file's folder can be written and the path is not a folder: checked before any work."""
+    if path is None:
         return
     from harness.atomic import check_output_folder
 
     try:
-        check_output_folder(rrd.parent if str(rrd.parent) else Path("."), option="--rrd")
+        check_output_folder(path.parent if str(path.parent) else Path("."), option=option)
     except ValueError as error:
         fail(str(error))
-    if rrd.exists() and rrd.is_dir():
-        fail(f"--rrd: {rrd} is a folder; give a file name (e.g. run.rrd)")
+    if path.is_dir():
+        fail(f"{option}: {path} is a folder; give a file name (e.g. {example})")
+
+
+def _check_rrd(rrd: Optional[Path]) -> None:
+    _check_output_file(rrd, "--rrd", "run.rrd")
 
 
 def _write_rrd(rrd: Path, runs: dict, spawn: bool = False, episodes: Optional[int] = None) -> None:
@@ -573,18 +578,12 @@ def stream(
     try:
         key = read_signing_key(signing_key) if signing_key is not None else None
         if mavlink is not None:
-            from harness.mavlink_stream import _connect
+            from harness.mavlink_stream import open_connection
 
-            _connect(mavlink, 255).close()  # the address is checked before anything flies
+            open_connection(mavlink, 255).close()  # the address is checked before anything flies
     except StreamError as error:
         fail(str(error))
-    if tlog is not None:
-        from harness.atomic import check_output_folder
-
-        try:
-            check_output_folder(tlog.parent if str(tlog.parent) else Path("."), option="--tlog")
-        except ValueError as error:
-            fail(str(error))
+    _check_output_file(tlog, "--tlog", "run.tlog")
     folder = _output_folder(out, ("steps.parquet",)) if out is not None else None
     if source.endswith(".parquet"):
         try:
@@ -663,6 +662,7 @@ def record_to_tlog(
     from harness.mavlink_stream import StreamError, read_signing_key, record_duration_s, stream_record
     from harness.record import RecordError, read_record
 
+    _check_output_file(out, "--out", "run.tlog")
     try:
         table, metadata = read_record(Path(record))
         key = read_signing_key(signing_key) if signing_key is not None else None

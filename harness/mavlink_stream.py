@@ -39,7 +39,6 @@ from typing import Callable, Iterator, Optional
 
 import numpy as np
 
-G = 9.80665
 SYSTEM_IDS = {"uav_0": 1, "uav_1": 2, "uav_2": 3, "target": 4}
 COMPONENT_ID = 1
 IDLE_S = 1.0  # simulated seconds of disarmed heartbeats between episodes
@@ -126,6 +125,7 @@ def episode_samples(frame, episode: int, metadata: dict, rate_hz: float,
     """(time since the episode's start, {vehicle: Sample}) at ``rate_hz`` for one recorded episode;
     ``substeps`` (a :class:`SubstepFeed`'s samples) replace the interpolation between decision
     steps by the aircraft's own states."""
+    from harness.airframe import coordinated_roll_deg
     from harness.geodetic import ArenaFrame
     from harness.scenario import HomePosition
 
@@ -169,7 +169,7 @@ def episode_samples(frame, episode: int, metadata: dict, rate_hz: float,
         altitude, roll, pitch, airspeed = lin("altitude_m"), lin("roll_deg"), lin("pitch_deg"), lin("airspeed")
         if altitude is None:  # a point mass: level flight at home's altitude, coordinated-turn bank
             altitude = np.full_like(times, home.altitude_m)
-            roll = -np.degrees(np.arctan(ay / G)) if vehicle != "target" else np.zeros_like(times)
+            roll = coordinated_roll_deg(ay) if vehicle != "target" else np.zeros_like(times)
             pitch = np.zeros_like(times)
             airspeed = np.hypot(vx, vy)
         lat, lon = arena.to_geodetic(x, y)
@@ -227,8 +227,8 @@ class MavlinkStream:
         self.sent = 0
         # A connection per system where the address sends (udpout, tcp); one shared by the four where it
         # listens (udpin, tcpin: one port can be bound once).
-        shared = _connect(url, SYSTEM_IDS["uav_0"]) if url and url.startswith(LISTENING) else None
-        self.vehicles = {name: Vehicle(name, shared or (_connect(url, SYSTEM_IDS[name]) if url else None), key,
+        shared = open_connection(url, SYSTEM_IDS["uav_0"]) if url and url.startswith(LISTENING) else None
+        self.vehicles = {name: Vehicle(name, shared or (open_connection(url, SYSTEM_IDS[name]) if url else None), key,
                                        self._record) for name in SYSTEM_IDS}
         self._last_heartbeat = -math.inf
         self._running = False
@@ -383,7 +383,7 @@ class MavlinkStream:
         self.idle()
 
 
-def _connect(url: str, system: int):
+def open_connection(url: str, system: int):
     """A pymavlink connection for one system; :class:`StreamError` for an address it cannot open."""
     from pymavlink import mavutil
 

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from harness.airframe import G
+from harness.airframe import coordinated_roll_deg
 from harness.metrics import SUCCESS_KS
 
 
@@ -80,7 +80,7 @@ def _figures(summary: dict, out: Path) -> dict[str, Path]:
     axes[0].set_title("JSBSim: the path's a_y against the command")
     ay = np.linspace(-limit, limit, 121)
     axes[1].scatter(rows["ay_achieved"], rows["bank_deg"], s=2, alpha=0.3, label="JSBSim steps")
-    axes[1].plot(ay, -np.degrees(np.arctan(ay / G)), color="k", lw=0.8, label="-atan(a_y / g)")
+    axes[1].plot(ay, coordinated_roll_deg(ay), color="k", lw=0.8, label="-atan(a_y / g)")
     axes[1].set_xlabel("a_y achieved (m/s^2, positive left)")
     axes[1].set_ylabel("bank (deg, positive right)")
     axes[1].set_title("bank against the coordinated-turn curve")

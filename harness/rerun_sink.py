@@ -24,7 +24,6 @@ from typing import Optional
 
 import numpy as np
 
-G = 9.80665
 SERIES = ("ay_cmd", "ay_achieved", "ax_cmd", "ax_achieved", "speed", "bank_deg", "load_factor", "altitude_m")
 MAX_EPISODES = 20  # a recording of the first episodes; a viewer slows with tens of thousands of entities
 OBSTACLE_HEIGHT_M = 60.0
@@ -91,6 +90,8 @@ def _blueprint(names: list[str]):
 
 def _log_episode(recording, rr, base: str, rows, metadata: dict, home_altitude: float) -> int:
     """One episode's entities (see the module docstring); returns how many were logged."""
+    from harness.airframe import coordinated_roll_deg
+
     count = 0
     episode = str(int(rows["episode"].iloc[0]))
     obstacles = metadata.get("obstacles", {}).get(episode, [])
@@ -119,7 +120,7 @@ def _log_episode(recording, rr, base: str, rows, metadata: dict, home_altitude: 
         pitch = group["pitch_deg"].to_numpy(dtype=float)
         if np.isnan(roll).all():  # no attitude recorded: level flight, coordinated-turn bank (UAVs)
             ay = np.nan_to_num(group["ay_achieved"].to_numpy(dtype=float))
-            roll = -np.degrees(np.arctan(ay / G)) if vehicle != "target" else np.zeros_like(x)
+            roll = coordinated_roll_deg(ay) if vehicle != "target" else np.zeros_like(x)
             pitch = np.zeros_like(x)
         recording.send_columns(f"{entity}/pose", indexes=time, columns=rr.Transform3D.columns(
             translation=positions, quaternion=_quaternions(heading, pitch, roll)))

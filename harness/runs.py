@@ -140,6 +140,11 @@ def read_journal(folder: Path) -> dict[int, dict]:
     return done
 
 
+def jsonl(results: Sequence[dict]) -> str:
+    """Episode results as episodes.jsonl lines (strict JSON, one object per line)."""
+    return "".join(json.dumps(r, allow_nan=False) + "\n" for r in results)
+
+
 class Journal:
     """Appends finished episodes to a run folder: record rows first (a whole file), then the lines."""
 
@@ -159,7 +164,7 @@ class Journal:
             with atomic_path(path) as tmp:
                 with pa.OSFile(str(tmp), "wb") as sink, pa.ipc.new_file(sink, table.schema) as writer:
                     writer.write_table(table)
-        text = "".join(json.dumps(r, allow_nan=False) + "\n" for r in results).encode()
+        text = jsonl(results).encode()
         fd = os.open(self.folder / "episodes.jsonl", os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
         try:
             os.write(fd, text)  # one write with O_APPEND: lines from several workers never interleave
@@ -246,6 +251,8 @@ def fly_shard(job: dict, progress: Optional[Callable[[int], None]] = None) -> di
 
     def on_results(results: list[dict]) -> None:
         _inject_fault([r["episode"] for r in results], job.get("attempt", 0), bool(job.get("worker")))
+        if journal is None:
+            return  # returned whole at the end
         pending.extend(results)
         if job.get("worker") and os.getppid() != parent:
             os._exit(1)  # the run's process is gone: stop rather than write into a folder it no longer owns
@@ -375,7 +382,7 @@ def _gather(request: RunRequest, state: dict) -> RunOutcome:
         from harness.atomic import write_text
 
         # Episode order, whatever order they ended in; the journal stays valid for --resume.
-        write_text(folder / "episodes.jsonl", "".join(json.dumps(r, allow_nan=False) + "\n" for r in results))
+        write_text(folder / "episodes.jsonl", jsonl(results))
     return RunOutcome(results, table, state["errors"])
 
 

@@ -17,7 +17,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from harness.airframe import G
+from harness.airframe import G, coordinated_roll_deg
 from harness.metrics import SUCCESS_KS
 
 VALIDATION_BACKENDS = ("pointmass", "jsbsim")  # always flown; "reduced" too where the aircraft has a model
@@ -85,7 +85,7 @@ def tracking(frame) -> dict:
     # The aircraft bank is positive right; the arena's a_y positive left: a left turn banks negative.
     ay = flown["ay_achieved"].to_numpy()
     bank = flown["bank_deg"].to_numpy()
-    expected_bank = -np.degrees(np.arctan(ay / G))
+    expected_bank = coordinated_roll_deg(ay)
     load = flown["load_factor"].to_numpy()
     expected_load = 1.0 / np.cos(np.radians(bank))
     steady = _steady(flown)
