@@ -159,6 +159,105 @@ def trim(fdm, speed: float, bank_deg: float = 0.0, altitude: float = 300.0, head
                      stall_margin_deg=STALL_ALPHA_DEG.get(aircraft, math.nan) - alpha)
 
 
+# JSBSim's WGS-84 ellipsoid (FGInertial), ft: initial positions are given to it in its own earth axes.
+JSBSIM_SEMIMAJOR_FT = 20925646.32546
+JSBSIM_SEMIMINOR_FT = 20855486.5951
+TRIM_CONTROLS = ("fcs/throttle-cmd-norm", "fcs/elevator-cmd-norm", "fcs/pitch-trim-cmd-norm", "fcs/aileron-cmd-norm",
+                 "fcs/rudder-cmd-norm")
+
+
+@dataclass(frozen=True)
+class LevelTrim:
+    """A trimmed level flight as initial conditions: body velocity relative to the earth (ft/s, body
+    axes), roll and pitch (rad) and the controls the trim found (``TRIM_CONTROLS``). Wherever and on
+    whatever heading it is placed, it flies the same trimmed flight."""
+
+    u_fps: float
+    v_fps: float
+    w_fps: float
+    phi_rad: float
+    theta_rad: float
+    controls: tuple
+
+    @classmethod
+    def of(cls, fdm) -> "LevelTrim":
+        """The trimmed state of ``fdm`` (just after ``trim``)."""
+        return cls(fdm["velocities/u-fps"], fdm["velocities/v-fps"], fdm["velocities/w-fps"], fdm["attitude/phi-rad"],
+                   fdm["attitude/theta-rad"], tuple((name, fdm[name]) for name in TRIM_CONTROLS))
+
+
+_LEVEL_TRIMS: dict = {}
+
+
+def level_trim(aircraft: str, speed: float, altitude: float, lat_deg: float, lon_deg: float, dt: float,
+               root=None) -> LevelTrim:
+    """JSBSim's trim in level flight at ``speed`` and ``altitude``, heading north at (``lat_deg``,
+    ``lon_deg``), in a fresh FDM, computed once per process and condition.
+
+    The trim point does not depend on where or on which heading it is flown (the earth's rotation
+    and the change of gravity over an arena move it far below the trim's own tolerance), so every
+    start at one condition reuses one trim: the same initial state whatever was flown before.
+
+    Raises
+    ------
+    TrimError
+        When JSBSim's trim does not converge.
+    """
+    key = (aircraft, None if root is None else str(root), float(speed), float(altitude), float(lat_deg),
+           float(lon_deg), float(dt))
+    if key not in _LEVEL_TRIMS:
+        fdm = load_aircraft(aircraft, dt=dt, root=root)
+        fdm["ap/engage"] = 0
+        trim(fdm, speed, 0.0, altitude=altitude, heading_deg=0.0, lat_deg=lat_deg, lon_deg=lon_deg, aircraft=aircraft)
+        _LEVEL_TRIMS[key] = LevelTrim.of(fdm)
+    return _LEVEL_TRIMS[key]
+
+
+def earth_position_ft(lat_deg: float, lon_deg: float, altitude_m: float) -> tuple[float, float, float]:
+    """JSBSim's earth-centred earth-fixed position (ft) of geodetic (``lat_deg``, ``lon_deg``) at
+    ``altitude_m`` above sea level as JSBSim measures it (``position/h-sl-ft``: the distance from
+    the earth's centre less the ellipsoid's radius in the same direction).
+
+    The point lies on the ellipsoid's normal at that latitude, so its geodetic latitude is
+    ``lat_deg``; the height along the normal is found by a few fixed-point steps.
+    """
+    a, b = JSBSIM_SEMIMAJOR_FT, JSBSIM_SEMIMINOR_FT
+    e2 = 1.0 - (b / a) ** 2
+    lat, lon = math.radians(lat_deg), math.radians(lon_deg)
+    n = a / math.sqrt(1.0 - e2 * math.sin(lat) ** 2)
+    target = altitude_m / FT
+    height = target
+    for _ in range(4):
+        x = (n + height) * math.cos(lat) * math.cos(lon)
+        y = (n + height) * math.cos(lat) * math.sin(lon)
+        z = (n * (1.0 - e2) + height) * math.sin(lat)
+        radius = math.sqrt(x * x + y * y + z * z)
+        cos_geocentric2 = (x * x + y * y) / (radius * radius)
+        sea_level = b / math.sqrt(1.0 - e2 * cos_geocentric2)
+        height += target - (radius - sea_level)
+    return x, y, z
+
+
+def initial_conditions_xml(state: LevelTrim, lat_deg: float, lon_deg: float, altitude_m: float,
+                           heading_deg: float) -> str:
+    """A JSBSim initialization file (version 2) placing ``state`` at a position and compass heading.
+
+    Version 2 gives the position in earth axes, the attitude as Euler angles and the velocity in
+    body axes, each set whole: the resulting state does not depend on the initial conditions the
+    FDM held before (setting ``ic/*`` properties one by one does, at the last digit)."""
+    x, y, z = earth_position_ft(lat_deg, lon_deg, altitude_m)
+    psi = math.radians(heading_deg)
+    return ('<?xml version="1.0"?>\n<initialize name="start" version="2.0">\n'
+            f'  <position frame="ECEF"> <x unit="FT"> {x!r} </x> <y unit="FT"> {y!r} </y> <z unit="FT"> {z!r} </z>'
+            ' </position>\n'
+            f'  <orientation unit="RAD" frame="LOCAL"> <roll> {state.phi_rad!r} </roll> <pitch> {state.theta_rad!r}'
+            f' </pitch> <yaw> {psi!r} </yaw> </orientation>\n'
+            f'  <velocity unit="FT/SEC" frame="BODY"> <x> {state.u_fps!r} </x> <y> {state.v_fps!r} </y>'
+            f' <z> {state.w_fps!r} </z> </velocity>\n'
+            '  <attitude_rate unit="RAD/SEC" frame="BODY"> <roll> 0 </roll> <pitch> 0 </pitch> <yaw> 0 </yaw>'
+            ' </attitude_rate>\n</initialize>\n')
+
+
 def trim_grid(aircraft: str, speeds: Sequence[float], banks: Sequence[float]) -> list[TrimPoint]:
     """Trim every (speed, bank) pair in a fresh FDM; failures are returned with ``trimmed`` False."""
     points = []

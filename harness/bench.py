@@ -156,17 +156,22 @@ def _bare_airframe_copy(aircraft: str, tmp: str) -> str:
     return tmp
 
 
-def bench_jsbsim(scenario: Scenario, n_envs: int = 4, min_seconds: float = 3.0, seed: int = 0) -> dict:
+def bench_jsbsim(scenario: Scenario, n_envs: int = 4, min_seconds: float = 3.0, seed: int = 0,
+                 rounds: int = 3) -> dict:
     """Aircraft-steps/s of the JSBSim backend against bare ``run()`` of the same airframe, one run.
 
     Backend: the scripted pursuers fly ``scenario`` through the world with one JSBSim fleet of
     ``n_envs`` x 3 aircraft (autopilot system engaged, commands written and state read back every
-    decision step, observations, lasers, collisions, rewards, episode records, and a fresh trimmed
-    FDM per aircraft per episode included), in rounds of ``4 n_envs`` episodes for at least
-    ``min_seconds``. Aircraft-steps are JSBSim frames times aircraft flown.
+    decision step, observations, lasers, collisions, rewards, episode records, and each aircraft's
+    start included: its first FDM load, the resets and the trim), ``4 n_envs`` episodes at a time.
+    Aircraft-steps are JSBSim frames times aircraft flown.
     Bare: one aircraft of the same airframe without its autopilot, trimmed, ``run()`` in a loop.
     Engaged: the shipped airframe with its autopilot engaged, ``run()`` in a loop (the C++ cost of
     the control laws alone). ``ratio_vs_bare_run`` = backend / bare.
+
+    The three are measured in ``rounds`` alternating rounds of about ``min_seconds / rounds`` of
+    backend each, and the fastest round of each counts: a shared machine's speed drifts between
+    seconds (by up to half on the 2-core machine), and both sides of the ratio see the same drift.
     """
     import tempfile
 
@@ -178,34 +183,46 @@ def bench_jsbsim(scenario: Scenario, n_envs: int = 4, min_seconds: float = 3.0, 
 
     bundle = load_policy("scripted", scenario)
     settings = scenario.jsbsim
-    fleet = JSBSimFleet(resolve_params(scenario), n_envs, settings, scenario.home)
-    flown_steps, episodes, start = 0, 0, time.perf_counter()
-    while time.perf_counter() - start < min_seconds:
-        records = run_episodes(scenario, bundle, n_envs * 4, seed=seed + episodes, backend=fleet, batch=n_envs)
-        flown_steps += sum(r["steps"] for r in records)
-        episodes += len(records)
-    backend_time = time.perf_counter() - start
-    aircraft_steps = flown_steps * 3 * fleet.frames
-    backend_rate = aircraft_steps / backend_time
-    split = _jsbsim_time_split(scenario, bundle, n_envs, episodes, seed)
+    dt = 1.0 / settings.rate_hz
 
-    def loop_rate(fdm, engage: bool) -> float:
+    def loop_fdm(root, engage: bool):
+        fdm = load_aircraft(settings.aircraft, dt=dt, root=root)
         trim(fdm, 25.0, altitude=scenario.home.altitude_m, aircraft=settings.aircraft)
         fdm["ap/speed-cmd-mps"], fdm["ap/altitude-cmd-m"] = 25.0, scenario.home.altitude_m
         fdm["ap/engage"] = 1 if engage else 0
-        run, frames = fdm.run, max(aircraft_steps // 4, 20000)
+        return fdm
+
+    def loop_rate(fdm, frames: int) -> float:
+        run = fdm.run
         t0 = time.perf_counter()
         for _ in range(frames):
             run()
         return frames / (time.perf_counter() - t0)
 
-    dt = 1.0 / settings.rate_hz
+    fleet = JSBSimFleet(resolve_params(scenario), n_envs, settings, scenario.home)
+    batch_episodes = n_envs * 4
+    flown_steps, episodes, backend_rates, bare_rates, engaged_rates = 0, 0, [], [], []
     with tempfile.TemporaryDirectory(prefix="harness-bench-") as tmp:
-        bare_root = _bare_airframe_copy(settings.aircraft, tmp)
-        bare_rate = loop_rate(load_aircraft(settings.aircraft, dt=dt, root=bare_root), engage=False)
-    engaged_rate = loop_rate(load_aircraft(settings.aircraft, dt=dt), engage=True)
+        bare_fdm = loop_fdm(_bare_airframe_copy(settings.aircraft, tmp), engage=False)
+        engaged_fdm = loop_fdm(None, engage=True)
+        for _ in range(max(1, rounds)):
+            steps, start = 0, time.perf_counter()
+            while time.perf_counter() - start < min_seconds / max(1, rounds) or steps == 0:
+                records = run_episodes(scenario, bundle, batch_episodes, seed=seed + episodes, backend=fleet,
+                                       batch=n_envs)
+                steps += sum(r["steps"] for r in records)
+                episodes += len(records)
+            elapsed = time.perf_counter() - start
+            flown_steps += steps
+            backend_rates.append(steps * 3 * fleet.frames / elapsed)
+            frames = max(int(backend_rates[-1] * elapsed / 4), 20000)
+            bare_rates.append(loop_rate(bare_fdm, frames))
+            engaged_rates.append(loop_rate(engaged_fdm, frames))
+    split = _jsbsim_time_split(scenario, bundle, n_envs, min(episodes, 2 * batch_episodes), seed)
+    backend_rate, bare_rate, engaged_rate = max(backend_rates), max(bare_rates), max(engaged_rates)
     return {"scenario": scenario.name, "rate_hz": settings.rate_hz, "n_envs": n_envs, "episodes": episodes,
-            "decision_steps": flown_steps, "aircraft_steps": aircraft_steps,
+            "rounds": len(backend_rates), "decision_steps": flown_steps,
+            "aircraft_steps": flown_steps * 3 * fleet.frames,
             "aircraft_steps_per_s": backend_rate, "bare_run_steps_per_s": bare_rate,
             "engaged_run_steps_per_s": engaged_rate, "ratio_vs_bare_run": backend_rate / bare_rate,
             "engaged_ratio_vs_bare_run": engaged_rate / bare_rate, "time_split": split}
@@ -213,16 +230,17 @@ def bench_jsbsim(scenario: Scenario, n_envs: int = 4, min_seconds: float = 3.0, 
 
 def _jsbsim_time_split(scenario: Scenario, bundle, n_envs: int, episodes: int, seed: int) -> dict:
     """Where the backend's time goes, as fractions of a second pass over the same episodes with
-    timers on: ``run`` (JSBSim's C++ step, autopilot included), ``load`` and ``trim`` (a fresh FDM
-    and its trim per aircraft per episode), ``preroll`` (the rest of an aircraft's start),
-    ``aircraft_python`` (commands written, state read and converted, upset checks) and ``world``
-    (everything else: policy, observations, lasers, collisions, rewards, the runner)."""
+    timers on: ``run`` (JSBSim's C++ step, autopilot included), ``load`` (an aircraft's first FDM),
+    ``reset`` (the FDM reset for each later flight), ``trim`` (the level trims, once per condition),
+    ``preroll`` (the rest of an aircraft's start), ``aircraft_python`` (commands written, state
+    read and converted, upset checks) and ``world`` (everything else: policy, observations, lasers,
+    collisions, rewards, the runner). The fleet is new, so its first round's loads are in."""
     from harness.dynamics import jsbsim_fleet
     from harness.dynamics.jsbsim_fleet import JSBSimFleet
     from harness.rollout import run_episodes
     from harness.scenario import resolve_params
 
-    spent = dict.fromkeys(("run", "load", "trim", "start", "aircraft_python"), 0.0)
+    spent = dict.fromkeys(("run", "load", "fresh", "trim", "start", "aircraft_python"), 0.0)
 
     def timed(function, key):
         def wrapper(*args, **kwargs):
@@ -238,21 +256,21 @@ def _jsbsim_time_split(scenario: Scenario, bundle, n_envs: int, episodes: int, s
         for craft in row:
             craft.advance = timed(craft.advance, "run")
             craft.start = timed(craft.start, "start")
-            for name in ("command", "read", "upset"):
+            craft._fresh_fdm = timed(craft._fresh_fdm, "fresh")
+            for name in ("command_speed", "read", "upset"):
                 setattr(craft, name, timed(getattr(craft, name), "aircraft_python"))
-    saved = jsbsim_fleet.load_aircraft, jsbsim_fleet.trim
+    saved = jsbsim_fleet.load_aircraft, jsbsim_fleet.level_trim
     jsbsim_fleet.load_aircraft = timed(saved[0], "load")
-    jsbsim_fleet.trim = timed(saved[1], "trim")
+    jsbsim_fleet.level_trim = timed(saved[1], "trim")
     try:
         t0 = time.perf_counter()
         for k in range(0, episodes, n_envs * 4):
             run_episodes(scenario, bundle, n_envs * 4, seed=seed + k, backend=fleet, batch=n_envs)
         total = time.perf_counter() - t0
     finally:
-        jsbsim_fleet.load_aircraft, jsbsim_fleet.trim = saved
-    preroll = spent["start"] - spent["load"] - spent["trim"]
-    parts = {"run": spent["run"], "load": spent["load"], "trim": spent["trim"], "preroll": preroll,
-             "aircraft_python": spent["aircraft_python"]}
+        jsbsim_fleet.load_aircraft, jsbsim_fleet.level_trim = saved
+    parts = {"run": spent["run"], "load": spent["load"], "reset": spent["fresh"] - spent["load"], "trim": spent["trim"],
+             "preroll": spent["start"] - spent["fresh"] - spent["trim"], "aircraft_python": spent["aircraft_python"]}
     parts["world"] = total - sum(parts.values())
     return {name: value / total for name, value in parts.items()}
 

@@ -380,7 +380,7 @@ def design_longitudinal(lin: Linearisation, speed: float, speed_err: float = 0.5
 # Feed-forward from trims, the whole design, and the gains file the flight code reads
 # --------------------------------------------------------------------------------------------------
 
-SPEED_REFERENCE_FPS = "ap/speed-ref-fps"  # the airspeed reference (autopilot.xml), ft/s
+SPEED_REFERENCE_FPS = "ap/speed-ref-fps"  # the airspeed reference (autopilot.xml's ap/speed-ref-mps), ft/s
 FEEDFORWARD_SPEEDS = (18.0, 20.0, 22.0, 24.0, 26.0, 28.0, 30.0, 32.0, 34.0, 35.0)
 FEEDFORWARD_BANKS = (0.0, 20.0, 35.0, 45.0)
 DESIGN_SPEEDS = (20.0, 24.0, 28.0, 32.0)
@@ -530,7 +530,11 @@ def gains_xml(design: dict, command: str) -> str:
         parts.append(_table(f"ap/gain/{key}", fps, values))
     parts.append('  </channel>\n'
                  '  <!-- Trim feed-forward with turn compensation: 10 Hz at 60 Hz (bank settles in ~0.5 s). -->\n'
-                 '  <channel name="feed-forward" execrate="6">\n')
+                 '  <channel name="feed-forward" execrate="6">\n'
+                 f'    <!-- The tables look up the airspeed reference (autopilot.xml) in ft/s. -->\n'
+                 f'    <fcs_function name="{SPEED_REFERENCE_FPS}">\n      <function> <quotient> <property> '
+                 f'ap/speed-ref-mps </property> <value> 0.3048 </value> </quotient> </function>\n'
+                 f'    </fcs_function>\n')
     ff = design["feedforward"]
     ff_fps = [v / FT for v in ff["speeds"]]
     for key in ("throttle", "elevator", "alpha_rad", "theta_rad"):

@@ -17,12 +17,16 @@ command, and the altitude command is home's.
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+import tempfile
+from pathlib import Path
 from typing import Optional
 
 import numpy as np
 
-from harness.airframe import FT, STALL_ALPHA_DEG, TrimError, load_aircraft, trim
+from harness.airframe import FT, STALL_ALPHA_DEG, TrimError, initial_conditions_xml, level_trim, load_aircraft
 from harness.dynamics import TELEMETRY_COLUMNS
 from harness.dynamics.pointmass import next_speed
 from harness.geodetic import ArenaFrame, compass_heading_deg
@@ -39,18 +43,17 @@ def velocity_bank_deg(phi: float, theta: float, psi: float, alpha: float, beta: 
     """
     cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
     ca, sa, cb, sb = math.cos(alpha), math.sin(alpha), math.cos(beta), math.sin(beta)
-    # Work in the heading frame (psi drops out): columns of the body-to-level rotation for yaw 0.
-    bx, by, bz = (ct, 0.0, -st), (sf * st, cf, sf * ct), (cf * st, -sf, cf * ct)
-    x_wind = [ca * cb * bx[j] + sb * by[j] + sa * cb * bz[j] for j in range(3)]
-    z_wind = [-sa * bx[j] + ca * bz[j] for j in range(3)]
+    # In the heading frame (psi drops out): the wind x axis is ca cb bx + sb by + sa cb bz and the
+    # wind z axis -sa bx + ca bz, with bx, by, bz the body axes for yaw 0 (columns of body-to-level).
+    xw0 = ca * cb * ct + sb * sf * st + sa * cb * cf * st
+    xw1 = sb * cf - sa * cb * sf
+    xw2 = -ca * cb * st + sb * sf * ct + sa * cb * cf * ct
+    zw0, zw1, zw2 = -sa * ct + ca * cf * st, -ca * sf, sa * st + ca * cf * ct
     # Level lateral axis: down x x_wind, normalised; the vertical-plane normal: x_wind x y_level.
-    y_level = [-x_wind[1], x_wind[0], 0.0]
-    norm = math.hypot(y_level[0], y_level[1]) or 1e-12
-    y_level = [y_level[0] / norm, y_level[1] / norm, 0.0]
-    z_level = [x_wind[1] * y_level[2] - x_wind[2] * y_level[1], x_wind[2] * y_level[0] - x_wind[0] * y_level[2],
-               x_wind[0] * y_level[1] - x_wind[1] * y_level[0]]
-    along_y = sum(z_wind[j] * y_level[j] for j in range(3))
-    along_z = sum(z_wind[j] * z_level[j] for j in range(3))
+    norm = math.hypot(xw1, xw0) or 1e-12
+    yl0, yl1 = -xw1 / norm, xw0 / norm
+    along_y = zw0 * yl0 + zw1 * yl1
+    along_z = -zw0 * xw2 * yl1 + zw1 * xw2 * yl0 + zw2 * (xw0 * yl1 - xw1 * yl0)
     return math.degrees(math.atan2(-along_y, along_z))
 
 
@@ -59,8 +62,61 @@ STATE_PROPERTIES = ("position/lat-geod-deg", "position/long-gc-deg", "position/h
                     "velocities/v-north-fps", "velocities/vt-fps", "attitude/phi-rad", "attitude/theta-rad",
                     "attitude/psi-rad", "aero/alpha-rad", "aero/beta-rad", "accelerations/Nx", "accelerations/Ny",
                     "accelerations/Nz", "ap/ay-mps2")
-SATURATION_PROPERTIES = ("ap/saturated/bank", "ap/saturated/aileron", "ap/saturated/rudder", "ap/saturated/throttle",
-                         "ap/saturated/elevator", "ap/saturated/pitch")
+RESTORED_PREFIXES = ("ap/", "fcs/", "atmosphere/")  # properties put back to their loaded values at each start
+# The autopilot's commands before their limits (Systems/autopilot.xml), read back for the saturation flags.
+UNCLIPPED_PROPERTIES = ("ap/bank-cmd-raw-rad", "ap/aileron-cmd-raw", "ap/rudder-cmd-unclipped",
+                        "ap/throttle-cmd-unclipped", "ap/elevator-cmd-unclipped", "ap/limit/bank-deg",
+                        "ap/limit/pitch-deg")
+
+
+def saturation_flags(bank_cmd_rad: float, aileron: float, rudder: float, throttle: float, elevator: float,
+                     bank_limit_deg: float, pitch_limit_deg: float, theta_rad: float) -> list[str]:
+    """The limits clipping the autopilot's commands (bank, aileron, rudder, throttle, elevator) or
+    exceeded (pitch) at this frame, in that order: what the integrator triggers in autopilot.xml hold on."""
+    flags = (("bank", abs(bank_cmd_rad) > math.radians(bank_limit_deg)), ("aileron", abs(aileron) > 0.999),
+             ("rudder", abs(rudder) > 1.0), ("throttle", throttle < 0.0 or throttle > 1.0),
+             ("elevator", abs(elevator) > 1.0), ("pitch", abs(math.degrees(theta_rad)) > pitch_limit_deg))
+    return [name for name, clipped in flags if clipped]
+
+
+def writable_properties(fdm, prefixes=RESTORED_PREFIXES) -> list[str]:
+    """The writable properties under ``prefixes`` (JSBSim's catalogue marks them RW)."""
+    names = []
+    for prefix in prefixes:
+        for line in fdm.query_property_catalog(prefix).splitlines():
+            name, _, access = line.strip().partition(" ")
+            if name.startswith(prefix) and "W" in access:
+                names.append(name)
+    return names
+
+
+_SCRATCH: list = []
+
+
+def _scratch_dir() -> Path:
+    """A folder for this process's initialization files, removed at exit."""
+    if not _SCRATCH:
+        _SCRATCH.append(tempfile.TemporaryDirectory(prefix="harness-ic-"))
+    return Path(_SCRATCH[0].name)
+
+
+class _InitialConditionsFile:
+    """One aircraft's initialization file, rewritten in place for each start (opening and closing
+    a file costs ~0.2 ms on some disks; a write into an open one ~2 us)."""
+
+    def __init__(self) -> None:
+        self.path = _scratch_dir() / f"ic-{os.getpid()}-{id(self)}.xml"
+        self.fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_TRUNC, 0o600)
+
+    def write(self, text: str) -> str:
+        data = text.encode()
+        os.pwrite(self.fd, data, 0)
+        os.ftruncate(self.fd, len(data))
+        return str(self.path)
+
+    def __del__(self) -> None:
+        with contextlib.suppress(Exception):
+            os.close(self.fd)
 
 
 class FlyingAircraft:
@@ -73,7 +129,8 @@ class FlyingAircraft:
         self.root = root  # the aircraft folder's parent; None: the project's aircraft/
         self.altitude_m = frame.altitude_m
         self.dt = 1.0 / settings.rate_hz
-        self.fdm = None  # loaded afresh by each start()
+        self.fdm = None  # loaded by the first start(), reset by the next ones
+        self._ic_file: Optional[_InitialConditionsFile] = None
         self.stall_alpha_deg = STALL_ALPHA_DEG.get(settings.aircraft, math.inf)
         self.v_min = params.v_min if params is not None else 18.0
         self.v_max = params.v_max if params is not None else 35.0
@@ -82,27 +139,25 @@ class FlyingAircraft:
     def start(self, x: float, y: float, heading_deg: float, speed: float, seed: int = 0) -> None:
         """Trim in level flight at ``speed`` and place the aircraft at arena (x, y), heading ``heading_deg``.
 
-        The aircraft is trimmed a few frames behind the point and flown there on the trim path while the
-        servo lags settle; then the autopilot engages, and wind and turbulence are switched on.
+        The aircraft is placed a few frames behind the point and flown there on the trim path while
+        the servo lags settle; then the autopilot engages, and wind and turbulence are switched on.
         """
-        # A fresh FDM per flight: a reused one carries filter and integrator history across run_ic
-        # (measured: returns differing in the 4th digit), so an episode would depend on what its
-        # batch slot flew before. Loading costs ~4 ms.
-        self.fdm = load_aircraft(self.settings.aircraft, dt=self.dt, root=self.root)
-        fdm, s = self.fdm, self.settings
-        fdm["ap/engage"] = 0
-        for name in ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps", "atmosphere/wind-down-fps"):
-            fdm[name] = 0.0
-        fdm["atmosphere/turb-type"] = 0
+        s = self.settings
+        try:
+            trimmed = level_trim(s.aircraft, speed, self.altitude_m, self.frame.lat0, self.frame.lon0, self.dt,
+                                 root=self.root)
+        except TrimError as error:
+            raise TrimError(f"{s.aircraft}: {error}") from None
+        fdm = self._fresh_fdm()
         fdm["simulation/randomseed"] = int(seed) % (2**31 - 1)
         lead = PREROLL_FRAMES * self.dt * speed
         heading = math.radians(heading_deg)
         lat, lon = self.frame.to_geodetic(x - lead * math.cos(heading), y - lead * math.sin(heading))
-        try:
-            trim(fdm, speed, 0.0, altitude=self.altitude_m, heading_deg=compass_heading_deg(heading_deg),
-                 lat_deg=lat, lon_deg=lon, aircraft=s.aircraft)
-        except TrimError as error:
-            raise TrimError(f"{s.aircraft}: {error}") from None
+        fdm.load_ic(self._ic_file.write(initial_conditions_xml(trimmed, lat, lon, self.altitude_m,
+                                                               compass_heading_deg(heading_deg))), False)
+        for name, value in trimmed.controls:
+            fdm[name] = value
+        fdm.run_ic()
         self.speed_ref = speed
         self.command(0.0, 0.0)
         fdm["ap/altitude-cmd-m"] = self.altitude_m
@@ -120,15 +175,54 @@ class FlyingAircraft:
             fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = wind.turbulence_windspeed_20ft_mps / FT
             fdm["atmosphere/turbulence/milspec/severity"] = wind.turbulence_severity
 
+    def _fresh_fdm(self):
+        """The aircraft's FDM as freshly loaded: loaded on the first start, reset on later ones.
+
+        A reset (``reset_to_initial_conditions``) clears JSBSim's filters and integrators but not the
+        values properties hold, and some are read before they are written in a frame (the
+        autopilot's saturation flags feed its integrator triggers): every writable ``ap/``, ``fcs/``
+        and ``atmosphere/`` property that changed goes back to its value after loading, so a flight
+        does not depend on the flights before it. A reset does not clear the MIL-spec turbulence
+        filters, so with turbulence every start loads the aircraft afresh (~4 ms; a reset ~0.1 ms).
+        """
+        if self.fdm is None or self.settings.wind.turbulence != "none":
+            self.fdm = load_aircraft(self.settings.aircraft, dt=self.dt, root=self.root)
+            manager = self.fdm.get_property_manager()
+            self._loaded_values = [(node, node.get_double_value()) for node in
+                                   (manager.get_node(name) for name in writable_properties(self.fdm))]
+            if self._ic_file is None:
+                self._ic_file = _InitialConditionsFile()
+            self._bind()
+        else:
+            self.fdm.reset_to_initial_conditions(2)  # 2: without run_ic; the caller sets the state first
+            for node, value in self._loaded_values:
+                if node.get_double_value() != value:
+                    node.set_double_value(value)
+        return self.fdm
+
+    def _bind(self) -> None:
+        """Property nodes of the freshly loaded FDM: reading and writing through them skips the
+        path lookup of ``fdm[name]``."""
+        node = self.fdm.get_property_manager().get_node
+        self._state_nodes = [node(name) for name in STATE_PROPERTIES]
+        self._unclipped_nodes = [node(name) for name in UNCLIPPED_PROPERTIES]
+        self._command_nodes = [node(name) for name in ("ap/speed-cmd-mps", "ap/speed-rate-cmd-mps2",
+                                                       "ap/ramp-start-sec", "ap/ay-cmd-mps2")]
+        self._time_node = node("simulation/sim-time-sec")
+
     def command(self, ax: float, ay: float, duration: float = 0.5) -> None:
         """Arena-frame (a_x, a_y) for the next ``duration`` seconds, as the point mass reads them."""
-        fdm = self.fdm
+        self.command_speed(next_speed(self.speed_ref, ax, ay, duration, self.v_min, self.v_max), ay, duration)
+
+    def command_speed(self, target: float, ay: float, duration: float = 0.5) -> None:
+        """The airspeed reference ramped from its value to ``target`` (the point mass's next speed for
+        this step's command) over ``duration`` seconds, and the arena-frame lateral acceleration ``ay``."""
         v = self.speed_ref
-        target = next_speed(v, ax, ay, duration, self.v_min, self.v_max)
-        fdm["ap/speed-cmd-mps"] = v
-        fdm["ap/speed-rate-cmd-mps2"] = (target - v) / duration
-        fdm["ap/ramp-start-sec"] = fdm["simulation/sim-time-sec"]
-        fdm["ap/ay-cmd-mps2"] = -ay  # arena: positive turns left; aircraft: positive banks right
+        speed, rate, ramp_start, ay_cmd = self._command_nodes
+        speed.set_double_value(v)
+        rate.set_double_value((target - v) / duration)
+        ramp_start.set_double_value(self._time_node.get_double_value())
+        ay_cmd.set_double_value(-ay)  # arena: positive turns left; aircraft: positive banks right
         self._next_speed_ref = target
 
     def advance(self, frames: int) -> None:
@@ -139,14 +233,14 @@ class FlyingAircraft:
 
     def read(self) -> dict:
         """The state in SI and arena terms."""
-        fdm = self.fdm
-        lat, lon, h_ft, ve, vn, vt, phi, theta, psi, alpha, beta, nx, ny, nz, ay = (fdm[p] for p in STATE_PROPERTIES)
+        lat, lon, h_ft, ve, vn, vt, phi, theta, psi, alpha, beta, nx, ny, nz, ay = (
+            node.get_double_value() for node in self._state_nodes)
         x, y = self.frame.to_arena(lat, lon)
         return {"x": x, "y": y, "vx": ve * FT, "vy": vn * FT, "airspeed": vt * FT, "altitude": h_ft * FT,
                 "roll_deg": math.degrees(phi), "pitch_deg": math.degrees(theta), "alpha_deg": math.degrees(alpha),
                 "sideslip_deg": math.degrees(beta), "bank_deg": velocity_bank_deg(phi, theta, psi, alpha, beta),
                 "load_factor": math.sqrt(nx * nx + ny * ny + nz * nz), "ay_measured": -ay,
-                "saturated": [name.rsplit("/", 1)[1] for name in SATURATION_PROPERTIES if fdm[name] > 0.5]}
+                "saturated": saturation_flags(*(node.get_double_value() for node in self._unclipped_nodes), theta)}
 
     def upset(self, state: dict) -> Optional[str]:
         """Why this state ends the flight (stall, bank, pitch, altitude, non-finite), or None."""
@@ -232,9 +326,15 @@ class JSBSimFleet:
         new_pos, new_vel = pos.copy(), vel.copy()
         duration = self.params.dt
         self._substeps = {}
-        for env in np.flatnonzero(active):
+        envs = np.flatnonzero(active)
+        # The point mass's next speed of every active aircraft in one call (elementwise, so each
+        # aircraft's value does not depend on the others').
+        speeds = np.array([[craft.speed_ref for craft in self.aircraft[env]] for env in envs]).reshape(len(envs), -1)
+        targets = next_speed(speeds, accel[envs, :, 0], accel[envs, :, 1], duration, self.params.v_min,
+                             self.params.v_max) if len(envs) else speeds
+        for k, env in enumerate(envs):
             for i, craft in enumerate(self.aircraft[env]):
-                craft.command(float(accel[env, i, 0]), float(accel[env, i, 1]), duration)
+                craft.command_speed(float(targets[k, i]), float(accel[env, i, 1]), duration)
                 if self._sample_every:
                     samples, done = [], 0
                     while done < self.frames:

@@ -11,8 +11,13 @@
     ap/speed-rate-cmd-mps2 ... and its rate (the a_x command) from then on
     ap/altitude-cmd-m      altitude to hold
   Outputs: ap/aileron-servo, ap/elevator-servo, ap/rudder-servo, ap/throttle-servo (FlightControl.xml
-  switches to them when engaged) and ap/saturated/* flags (1 while a limit clips a command).
+  switches to them when engaged). A limit clips each command; the unclipped values stay readable
+  (ap/bank-cmd-raw-rad, ap/aileron-cmd-raw, ap/rudder-cmd-unclipped, ap/throttle-cmd-unclipped,
+  ap/elevator-cmd-unclipped), from which the flight code reports saturation.
   Servo lag (50 ms) is modelled here, not in the FCS: trim runs with integration suspended.
+
+  The laws run every frame, so each component costs run time: a value used once is written where it
+  is used rather than as a component of its own.
 -->
 <system name="autopilot">
   <property value="0"> ap/engage </property>
@@ -27,94 +32,58 @@
   <property value="35"> ap/limit/speed-max-mps </property>
 
   <channel name="measurements">
-    <fcs_function name="ap/vt-mps">
-      <function> <product> <property> velocities/vt-fps </property> <value> 0.3048 </value> </product> </function>
-    </fcs_function>
     <!-- Lateral acceleration of the ground track, positive to the right: the horizontal inertial
          acceleration perpendicular to the ground velocity, (v_N a_E - v_E a_N) / V_g. Gravity is
          vertical, so the horizontal acceleration is that of the specific force, g (Nx, Ny, -Nz) in
-         body axes, rotated to north and east by the Euler angles. This is the path's a_y, the
-         point mass's; the body's yaw rate times speed first swings against a roll-in (adverse yaw). -->
-    <fcs_function name="ap/meas/accel-north-mps2">
-      <function>
-        <product>
-          <value> 9.80665 </value>
-          <sum>
-            <product> <cos> <property> attitude/theta-rad </property> </cos> <cos> <property> attitude/psi-rad </property> </cos>
-                      <property> accelerations/Nx </property> </product>
-            <product>
-              <difference>
-                <product> <sin> <property> attitude/phi-rad </property> </sin> <sin> <property> attitude/theta-rad </property> </sin>
-                          <cos> <property> attitude/psi-rad </property> </cos> </product>
-                <product> <cos> <property> attitude/phi-rad </property> </cos> <sin> <property> attitude/psi-rad </property> </sin> </product>
-              </difference>
-              <property> accelerations/Ny </property>
-            </product>
-            <product>
-              <value> -1 </value>
-              <sum>
-                <product> <cos> <property> attitude/phi-rad </property> </cos> <sin> <property> attitude/theta-rad </property> </sin>
-                          <cos> <property> attitude/psi-rad </property> </cos> </product>
-                <product> <sin> <property> attitude/phi-rad </property> </sin> <sin> <property> attitude/psi-rad </property> </sin> </product>
-              </sum>
-              <property> accelerations/Nz </property>
-            </product>
-          </sum>
-        </product>
-      </function>
-    </fcs_function>
-    <fcs_function name="ap/meas/accel-east-mps2">
-      <function>
-        <product>
-          <value> 9.80665 </value>
-          <sum>
-            <product> <cos> <property> attitude/theta-rad </property> </cos> <sin> <property> attitude/psi-rad </property> </sin>
-                      <property> accelerations/Nx </property> </product>
-            <product>
-              <sum>
-                <product> <sin> <property> attitude/phi-rad </property> </sin> <sin> <property> attitude/theta-rad </property> </sin>
-                          <sin> <property> attitude/psi-rad </property> </sin> </product>
-                <product> <cos> <property> attitude/phi-rad </property> </cos> <cos> <property> attitude/psi-rad </property> </cos> </product>
-              </sum>
-              <property> accelerations/Ny </property>
-            </product>
-            <product>
-              <value> -1 </value>
-              <difference>
-                <product> <cos> <property> attitude/phi-rad </property> </cos> <sin> <property> attitude/theta-rad </property> </sin>
-                          <sin> <property> attitude/psi-rad </property> </sin> </product>
-                <product> <sin> <property> attitude/phi-rad </property> </sin> <cos> <property> attitude/psi-rad </property> </cos> </product>
-              </difference>
-              <property> accelerations/Nz </property>
-            </product>
-          </sum>
-        </product>
-      </function>
-    </fcs_function>
+         body axes. The numerator is the vertical component of v x a, which a rotation keeps: with
+         both vectors in body axes (v = u, v, w relative to the earth), it is d . (v x a) where
+         d = (-sin theta, sin phi cos theta, cos phi cos theta) is the local down axis in body axes.
+         This is the path's a_y, the point mass's; the body's yaw rate times speed first swings
+         against a roll-in (adverse yaw). -->
     <fcs_function name="ap/ay-mps2">
       <function>
         <quotient>
-          <difference>
-            <product> <property> velocities/v-north-fps </property> <property> ap/meas/accel-east-mps2 </property> </product>
-            <product> <property> velocities/v-east-fps </property> <property> ap/meas/accel-north-mps2 </property> </product>
-          </difference>
+          <product>
+            <value> 9.80665 </value>
+            <sum>
+              <product>
+                <value> -1 </value> <sin> <property> attitude/theta-rad </property> </sin>
+                <sum>
+                  <product> <value> -1 </value> <property> velocities/v-fps </property> <property> accelerations/Nz </property> </product>
+                  <product> <value> -1 </value> <property> velocities/w-fps </property> <property> accelerations/Ny </property> </product>
+                </sum>
+              </product>
+              <product>
+                <sin> <property> attitude/phi-rad </property> </sin> <cos> <property> attitude/theta-rad </property> </cos>
+                <difference>
+                  <product> <property> velocities/w-fps </property> <property> accelerations/Nx </property> </product>
+                  <product> <value> -1 </value> <property> velocities/u-fps </property> <property> accelerations/Nz </property> </product>
+                </difference>
+              </product>
+              <product>
+                <cos> <property> attitude/phi-rad </property> </cos> <cos> <property> attitude/theta-rad </property> </cos>
+                <difference>
+                  <product> <property> velocities/u-fps </property> <property> accelerations/Ny </property> </product>
+                  <product> <property> velocities/v-fps </property> <property> accelerations/Nx </property> </product>
+                </difference>
+              </product>
+            </sum>
+          </product>
           <max> <property> velocities/vg-fps </property> <value> 1 </value> </max>
         </quotient>
       </function>
     </fcs_function>
-    <fcs_function name="ap/altitude-m">
-      <function> <product> <property> position/h-sl-ft </property> <value> 0.3048 </value> </product> </function>
-    </fcs_function>
     <!-- Integrators: -1 resets them while disengaged, +1 holds them while their command saturates
-         (JSBSim's pid trigger). These read last frame's saturation flags (computed further down). -->
+         (JSBSim's pid trigger). These read last frame's commands (computed further down). -->
     <fcs_function name="ap/trigger/lateral">
       <function>
         <ifthen>
           <lt> <property> ap/engage </property> <value> 0.5 </value> </lt>
           <value> -1 </value>
-          <!-- hold only while the error would drive the command further into the limit -->
+          <!-- hold only while the bank command is clipped and the error would drive it further in -->
           <and>
-            <property> ap/saturated/bank </property>
+            <gt> <abs> <property> ap/bank-cmd-raw-rad </property> </abs>
+                 <toradians> <property> ap/limit/bank-deg </property> </toradians> </gt>
             <gt>
               <product> <property> ap/ay-error </property> <property> ap/bank-cmd-raw-rad </property> </product>
               <value> 0 </value>
@@ -128,7 +97,11 @@
         <ifthen>
           <lt> <property> ap/engage </property> <value> 0.5 </value> </lt>
           <value> -1 </value>
-          <max> <property> ap/saturated/throttle </property> <property> ap/saturated/elevator </property> </max>
+          <or>
+            <lt> <property> ap/throttle-cmd-unclipped </property> <value> 0 </value> </lt>
+            <gt> <property> ap/throttle-cmd-unclipped </property> <value> 1 </value> </gt>
+            <gt> <abs> <property> ap/elevator-cmd-unclipped </property> </abs> <value> 1 </value> </gt>
+          </or>
         </ifthen>
       </function>
     </fcs_function>
@@ -137,7 +110,7 @@
         <ifthen>
           <lt> <property> ap/engage </property> <value> 0.5 </value> </lt>
           <value> -1 </value>
-          <property> ap/saturated/rudder </property>
+          <gt> <abs> <property> ap/rudder-cmd-unclipped </property> </abs> <value> 1 </value> </gt>
         </ifthen>
       </function>
     </fcs_function>
@@ -161,37 +134,24 @@
         </sum>
       </function>
     </fcs_function>
-    <fcs_function name="ap/limit/bank-rad">
-      <function> <toradians> <property> ap/limit/bank-deg </property> </toradians> </function>
-    </fcs_function>
-    <fcs_function name="ap/bank-cmd-rad">
-      <function>
-        <max>
-          <product> <value> -1 </value> <property> ap/limit/bank-rad </property> </product>
-          <min> <property> ap/bank-cmd-raw-rad </property> <property> ap/limit/bank-rad </property> </min>
-        </max>
-      </function>
-    </fcs_function>
-    <fcs_function name="ap/saturated/bank">
-      <function>
-        <gt> <abs> <property> ap/bank-cmd-raw-rad </property> </abs> <property> ap/limit/bank-rad </property> </gt>
-      </function>
-    </fcs_function>
-    <!-- Roll attitude: da = kp (phi_c - phi) - kd p -->
+    <!-- Roll attitude: da = kp (phi_c - phi) - kd p, phi_c the bank command within the bank limit -->
     <fcs_function name="ap/aileron-cmd-raw">
       <function>
         <difference>
           <product>
             <property> ap/gain/roll-kp </property>
-            <difference> <property> ap/bank-cmd-rad </property> <property> attitude/phi-rad </property> </difference>
+            <difference>
+              <max>
+                <product> <value> -1 </value> <toradians> <property> ap/limit/bank-deg </property> </toradians> </product>
+                <min> <property> ap/bank-cmd-raw-rad </property> <toradians> <property> ap/limit/bank-deg </property> </toradians> </min>
+              </max>
+              <property> attitude/phi-rad </property>
+            </difference>
           </product>
           <product> <property> ap/gain/roll-kd </property> <property> velocities/p-rad_sec </property> </product>
         </difference>
       </function>
       <clipto> <min> -1 </min> <max> 1 </max> </clipto>
-    </fcs_function>
-    <fcs_function name="ap/saturated/aileron">
-      <function> <gt> <abs> <property> ap/aileron-cmd-raw </property> </abs> <value> 0.999 </value> </gt> </function>
     </fcs_function>
     <lag_filter name="ap/aileron-servo">
       <input> ap/aileron-cmd-raw </input>
@@ -217,9 +177,6 @@
         </product>
       </function>
     </fcs_function>
-    <fcs_function name="ap/saturated/rudder">
-      <function> <gt> <abs> <property> ap/rudder-cmd-unclipped </property> </abs> <value> 1 </value> </gt> </function>
-    </fcs_function>
     <fcs_function name="ap/rudder-cmd-raw">
       <function> <property> ap/rudder-cmd-unclipped </property> </function>
       <clipto> <min> -1 </min> <max> 1 </max> </clipto>
@@ -231,7 +188,8 @@
   </channel>
 
   <channel name="longitudinal">
-    <!-- Airspeed reference: the speed command ramped at the a_x command, within the speed limits. -->
+    <!-- Airspeed reference: the speed command ramped at the a_x command, within the speed limits.
+         (The feed-forward tables in autopilot-gains.xml look it up in ft/s.) -->
     <fcs_function name="ap/speed-ref-mps">
       <function>
         <max>
@@ -249,21 +207,21 @@
         </max>
       </function>
     </fcs_function>
-    <!-- The feed-forward tables (autopilot-gains.xml) look up the reference, in ft/s. -->
-    <fcs_function name="ap/speed-ref-fps">
-      <function> <quotient> <property> ap/speed-ref-mps </property> <value> 0.3048 </value> </quotient> </function>
-    </fcs_function>
     <fcs_function name="ap/speed-error">
-      <function> <difference> <property> ap/vt-mps </property> <property> ap/speed-ref-mps </property> </difference> </function>
+      <function>
+        <difference>
+          <product> <property> velocities/vt-fps </property> <value> 0.3048 </value> </product>
+          <property> ap/speed-ref-mps </property>
+        </difference>
+      </function>
     </fcs_function>
     <fcs_function name="ap/altitude-error">
-      <function> <difference> <property> ap/altitude-m </property> <property> ap/altitude-cmd-m </property> </difference> </function>
-    </fcs_function>
-    <fcs_function name="ap/alpha-error">
-      <function> <difference> <property> aero/alpha-rad </property> <property> ap/ff/alpha-rad </property> </difference> </function>
-    </fcs_function>
-    <fcs_function name="ap/theta-error">
-      <function> <difference> <property> attitude/theta-rad </property> <property> ap/ff/theta-rad </property> </difference> </function>
+      <function>
+        <difference>
+          <product> <property> position/h-sl-ft </property> <value> 0.3048 </value> </product>
+          <property> ap/altitude-cmd-m </property>
+        </difference>
+      </function>
     </fcs_function>
     <pid name="ap/speed-integral">
       <input> ap/speed-error </input>
@@ -275,7 +233,8 @@
       <kp> 0 </kp> <ki> 1 </ki> <kd> 0 </kd>
       <trigger> ap/trigger/longitudinal </trigger>
     </pid>
-    <!-- Coupled speed/altitude law (LQR servo, TECS-like): u = u_ff - K x -->
+    <!-- Coupled speed/altitude law (LQR servo, TECS-like): u = u_ff - K x, the angle-of-attack and
+         pitch errors taken from the feed-forward's trim values. -->
     <fcs_function name="ap/throttle-cmd-unclipped">
       <function>
         <difference>
@@ -285,8 +244,10 @@
           </sum>
           <sum>
             <product> <property> ap/gain/throttle-speed </property> <property> ap/speed-error </property> </product>
-            <product> <property> ap/gain/throttle-alpha </property> <property> ap/alpha-error </property> </product>
-            <product> <property> ap/gain/throttle-theta </property> <property> ap/theta-error </property> </product>
+            <product> <property> ap/gain/throttle-alpha </property>
+                      <difference> <property> aero/alpha-rad </property> <property> ap/ff/alpha-rad </property> </difference> </product>
+            <product> <property> ap/gain/throttle-theta </property>
+                      <difference> <property> attitude/theta-rad </property> <property> ap/ff/theta-rad </property> </difference> </product>
             <product> <property> ap/gain/throttle-q </property> <property> velocities/q-rad_sec </property> </product>
             <product> <property> ap/gain/throttle-altitude </property> <property> ap/altitude-error </property> </product>
             <product> <property> ap/gain/throttle-speed-integral </property> <property> ap/speed-integral </property> </product>
@@ -301,8 +262,10 @@
           <property> ap/ff/elevator </property>
           <sum>
             <product> <property> ap/gain/elevator-speed </property> <property> ap/speed-error </property> </product>
-            <product> <property> ap/gain/elevator-alpha </property> <property> ap/alpha-error </property> </product>
-            <product> <property> ap/gain/elevator-theta </property> <property> ap/theta-error </property> </product>
+            <product> <property> ap/gain/elevator-alpha </property>
+                      <difference> <property> aero/alpha-rad </property> <property> ap/ff/alpha-rad </property> </difference> </product>
+            <product> <property> ap/gain/elevator-theta </property>
+                      <difference> <property> attitude/theta-rad </property> <property> ap/ff/theta-rad </property> </difference> </product>
             <product> <property> ap/gain/elevator-q </property> <property> velocities/q-rad_sec </property> </product>
             <product> <property> ap/gain/elevator-altitude </property> <property> ap/altitude-error </property> </product>
             <product> <property> ap/gain/elevator-speed-integral </property> <property> ap/speed-integral </property> </product>
@@ -310,23 +273,6 @@
           </sum>
         </difference>
       </function>
-    </fcs_function>
-    <!-- The coupled law commands no pitch attitude to clip: flag pitch beyond its limit instead. -->
-    <fcs_function name="ap/saturated/pitch">
-      <function>
-        <gt> <abs> <property> attitude/theta-deg </property> </abs> <property> ap/limit/pitch-deg </property> </gt>
-      </function>
-    </fcs_function>
-    <fcs_function name="ap/saturated/throttle">
-      <function>
-        <or>
-          <lt> <property> ap/throttle-cmd-unclipped </property> <value> 0 </value> </lt>
-          <gt> <property> ap/throttle-cmd-unclipped </property> <value> 1 </value> </gt>
-        </or>
-      </function>
-    </fcs_function>
-    <fcs_function name="ap/saturated/elevator">
-      <function> <gt> <abs> <property> ap/elevator-cmd-unclipped </property> </abs> <value> 1 </value> </gt> </function>
     </fcs_function>
     <fcs_function name="ap/throttle-cmd-raw">
       <function> <property> ap/throttle-cmd-unclipped </property> </function>
