@@ -63,19 +63,21 @@ STATE_PROPERTIES = ("position/lat-geod-deg", "position/long-gc-deg", "position/h
                     "attitude/psi-rad", "aero/alpha-rad", "aero/beta-rad", "accelerations/Nx", "accelerations/Ny",
                     "accelerations/Nz", "ap/ay-mps2")
 RESTORED_PREFIXES = ("ap/", "fcs/", "atmosphere/")  # properties put back to their loaded values at each start
-# The autopilot's commands before their limits (Systems/autopilot.xml), read back for the saturation flags.
-UNCLIPPED_PROPERTIES = ("ap/bank-cmd-raw-rad", "ap/aileron-cmd-raw", "ap/rudder-cmd-unclipped",
-                        "ap/throttle-cmd-unclipped", "ap/elevator-cmd-unclipped", "ap/limit/bank-deg",
-                        "ap/limit/pitch-deg")
+# The autopilot's bank command before its limit, its clipped surface and throttle commands, and the
+# limits (Systems/autopilot.xml): read back for the saturation flags.
+COMMAND_PROPERTIES = ("ap/bank-cmd-raw-rad", "ap/aileron-cmd-raw", "ap/rudder-cmd-raw", "ap/throttle-cmd-raw",
+                      "ap/elevator-cmd-raw", "ap/limit/bank-deg", "ap/limit/pitch-deg")
 
 
 def saturation_flags(bank_cmd_rad: float, aileron: float, rudder: float, throttle: float, elevator: float,
                      bank_limit_deg: float, pitch_limit_deg: float, theta_rad: float) -> list[str]:
     """The limits clipping the autopilot's commands (bank, aileron, rudder, throttle, elevator) or
-    exceeded (pitch) at this frame, in that order: what the integrator triggers in autopilot.xml hold on."""
+    exceeded (pitch) at this frame, in that order, from the bank command before its limit and the
+    other commands after theirs (at a limit: clipped): the conditions the integrator triggers in
+    autopilot.xml hold on."""
     flags = (("bank", abs(bank_cmd_rad) > math.radians(bank_limit_deg)), ("aileron", abs(aileron) > 0.999),
-             ("rudder", abs(rudder) > 1.0), ("throttle", throttle < 0.0 or throttle > 1.0),
-             ("elevator", abs(elevator) > 1.0), ("pitch", abs(math.degrees(theta_rad)) > pitch_limit_deg))
+             ("rudder", abs(rudder) >= 1.0), ("throttle", throttle <= 0.0 or throttle >= 1.0),
+             ("elevator", abs(elevator) >= 1.0), ("pitch", abs(math.degrees(theta_rad)) > pitch_limit_deg))
     return [name for name, clipped in flags if clipped]
 
 
@@ -205,7 +207,7 @@ class FlyingAircraft:
         path lookup of ``fdm[name]``."""
         node = self.fdm.get_property_manager().get_node
         self._state_nodes = [node(name) for name in STATE_PROPERTIES]
-        self._unclipped_nodes = [node(name) for name in UNCLIPPED_PROPERTIES]
+        self._command_value_nodes = [node(name) for name in COMMAND_PROPERTIES]
         self._command_nodes = [node(name) for name in ("ap/speed-cmd-mps", "ap/speed-rate-cmd-mps2",
                                                        "ap/ramp-start-sec", "ap/ay-cmd-mps2")]
         self._time_node = node("simulation/sim-time-sec")
@@ -240,7 +242,7 @@ class FlyingAircraft:
                 "roll_deg": math.degrees(phi), "pitch_deg": math.degrees(theta), "alpha_deg": math.degrees(alpha),
                 "sideslip_deg": math.degrees(beta), "bank_deg": velocity_bank_deg(phi, theta, psi, alpha, beta),
                 "load_factor": math.sqrt(nx * nx + ny * ny + nz * nz), "ay_measured": -ay,
-                "saturated": saturation_flags(*(node.get_double_value() for node in self._unclipped_nodes), theta)}
+                "saturated": saturation_flags(*(node.get_double_value() for node in self._command_value_nodes), theta)}
 
     def upset(self, state: dict) -> Optional[str]:
         """Why this state ends the flight (stall, bank, pitch, altitude, non-finite), or None."""
@@ -297,15 +299,20 @@ class JSBSimFleet:
         return {**{name: values.copy() for name, values in self._telemetry.items()},
                 "saturated": self._saturated.copy()}
 
-    def _store(self, env: int, i: int, state: dict) -> None:
-        craft, t = self.aircraft[env][i], self._telemetry
-        t["altitude_m"][env, i] = state["altitude"]
-        t["altitude_error_m"][env, i] = state["altitude"] - craft.altitude_m
-        t["airspeed"][env, i] = state["airspeed"]
-        for name in ("bank_deg", "roll_deg", "pitch_deg", "load_factor", "sideslip_deg", "alpha_deg"):
-            t[name][env, i] = state[name]
-        t["stall_margin_deg"][env, i] = craft.stall_alpha_deg - state["alpha_deg"]
-        self._saturated[env, i] = ",".join(state["saturated"])
+    def _store(self, envs, uavs, states: list[dict]) -> None:
+        """Telemetry of aircraft (``envs[k]``, ``uavs[k]``) from their states, one array write per column."""
+        t = self._telemetry
+        altitude = np.array([state["altitude"] for state in states])
+        alpha = np.array([state["alpha_deg"] for state in states])
+        t["altitude_m"][envs, uavs] = altitude
+        t["altitude_error_m"][envs, uavs] = altitude - self.aircraft[0][0].altitude_m
+        for name, key in (("airspeed", "airspeed"), ("bank_deg", "bank_deg"), ("roll_deg", "roll_deg"),
+                          ("pitch_deg", "pitch_deg"), ("load_factor", "load_factor"),
+                          ("sideslip_deg", "sideslip_deg")):
+            t[name][envs, uavs] = [state[key] for state in states]
+        t["alpha_deg"][envs, uavs] = alpha
+        t["stall_margin_deg"][envs, uavs] = self.aircraft[0][0].stall_alpha_deg - alpha
+        self._saturated[envs, uavs] = [",".join(state["saturated"]) for state in states]
 
     def reset(self, env_index: np.ndarray, pos: np.ndarray, vel: np.ndarray, seeds=None) -> None:
         """Trim and start the aircraft of ``env_index``; turbulence is seeded from each episode's seed,
@@ -317,7 +324,8 @@ class JSBSimFleet:
                 heading = math.degrees(math.atan2(vel[k, i, 1], vel[k, i, 0]))
                 craft.start(float(pos[k, i, 0]), float(pos[k, i, 1]), heading, speed,
                             seed=3 * episode_seed + i)
-                self._store(env, i, craft.read())
+            self._store(np.full(len(self.aircraft[env]), env), np.arange(len(self.aircraft[env])),
+                        [craft.read() for craft in self.aircraft[env]])
             self.upset[env] = False
             self.upset_reason[env] = ""
 
@@ -332,6 +340,7 @@ class JSBSimFleet:
         speeds = np.array([[craft.speed_ref for craft in self.aircraft[env]] for env in envs]).reshape(len(envs), -1)
         targets = next_speed(speeds, accel[envs, :, 0], accel[envs, :, 1], duration, self.params.v_min,
                              self.params.v_max) if len(envs) else speeds
+        states, reasons = [], []
         for k, env in enumerate(envs):
             for i, craft in enumerate(self.aircraft[env]):
                 craft.command_speed(float(targets[k, i]), float(accel[env, i, 1]), duration)
@@ -346,12 +355,19 @@ class JSBSimFleet:
                 else:
                     craft.advance(self.frames)
                 state = craft.read()
-                self._store(env, i, state)
-                new_pos[env, i] = (state["x"], state["y"])
-                new_vel[env, i] = (state["vx"], state["vy"])
-                reason = craft.upset(state)
-                self.upset[env, i] = reason is not None
-                self.upset_reason[env, i] = reason or ""
-                if reason == "non-finite state":
-                    new_pos[env, i], new_vel[env, i] = pos[env, i], vel[env, i]
+                states.append(state)
+                reasons.append(craft.upset(state))
+        if not states:
+            return new_pos, new_vel
+        n_uavs = self.upset.shape[1]
+        env_of, uav_of = np.repeat(envs, n_uavs), np.tile(np.arange(n_uavs), len(envs))
+        self._store(env_of, uav_of, states)
+        new_pos[env_of, uav_of] = [(state["x"], state["y"]) for state in states]
+        new_vel[env_of, uav_of] = [(state["vx"], state["vy"]) for state in states]
+        self.upset[env_of, uav_of] = [reason is not None for reason in reasons]
+        self.upset_reason[env_of, uav_of] = [reason or "" for reason in reasons]
+        lost = [k for k, reason in enumerate(reasons) if reason == "non-finite state"]
+        if lost:  # a non-finite state keeps the last finite position and velocity
+            new_pos[env_of[lost], uav_of[lost]] = pos[env_of[lost], uav_of[lost]]
+            new_vel[env_of[lost], uav_of[lost]] = vel[env_of[lost], uav_of[lost]]
         return new_pos, new_vel

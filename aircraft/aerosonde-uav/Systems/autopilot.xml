@@ -11,9 +11,10 @@
     ap/speed-rate-cmd-mps2 ... and its rate (the a_x command) from then on
     ap/altitude-cmd-m      altitude to hold
   Outputs: ap/aileron-servo, ap/elevator-servo, ap/rudder-servo, ap/throttle-servo (FlightControl.xml
-  switches to them when engaged). A limit clips each command; the unclipped values stay readable
-  (ap/bank-cmd-raw-rad, ap/aileron-cmd-raw, ap/rudder-cmd-unclipped, ap/throttle-cmd-unclipped,
-  ap/elevator-cmd-unclipped), from which the flight code reports saturation.
+  switches to them when engaged). A limit clips each command: the bank command before its limit
+  (ap/bank-cmd-raw-rad) and the clipped surface and throttle commands (ap/aileron-cmd-raw,
+  ap/rudder-cmd-raw, ap/throttle-cmd-raw, ap/elevator-cmd-raw) tell the flight code which limits
+  hold (a command at its limit is saturated).
   Servo lag (50 ms) is modelled here, not in the FCS: trim runs with integration suspended.
 
   The laws run every frame, so each component costs run time: a value used once is written where it
@@ -37,7 +38,8 @@
          vertical, so the horizontal acceleration is that of the specific force, g (Nx, Ny, -Nz) in
          body axes. The numerator is the vertical component of v x a, which a rotation keeps: with
          both vectors in body axes (v = u, v, w relative to the earth), it is d . (v x a) where
-         d = (-sin theta, sin phi cos theta, cos phi cos theta) is the local down axis in body axes.
+         d = (-sin theta, sin phi cos theta, cos phi cos theta) is the local down axis in body axes:
+         g [sin theta (v Nz + w Ny) + cos theta (sin phi (w Nx + u Nz) + cos phi (u Ny - v Nx))].
          This is the path's a_y, the point mass's; the body's yaw rate times speed first swings
          against a roll-in (adverse yaw). -->
     <fcs_function name="ap/ay-mps2">
@@ -47,25 +49,30 @@
             <value> 9.80665 </value>
             <sum>
               <product>
-                <value> -1 </value> <sin> <property> attitude/theta-rad </property> </sin>
+                <sin> <property> attitude/theta-rad </property> </sin>
                 <sum>
-                  <product> <value> -1 </value> <property> velocities/v-fps </property> <property> accelerations/Nz </property> </product>
-                  <product> <value> -1 </value> <property> velocities/w-fps </property> <property> accelerations/Ny </property> </product>
+                  <product> <property> velocities/v-fps </property> <property> accelerations/Nz </property> </product>
+                  <product> <property> velocities/w-fps </property> <property> accelerations/Ny </property> </product>
                 </sum>
               </product>
               <product>
-                <sin> <property> attitude/phi-rad </property> </sin> <cos> <property> attitude/theta-rad </property> </cos>
-                <difference>
-                  <product> <property> velocities/w-fps </property> <property> accelerations/Nx </property> </product>
-                  <product> <value> -1 </value> <property> velocities/u-fps </property> <property> accelerations/Nz </property> </product>
-                </difference>
-              </product>
-              <product>
-                <cos> <property> attitude/phi-rad </property> </cos> <cos> <property> attitude/theta-rad </property> </cos>
-                <difference>
-                  <product> <property> velocities/u-fps </property> <property> accelerations/Ny </property> </product>
-                  <product> <property> velocities/v-fps </property> <property> accelerations/Nx </property> </product>
-                </difference>
+                <cos> <property> attitude/theta-rad </property> </cos>
+                <sum>
+                  <product>
+                    <sin> <property> attitude/phi-rad </property> </sin>
+                    <sum>
+                      <product> <property> velocities/w-fps </property> <property> accelerations/Nx </property> </product>
+                      <product> <property> velocities/u-fps </property> <property> accelerations/Nz </property> </product>
+                    </sum>
+                  </product>
+                  <product>
+                    <cos> <property> attitude/phi-rad </property> </cos>
+                    <difference>
+                      <product> <property> velocities/u-fps </property> <property> accelerations/Ny </property> </product>
+                      <product> <property> velocities/v-fps </property> <property> accelerations/Nx </property> </product>
+                    </difference>
+                  </product>
+                </sum>
               </product>
             </sum>
           </product>
@@ -98,9 +105,9 @@
           <lt> <property> ap/engage </property> <value> 0.5 </value> </lt>
           <value> -1 </value>
           <or>
-            <lt> <property> ap/throttle-cmd-unclipped </property> <value> 0 </value> </lt>
-            <gt> <property> ap/throttle-cmd-unclipped </property> <value> 1 </value> </gt>
-            <gt> <abs> <property> ap/elevator-cmd-unclipped </property> </abs> <value> 1 </value> </gt>
+            <le> <property> ap/throttle-cmd-raw </property> <value> 0 </value> </le>
+            <ge> <property> ap/throttle-cmd-raw </property> <value> 1 </value> </ge>
+            <ge> <abs> <property> ap/elevator-cmd-raw </property> </abs> <value> 1 </value> </ge>
           </or>
         </ifthen>
       </function>
@@ -110,7 +117,7 @@
         <ifthen>
           <lt> <property> ap/engage </property> <value> 0.5 </value> </lt>
           <value> -1 </value>
-          <gt> <abs> <property> ap/rudder-cmd-unclipped </property> </abs> <value> 1 </value> </gt>
+          <ge> <abs> <property> ap/rudder-cmd-raw </property> </abs> <value> 1 </value> </ge>
         </ifthen>
       </function>
     </fcs_function>
@@ -163,7 +170,7 @@
       <kp> 0 </kp> <ki> 1 </ki> <kd> 0 </kd>
       <trigger> ap/trigger/sideslip </trigger>
     </pid>
-    <fcs_function name="ap/rudder-cmd-unclipped">
+    <fcs_function name="ap/rudder-cmd-raw">
       <function>
         <product>
           <value> -1 </value>
@@ -176,9 +183,6 @@
           </sum>
         </product>
       </function>
-    </fcs_function>
-    <fcs_function name="ap/rudder-cmd-raw">
-      <function> <property> ap/rudder-cmd-unclipped </property> </function>
       <clipto> <min> -1 </min> <max> 1 </max> </clipto>
     </fcs_function>
     <lag_filter name="ap/rudder-servo">
@@ -235,7 +239,7 @@
     </pid>
     <!-- Coupled speed/altitude law (LQR servo, TECS-like): u = u_ff - K x, the angle-of-attack and
          pitch errors taken from the feed-forward's trim values. -->
-    <fcs_function name="ap/throttle-cmd-unclipped">
+    <fcs_function name="ap/throttle-cmd-raw">
       <function>
         <difference>
           <sum>
@@ -255,8 +259,9 @@
           </sum>
         </difference>
       </function>
+      <clipto> <min> 0 </min> <max> 1 </max> </clipto>
     </fcs_function>
-    <fcs_function name="ap/elevator-cmd-unclipped">
+    <fcs_function name="ap/elevator-cmd-raw">
       <function>
         <difference>
           <property> ap/ff/elevator </property>
@@ -273,13 +278,6 @@
           </sum>
         </difference>
       </function>
-    </fcs_function>
-    <fcs_function name="ap/throttle-cmd-raw">
-      <function> <property> ap/throttle-cmd-unclipped </property> </function>
-      <clipto> <min> 0 </min> <max> 1 </max> </clipto>
-    </fcs_function>
-    <fcs_function name="ap/elevator-cmd-raw">
-      <function> <property> ap/elevator-cmd-unclipped </property> </function>
       <clipto> <min> -1 </min> <max> 1 </max> </clipto>
     </fcs_function>
     <lag_filter name="ap/throttle-servo">
