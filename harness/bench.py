@@ -156,12 +156,12 @@ def _bare_airframe_copy(aircraft: str, tmp: str) -> str:
     return tmp
 
 
-def bench_jsbsim(scenario: Scenario, n_envs: int = 4, min_seconds: float = 3.0, seed: int = 0,
+def bench_jsbsim(scenario: Scenario, n_envs: int = 48, min_seconds: float = 3.0, seed: int = 0,
                  rounds: int = 3) -> dict:
     """Aircraft-steps/s of the JSBSim backend against bare ``run()`` of the same airframe, one run.
 
     Backend: the scripted pursuers fly ``scenario`` through the world with one JSBSim fleet of
-    ``n_envs`` x 3 aircraft (autopilot system engaged, commands written and state read back every
+    ``n_envs`` x 3 aircraft (48: the batch ``harness evaluate`` flies JSBSim in) (autopilot system engaged, commands written and state read back every
     decision step, observations, lasers, collisions, rewards, episode records, and each aircraft's
     start included: its first FDM load, the resets and the trim), ``4 n_envs`` episodes at a time.
     Aircraft-steps are JSBSim frames times aircraft flown.
@@ -218,7 +218,7 @@ def bench_jsbsim(scenario: Scenario, n_envs: int = 4, min_seconds: float = 3.0, 
             frames = max(int(backend_rates[-1] * elapsed / 4), 20000)
             bare_rates.append(loop_rate(bare_fdm, frames))
             engaged_rates.append(loop_rate(engaged_fdm, frames))
-    split = _jsbsim_time_split(scenario, bundle, n_envs, min(episodes, 2 * batch_episodes), seed)
+    split = _jsbsim_time_split(scenario, bundle, n_envs, batch_episodes, seed)
     backend_rate, bare_rate, engaged_rate = max(backend_rates), max(bare_rates), max(engaged_rates)
     return {"scenario": scenario.name, "rate_hz": settings.rate_hz, "n_envs": n_envs, "episodes": episodes,
             "rounds": len(backend_rates), "decision_steps": flown_steps,

@@ -148,8 +148,9 @@ def evaluate(
     seed: Optional[int] = typer.Option(None, "--seed", min=0,
                                        help="Base seed (default: the scenario's); episode j uses seed+j."),
     out: Optional[str] = typer.Option(None, "--out", help="Folder for episodes.jsonl and summary.json."),
-    batch: int = typer.Option(256, "--batch", min=1,
-                              help="Environments stepped at once (scripted results do not depend on it)."),
+    batch: Optional[int] = typer.Option(None, "--batch", min=1,
+                                        help="Environments stepped at once (results do not depend on it; default "
+                                             "256, 48 on jsbsim)."),
     as_json: bool = typer.Option(False, "--json", help="Print summary.json to stdout."),
     target: Optional[str] = typer.Option(None, "--target",
                                          help="Override the scenario's target.behaviour: learned (the policy's "
@@ -344,7 +345,8 @@ def crossplay(
     seed: Optional[int] = typer.Option(None, "--seed", min=0,
                                        help="Base seed (default: the scenario's); every pair flies the same seeds."),
     backend: str = typer.Option("pointmass", "--backend", help="Dynamics backend for the fixed-wing UAVs."),
-    batch: int = typer.Option(256, "--batch", min=1, help="Environments stepped at once."),
+    batch: Optional[int] = typer.Option(None, "--batch", min=1,
+                                        help="Environments stepped at once (default 256, 48 on jsbsim)."),
     out: Optional[str] = typer.Option(None, "--out", help="Folder for crossplay.json and crossplay.md."),
     workers: Optional[int] = typer.Option(None, "--workers",
                                           help="Processes for every pair's episodes (default: the cores; the "
@@ -1028,7 +1030,8 @@ def bench_record_cmd(
 @bench_app.command("jsbsim")
 def bench_jsbsim_cmd(
     scenario: str = typer.Option("level1", "--scenario", help="Scenario flown by the scripted pursuers."),
-    envs: int = typer.Option(4, "--envs", min=1, help="Environments per batch (3 aircraft each)."),
+    envs: int = typer.Option(48, "--envs", min=1,
+                             help="Environments per batch (3 aircraft each; 48: evaluate's batch on jsbsim)."),
     seconds: float = typer.Option(3.0, "--seconds", min=0.2, help="Minimum time for the backend run."),
     as_json: bool = typer.Option(False, "--json"),
 ) -> None:

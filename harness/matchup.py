@@ -139,7 +139,8 @@ def crossplay_matchups(base: Scenario, pursuers: Sequence[str], targets: Sequenc
 
 def fly_crossplay(base: Scenario, pursuers: Sequence[str], targets: Sequence[str],
                   matchups: list[list[Optional[Matchup]]], episodes: int, seed: int, backend: str = "pointmass",
-                  batch: int = 256, progress: Optional[Callable[[int], None]] = None, workers: int = 1) -> dict:
+                  batch: Optional[int] = None, progress: Optional[Callable[[int], None]] = None,
+                  workers: int = 1) -> dict:
     """Fly every pair on the same ``episodes`` from ``seed`` (all pairs' shards together on
     ``workers`` processes); the ``crossplay.json`` report."""
     from harness.metrics import summarise

@@ -56,7 +56,7 @@ class RunSpec:
     settings: dict = field(default_factory=dict)  # the scripted pursuers' settings
     target: Optional[str] = None
     target_from: Optional[str] = None
-    batch: int = 256
+    batch: Optional[int] = None  # None: the backend's default (harness.dynamics.default_batch)
     record: bool = False
 
     def __post_init__(self) -> None:
@@ -259,8 +259,11 @@ def fly_shard(job: dict, progress: Optional[Callable[[int], None]] = None) -> di
         if time.monotonic() - last[0] >= FLUSH_S:
             flush()
 
+    from harness.dynamics import default_batch
+
     results = run_episodes(matchup.scenario, matchup.bundle, len(ids), seed=spec.seed, backend=spec.backend,
-                           batch=spec.batch, hooks=[recorder] if recorder is not None else [], episode_ids=ids,
+                           batch=spec.batch or default_batch(spec.backend),
+                           hooks=[recorder] if recorder is not None else [], episode_ids=ids,
                            on_results=on_results, progress=None if journal is not None else progress)
     flush()
     if journal is not None:

@@ -21,6 +21,18 @@ BACKENDS = ("pointmass", "jsbsim", "reduced")
 # Per-aircraft quantities a 6-DoF backend reports after each step (float arrays (N, 3), SI units and
 # degrees); the run record stores them as columns of the same names. A backend without attitude
 # (the point mass) reports none of them.
+# Environments stepped at once when a command is not told (results do not depend on it). JSBSim's
+# aircraft are memory-bound: each frame of an FDM that another one has just pushed out of the cache
+# costs ~10 us more, and beyond ~48 environments (144 FDMs) the cache misses outgrow what a larger
+# batch saves in the world's per-step overhead.
+DEFAULT_BATCH = {"pointmass": 256, "reduced": 256, "jsbsim": 48}
+
+
+def default_batch(backend: str) -> int:
+    """The batch (environments stepped at once) a run on ``backend`` uses unless told otherwise."""
+    return DEFAULT_BATCH.get(backend, 256)
+
+
 TELEMETRY_COLUMNS = ("altitude_m", "altitude_error_m", "airspeed", "bank_deg", "roll_deg", "pitch_deg",
                      "load_factor", "sideslip_deg", "alpha_deg", "stall_margin_deg")
 

@@ -70,15 +70,25 @@ COMMAND_PROPERTIES = ("ap/bank-cmd-raw-rad", "ap/aileron-cmd-raw", "ap/rudder-cm
 
 
 def saturation_flags(bank_cmd_rad: float, aileron: float, rudder: float, throttle: float, elevator: float,
-                     bank_limit_deg: float, pitch_limit_deg: float, theta_rad: float) -> list[str]:
+                     bank_limit_deg: float, pitch_limit_deg: float, pitch_deg: float) -> list[str]:
     """The limits clipping the autopilot's commands (bank, aileron, rudder, throttle, elevator) or
     exceeded (pitch) at this frame, in that order, from the bank command before its limit and the
     other commands after theirs (at a limit: clipped): the conditions the integrator triggers in
     autopilot.xml hold on."""
-    flags = (("bank", abs(bank_cmd_rad) > math.radians(bank_limit_deg)), ("aileron", abs(aileron) > 0.999),
-             ("rudder", abs(rudder) >= 1.0), ("throttle", throttle <= 0.0 or throttle >= 1.0),
-             ("elevator", abs(elevator) >= 1.0), ("pitch", abs(math.degrees(theta_rad)) > pitch_limit_deg))
-    return [name for name, clipped in flags if clipped]
+    flags = []
+    if abs(bank_cmd_rad) > math.radians(bank_limit_deg):
+        flags.append("bank")
+    if abs(aileron) > 0.999:
+        flags.append("aileron")
+    if abs(rudder) >= 1.0:
+        flags.append("rudder")
+    if throttle <= 0.0 or throttle >= 1.0:
+        flags.append("throttle")
+    if abs(elevator) >= 1.0:
+        flags.append("elevator")
+    if abs(pitch_deg) > pitch_limit_deg:
+        flags.append("pitch")
+    return flags
 
 
 def writable_properties(fdm, prefixes=RESTORED_PREFIXES) -> list[str]:
@@ -206,8 +216,7 @@ class FlyingAircraft:
         """Property nodes of the freshly loaded FDM: reading and writing through them skips the
         path lookup of ``fdm[name]``."""
         node = self.fdm.get_property_manager().get_node
-        self._state_nodes = [node(name) for name in STATE_PROPERTIES]
-        self._command_value_nodes = [node(name) for name in COMMAND_PROPERTIES]
+        self._read_nodes = [node(name) for name in STATE_PROPERTIES + COMMAND_PROPERTIES]
         self._command_nodes = [node(name) for name in ("ap/speed-cmd-mps", "ap/speed-rate-cmd-mps2",
                                                        "ap/ramp-start-sec", "ap/ay-cmd-mps2")]
         self._time_node = node("simulation/sim-time-sec")
@@ -235,20 +244,23 @@ class FlyingAircraft:
 
     def read(self) -> dict:
         """The state in SI and arena terms."""
-        lat, lon, h_ft, ve, vn, vt, phi, theta, psi, alpha, beta, nx, ny, nz, ay = (
-            node.get_double_value() for node in self._state_nodes)
+        (lat, lon, h_ft, ve, vn, vt, phi, theta, psi, alpha, beta, nx, ny, nz, ay, bank_cmd, aileron, rudder, throttle,
+         elevator, bank_limit, pitch_limit) = [node.get_double_value() for node in self._read_nodes]
         x, y = self.frame.to_arena(lat, lon)
+        roll, pitch = math.degrees(phi), math.degrees(theta)
         return {"x": x, "y": y, "vx": ve * FT, "vy": vn * FT, "airspeed": vt * FT, "altitude": h_ft * FT,
-                "roll_deg": math.degrees(phi), "pitch_deg": math.degrees(theta), "alpha_deg": math.degrees(alpha),
+                "roll_deg": roll, "pitch_deg": pitch, "alpha_deg": math.degrees(alpha),
                 "sideslip_deg": math.degrees(beta), "bank_deg": velocity_bank_deg(phi, theta, psi, alpha, beta),
                 "load_factor": math.sqrt(nx * nx + ny * ny + nz * nz), "ay_measured": -ay,
-                "saturated": saturation_flags(*(node.get_double_value() for node in self._command_value_nodes), theta)}
+                "saturated": saturation_flags(bank_cmd, aileron, rudder, throttle, elevator, bank_limit, pitch_limit,
+                                              pitch)}
 
     def upset(self, state: dict) -> Optional[str]:
         """Why this state ends the flight (stall, bank, pitch, altitude, non-finite), or None."""
         limits = self.settings.upset
-        values = (state["x"], state["y"], state["altitude"], state["airspeed"], state["roll_deg"], state["pitch_deg"])
-        if not all(math.isfinite(v) for v in values):
+        # one sum: NaN or infinity in any of them makes it non-finite
+        if not math.isfinite(state["x"] + state["y"] + state["altitude"] + state["airspeed"] + state["roll_deg"]
+                             + state["pitch_deg"]):
             return "non-finite state"
         if state["alpha_deg"] > self.stall_alpha_deg + limits.stall_margin_deg:
             return "stall"
