@@ -529,8 +529,8 @@ def gains_xml(design: dict, command: str) -> str:
     for key, values in design["schedule"].items():
         parts.append(_table(f"ap/gain/{key}", fps, values))
     parts.append('  </channel>\n'
-                 '  <!-- Trim feed-forward with turn compensation: 10 Hz at 60 Hz (bank settles in ~0.5 s). -->\n'
-                 '  <channel name="feed-forward" execrate="6">\n'
+                 '  <!-- Trim feed-forward with turn compensation: 5 Hz at 60 Hz (bank settles in ~0.5 s). -->\n'
+                 '  <channel name="feed-forward" execrate="12">\n'
                  f'    <!-- The tables look up the airspeed reference (autopilot.xml) in ft/s. -->\n'
                  f'    <fcs_function name="{SPEED_REFERENCE_FPS}">\n      <function> <quotient> <property> '
                  f'ap/speed-ref-mps </property> <value> 0.3048 </value> </quotient> </function>\n'

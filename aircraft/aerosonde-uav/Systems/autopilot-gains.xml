@@ -291,8 +291,8 @@
       </function>
     </fcs_function>
   </channel>
-  <!-- Trim feed-forward with turn compensation: 10 Hz at 60 Hz (bank settles in ~0.5 s). -->
-  <channel name="feed-forward" execrate="6">
+  <!-- Trim feed-forward with turn compensation: 5 Hz at 60 Hz (bank settles in ~0.5 s). -->
+  <channel name="feed-forward" execrate="12">
     <!-- The tables look up the airspeed reference (autopilot.xml) in ft/s. -->
     <fcs_function name="ap/speed-ref-fps">
       <function> <quotient> <property> ap/speed-ref-mps </property> <value> 0.3048 </value> </quotient> </function>

@@ -80,8 +80,13 @@
         </quotient>
       </function>
     </fcs_function>
-    <!-- Integrators: -1 resets them while disengaged, +1 holds them while their command saturates
-         (JSBSim's pid trigger). These read last frame's commands (computed further down). -->
+  </channel>
+
+  <!-- Integrator triggers: -1 resets the integrators while disengaged, +1 holds them while their
+       command saturates (JSBSim's pid trigger). They read the commands of the frame before
+       (computed further down). Anti-windup is no part of the linear design, so they run at half
+       rate: a hold starts or ends at most one frame later. -->
+  <channel name="integrator triggers" execrate="2">
     <fcs_function name="ap/trigger/lateral">
       <function>
         <ifthen>
