@@ -161,9 +161,10 @@ def bench_jsbsim(scenario: Scenario, n_envs: int = 48, min_seconds: float = 3.0,
     """Aircraft-steps/s of the JSBSim backend against bare ``run()`` of the same airframe, one run.
 
     Backend: the scripted pursuers fly ``scenario`` through the world with one JSBSim fleet of
-    ``n_envs`` x 3 aircraft (48: the batch ``harness evaluate`` flies JSBSim in) (autopilot system engaged, commands written and state read back every
-    decision step, observations, lasers, collisions, rewards, episode records, and each aircraft's
-    start included: its first FDM load, the resets and the trim), ``4 n_envs`` episodes at a time.
+    ``n_envs`` x 3 aircraft (48 environments: the batch ``harness evaluate`` flies JSBSim in; the
+    autopilot system engaged, commands written and state read back every decision step,
+    observations, lasers, collisions, rewards, episode records, and each aircraft's start included:
+    its first FDM load, the resets and the trim), ``4 n_envs`` episodes at a time.
     Aircraft-steps are JSBSim frames times aircraft flown.
     Bare: one aircraft of the same airframe without its autopilot, trimmed, ``run()`` in a loop.
     Engaged: the shipped airframe with its autopilot engaged, ``run()`` in a loop (the C++ cost of

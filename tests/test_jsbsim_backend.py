@@ -191,3 +191,71 @@ def test_turbulent_episodes_do_not_depend_on_the_batch():
     one_by_one = run_episodes(scenario, bundle, 2, seed=5, backend="jsbsim", batch=1)
     together = run_episodes(scenario, bundle, 2, seed=5, backend="jsbsim", batch=2)
     assert one_by_one == together
+
+
+def _fly_commands(craft, seed, commands, x=10.0, y=-20.0, heading=30.0, speed=18.0):
+    craft.start(x, y, heading, speed, seed=seed)
+    states = [craft.read()]
+    for ax, ay in commands:
+        craft.command(ax, ay, 0.5)
+        craft.advance(30)
+        states.append(craft.read())
+    return states
+
+
+@pytest.mark.parametrize("turbulence", ["none", "milspec"])
+def test_a_reused_aircraft_flies_as_a_fresh_one(turbulence):
+    """An aircraft's FDM is loaded once and reset for each later flight (its property values put back
+    as loaded; with turbulence, loaded afresh): a flight is bitwise the same whatever flew before,
+    limits saturated (bank, throttle) included, so an episode does not depend on its batch slot."""
+    from harness.dynamics.jsbsim_fleet import FlyingAircraft
+    from harness.geodetic import ArenaFrame
+
+    settings = JSBSimSettings(wind={"east_mps": 3.0, "turbulence": turbulence})
+    frame = ArenaFrame(40.0, -105.0, 300.0)
+    rng = np.random.default_rng(0)
+    flight = [(float(a), float(b)) for a, b in rng.uniform(-1, 1, (24, 2)) * [2.0, 9.0]]
+    other = [(float(a), float(b)) for a, b in rng.uniform(-1, 1, (24, 2)) * [3.0, 12.0]]
+    fresh = _fly_commands(FlyingAircraft(settings, frame), 5, flight)
+    reused = FlyingAircraft(settings, frame)
+    before = _fly_commands(reused, 9, other, x=300.0, y=200.0, heading=200.0, speed=22.0)
+    assert any(state["saturated"] for state in before)  # the flight before left limits and integrators busy
+    assert _fly_commands(reused, 5, flight) == fresh
+
+
+@pytest.mark.parametrize("heading", [0.0, 30.0, 200.0])
+def test_the_cached_level_trim_is_placed_trimmed_where_asked(heading):
+    """One level trim per speed and altitude (computed at home, heading north) placed by an
+    initialization file: the aircraft starts at the asked position, altitude and heading, in level
+    flight at the trim speed, and stays there through the pre-roll."""
+    from harness.airframe import FT, initial_conditions_xml, level_trim, load_aircraft
+    from harness.dynamics.jsbsim_fleet import _InitialConditionsFile
+    from harness.geodetic import compass_heading_deg
+
+    trimmed = level_trim("aerosonde-uav", 18.0, 300.0, 40.0, -105.0, 1.0 / 60.0)
+    fdm = load_aircraft(dt=1.0 / 60.0)
+    fdm.load_ic(_InitialConditionsFile().write(initial_conditions_xml(trimmed, 40.003, -105.002, 300.0,
+                                                                      compass_heading_deg(heading))), False)
+    for name, value in trimmed.controls:
+        fdm[name] = value
+    fdm.run_ic()
+    assert fdm["position/lat-geod-deg"] == pytest.approx(40.003, abs=1e-9)
+    assert fdm["position/long-gc-deg"] == pytest.approx(-105.002, abs=1e-9)
+    assert fdm["position/h-sl-ft"] * FT == pytest.approx(300.0, abs=1e-6)
+    assert fdm["attitude/psi-deg"] == pytest.approx(compass_heading_deg(heading), abs=1e-9)
+    assert fdm["velocities/vt-fps"] * FT == pytest.approx(18.0, abs=1e-9)
+    for name in ("accelerations/udot-ft_sec2", "accelerations/vdot-ft_sec2", "accelerations/wdot-ft_sec2"):
+        assert abs(fdm[name]) < 0.05, name  # trimmed: within JSBSim's trim tolerance
+    for _ in range(60):
+        fdm.run()
+    assert abs(fdm["position/h-sl-ft"] * FT - 300.0) < 0.01
+    assert abs(fdm["attitude/phi-deg"]) < 0.5 and abs(fdm["velocities/vt-fps"] * FT - 18.0) < 0.01
+
+
+def test_saturation_flags_follow_the_autopilot_limits():
+    from harness.dynamics.jsbsim_fleet import saturation_flags
+
+    assert saturation_flags(0.1, 0.2, 0.3, 0.5, 0.1, 50.0, 30.0, 5.0) == []
+    assert saturation_flags(0.9, 1.0, -1.0, 1.0, -1.0, 50.0, 30.0, -31.0) == [
+        "bank", "aileron", "rudder", "throttle", "elevator", "pitch"]
+    assert saturation_flags(0.0, 0.0, 0.0, 0.0, 0.0, 50.0, 30.0, 0.0) == ["throttle"]  # idle is its lower limit
