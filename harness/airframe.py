@@ -34,6 +34,34 @@ def coordinated_roll_deg(ay):
     return -np.degrees(np.arctan(np.asarray(ay, dtype=float) / G))
 
 
+GROUND_TRACK_AY_PROPERTIES = ("velocities/u-fps", "velocities/v-fps", "velocities/w-fps", "accelerations/Nx",
+                              "accelerations/Ny", "accelerations/Nz", "attitude/phi-rad", "attitude/theta-rad",
+                              "velocities/vg-fps")
+
+
+def ground_track_ay(u_fps: float, v_fps: float, w_fps: float, nx: float, ny: float, nz: float, phi: float,
+                    theta: float, vg_fps: float) -> float:
+    """Lateral acceleration of the ground track (m/s^2, positive to the right, the aircraft's
+    convention): the horizontal inertial acceleration perpendicular to the ground velocity,
+    (v_N a_E - v_E a_N) / V_g, the quantity the point mass's a_y means.
+
+    Gravity is vertical, so the horizontal acceleration is the specific force's, g (Nx, Ny, -Nz) in
+    body axes; the numerator is the vertical component of v x a, which a rotation keeps, so with the
+    body-axis velocity (u, v, w relative to the earth) it is d . (v x a), d = (-sin theta,
+    sin phi cos theta, cos phi cos theta) the local down axis in body axes. The autopilot's own
+    measurement (``ap/ay-mps2`` in ``Systems/autopilot.xml``) is the same formula, evaluated inside
+    the frame at the a_y integral's half rate (and before JSBSim updates the accelerations, so a frame
+    behind them); this one reads a state whole. Arguments as ``GROUND_TRACK_AY_PROPERTIES`` holds them."""
+    st, ct, sf, cf = math.sin(theta), math.cos(theta), math.sin(phi), math.cos(phi)
+    numerator = st * (v_fps * nz + w_fps * ny) + ct * (sf * (w_fps * nx + u_fps * nz) + cf * (u_fps * ny - v_fps * nx))
+    return G * numerator / max(vg_fps, 1.0)
+
+
+def measured_ay(fdm) -> float:
+    """``ground_track_ay`` of an FDM's current state (m/s^2, positive to the right)."""
+    return ground_track_ay(*(fdm[name] for name in GROUND_TRACK_AY_PROPERTIES))
+
+
 @contextlib.contextmanager
 def stdout_to_stderr():
     """JSBSim's C++ messages (load errors among them) go to stdout; send them to stderr instead, so

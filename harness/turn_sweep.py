@@ -6,7 +6,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from harness.airframe import G
+from harness.airframe import G, measured_ay
 from harness.dynamics.pointmass import hold_speed_ax
 from harness.metrics import fit_circle
 from harness.scenario import WorldParams
@@ -99,7 +99,7 @@ def jsbsim_turn_sweep(settings, speeds: Sequence[float], lateral: Sequence[float
             for k in range(frames):
                 craft.advance(1)
                 if k < step_frames:
-                    ay_trace.append(abs(craft.fdm["ap/ay-mps2"]))  # the ground track's a_y
+                    ay_trace.append(abs(measured_ay(craft.fdm)))  # the ground track's a_y, every frame
                     beta_trace.append(abs(craft.fdm["aero/beta-deg"]))
                 if k >= fit_from:
                     state = craft.read()

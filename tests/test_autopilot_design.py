@@ -92,3 +92,17 @@ def test_the_flown_figures_in_design_json_are_reproduced_by_flying_the_shipped_g
     stored = _shipped_design()["flown"]["lateral"]
     fresh = lateral_figures(JSBSimSettings(), [row["speed"] for row in stored])
     assert fresh == stored  # bitwise: JSBSim runs are deterministic
+
+
+def test_the_design_models_the_a_y_integral_at_the_rate_the_autopilot_runs_it():
+    """The a_y integral's channel in Systems/autopilot.xml runs every AY_INTEGRAL_FRAMES frames, the
+    rate whose hold the lateral-acceleration design puts in its loop."""
+    import xml.etree.ElementTree as ET
+
+    from harness.autopilot.design import AY_INTEGRAL_FRAMES
+    from harness.paths import data_dir
+
+    root = ET.parse(data_dir("aircraft") / "aerosonde-uav" / "Systems" / "autopilot.xml").getroot()
+    [channel] = [c for c in root.iter("channel") if any(p.get("name") == "ap/ay-integral" for p in c.iter("pid"))]
+    assert int(channel.get("execrate", "1")) == AY_INTEGRAL_FRAMES
+    assert _shipped_design()["method"]["ay_integral_hold_delay_s"] == pytest.approx(AY_INTEGRAL_FRAMES / 60.0 / 2.0)

@@ -259,3 +259,29 @@ def test_saturation_flags_follow_the_autopilot_limits():
     assert saturation_flags(0.9, 1.0, -1.0, 1.0, -1.0, 50.0, 30.0, -31.0) == [
         "bank", "aileron", "rudder", "throttle", "elevator", "pitch"]
     assert saturation_flags(0.0, 0.0, 0.0, 0.0, 0.0, 50.0, 30.0, 0.0) == ["throttle"]  # idle is its lower limit
+
+
+def test_ground_track_ay_is_the_horizontal_acceleration_across_the_ground_track():
+    """The a_y measured from body axes (d . (v x a) / V_g) equals (v_N a_E - v_E a_N) / V_g with the
+    specific force rotated to north and east, in a turning, climbing, sideslipping JSBSim flight."""
+    from harness.airframe import G, measured_ay
+    from harness.dynamics.jsbsim_fleet import FlyingAircraft
+    from harness.geodetic import ArenaFrame
+
+    craft = FlyingAircraft(JSBSimSettings(wind={"east_mps": 4.0}), ArenaFrame(40.0, -105.0, 300.0))
+    craft.start(0.0, 0.0, 30.0, 22.0)
+    craft.command(1.0, 6.0, 2.0)
+    fdm, checked = craft.fdm, 0
+    for _ in range(90):
+        fdm.run()
+        phi, theta, psi = fdm["attitude/phi-rad"], fdm["attitude/theta-rad"], fdm["attitude/psi-rad"]
+        cf, sf, ct, st, cp, sp = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi)
+        body_to_ned = np.array([[ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp],
+                                [ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp],
+                                [-st, sf * ct, cf * ct]])
+        a_north, a_east, _ = G * body_to_ned @ [fdm["accelerations/Nx"], fdm["accelerations/Ny"], -fdm["accelerations/Nz"]]
+        v_north, v_east = fdm["velocities/v-north-fps"], fdm["velocities/v-east-fps"]
+        expected = (v_north * a_east - v_east * a_north) / fdm["velocities/vg-fps"]
+        assert measured_ay(fdm) == pytest.approx(expected, rel=1e-9, abs=1e-9)
+        checked += abs(expected) > 1.0
+    assert checked > 30  # the turn was flown

@@ -25,6 +25,10 @@ from harness.airframe import FT, G, Linearisation, TrimError, linearise
 
 SERVO_TAU = 0.05  # s, first-order servo lag
 SAMPLE_DELAY = 1.0 / 60.0  # s, one control sample at 60 Hz
+# The a_y integral updates every AY_INTEGRAL_FRAMES frames (its channel's execrate in
+# Systems/autopilot.xml, tested): held between updates, it lags by half its period on average.
+AY_INTEGRAL_FRAMES = 2
+AY_INTEGRAL_HOLD_DELAY = AY_INTEGRAL_FRAMES * SAMPLE_DELAY / 2.0  # s
 MIN_GAIN_MARGIN_DB = 6.0
 MIN_PHASE_MARGIN_DEG = 45.0
 
@@ -270,22 +274,28 @@ def design_lateral_accel(lin: Linearisation, speed: float, roll: LoopDesign, sid
     response), and any phi_c gain on it destabilises the loop (closed-loop poles at +0.4 /s for
     k_p = 0.3 / DC gain). k_i starts at ``start`` / DC gain (crossover near 1 rad/s, a third of the
     roll bandwidth) and is lowered by 20 % until GM >= 6 dB and PM >= 45 deg with the loop broken
-    at phi_c and the closed loop stable.
+    at phi_c and the closed loop stable. The integral runs at half rate in the flight code: its hold,
+    half the update period, is a delay in series with it (``AY_INTEGRAL_HOLD_DELAY``).
     """
     plant = lateral_closed_loop(lin, speed, roll, sideslip)
     dc = float(np.squeeze(control.dcgain(plant)))
+    hold = control.ss(control.tf(*control.pade(AY_INTEGRAL_HOLD_DELAY, 2)))  # the integral's update rate
+
+    def integral(ki: float) -> control.StateSpace:
+        return control.series(control.ss([[0.0]], [[1.0]], [[ki]], [[0.0]]), hold)
+
     scale = start
     while True:
         ki = scale / dc
-        loop = control.series(control.ss([[0.0]], [[1.0]], [[ki]], [[0.0]]), plant)
+        loop = control.series(integral(ki), plant)
         gm_db, pm, _ = margins(loop)
         stable = np.linalg.eigvals(control.feedback(loop, 1).A).real.max() < 0
         if (stable and gm_db >= MIN_GAIN_MARGIN_DB and pm >= MIN_PHASE_MARGIN_DEG) or scale * 0.8 < min_scale:
             break
         scale *= 0.8
     # Command response with the feed-forward: a_y / a_y,c = G (1/g + C) / (1 + G C) (small angles).
-    controller = control.parallel(control.ss([], [], [], [[1.0 / G]]), control.ss([[0.0]], [[1.0]], [[ki]], [[0.0]]))
-    tracking = control.series(controller, control.feedback(plant, control.ss([[0.0]], [[1.0]], [[ki]], [[0.0]])))
+    controller = control.parallel(control.ss([], [], [], [[1.0 / G]]), integral(ki))
+    tracking = control.series(controller, control.feedback(plant, integral(ki)))
     rise, overshoot, _ = _step_metrics(tracking, 10.0)
     return LoopDesign("lateral_accel", speed, {"ki": float(ki), "dc_gain": dc}, gm_db, pm,
                       closed_loop_bandwidth(tracking), rise, overshoot, loop, tracking)
@@ -488,6 +498,7 @@ def design_aircraft(aircraft: str, speeds=DESIGN_SPEEDS) -> dict:
     return {"aircraft": aircraft, "speeds": [float(v) for v in speeds], "loops": loops, "schedule": schedule,
             "feedforward": feedforward,
             "method": {"servo_tau_s": SERVO_TAU, "sample_delay_s": SAMPLE_DELAY,
+                       "ay_integral_hold_delay_s": AY_INTEGRAL_HOLD_DELAY,
                        "min_gain_margin_db": MIN_GAIN_MARGIN_DB, "min_phase_margin_deg": MIN_PHASE_MARGIN_DEG}}
 
 

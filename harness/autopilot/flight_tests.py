@@ -5,9 +5,10 @@ JSBSim backend flies it), steps one command and samples the response every frame
 (``harness.autopilot.design``) predicts the same responses on its linear model; comparing the two
 is how a design is known to be the one that flies.
 
-The lateral acceleration measured is the ground track's (``ap/ay-mps2``: the horizontal inertial
-acceleration perpendicular to the ground velocity, positive to the right), the quantity the point
-mass's a_y means.
+The lateral acceleration measured is the ground track's (``harness.airframe.measured_ay``: the
+horizontal inertial acceleration perpendicular to the ground velocity, positive to the right), the
+quantity the point mass's a_y means, computed every frame from the state (the autopilot's own
+measurement, ``ap/ay-mps2``, is the same quantity but updates at the a_y integral's half rate).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from harness.airframe import G
+from harness.airframe import G, measured_ay
 
 
 def step_metrics(t: np.ndarray, y: np.ndarray, start: float, target: float, band: float = 0.05) -> dict:
@@ -100,7 +101,7 @@ def fly_step(settings, speed: float, command: str, before: float, after: float, 
     for k in range(frames):
         fdm.run()
         state = craft.read()
-        rows[k] = (fdm["ap/ay-mps2"], state["sideslip_deg"], state["bank_deg"], state["airspeed"], state["altitude"])
+        rows[k] = (measured_ay(fdm), state["sideslip_deg"], state["bank_deg"], state["airspeed"], state["altitude"])
     t = np.arange(1, frames + 1) / rate
     return StepTrace(t, rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3], rows[:, 4])
 

@@ -26,7 +26,8 @@ from typing import Optional
 
 import numpy as np
 
-from harness.airframe import FT, STALL_ALPHA_DEG, TrimError, initial_conditions_xml, level_trim, load_aircraft
+from harness.airframe import (FT, STALL_ALPHA_DEG, TrimError, ground_track_ay, initial_conditions_xml, level_trim,
+                              load_aircraft)
 from harness.dynamics import TELEMETRY_COLUMNS
 from harness.dynamics.pointmass import next_speed
 from harness.geodetic import ArenaFrame, compass_heading_deg
@@ -61,7 +62,8 @@ def velocity_bank_deg(phi: float, theta: float, psi: float, alpha: float, beta: 
 STATE_PROPERTIES = ("position/lat-geod-deg", "position/long-gc-deg", "position/h-sl-ft", "velocities/v-east-fps",
                     "velocities/v-north-fps", "velocities/vt-fps", "attitude/phi-rad", "attitude/theta-rad",
                     "attitude/psi-rad", "aero/alpha-rad", "aero/beta-rad", "accelerations/Nx", "accelerations/Ny",
-                    "accelerations/Nz", "ap/ay-mps2")
+                    "accelerations/Nz", "velocities/u-fps", "velocities/v-fps", "velocities/w-fps",
+                    "velocities/vg-fps")
 RESTORED_PREFIXES = ("ap/", "fcs/", "atmosphere/")  # properties put back to their loaded values at each start
 # The autopilot's bank command before its limit, its clipped surface and throttle commands, and the
 # limits (Systems/autopilot.xml): read back for the saturation flags.
@@ -244,14 +246,15 @@ class FlyingAircraft:
 
     def read(self) -> dict:
         """The state in SI and arena terms."""
-        (lat, lon, h_ft, ve, vn, vt, phi, theta, psi, alpha, beta, nx, ny, nz, ay, bank_cmd, aileron, rudder, throttle,
-         elevator, bank_limit, pitch_limit) = [node.get_double_value() for node in self._read_nodes]
+        (lat, lon, h_ft, ve, vn, vt, phi, theta, psi, alpha, beta, nx, ny, nz, u, v, w, vg, bank_cmd, aileron, rudder,
+         throttle, elevator, bank_limit, pitch_limit) = [node.get_double_value() for node in self._read_nodes]
         x, y = self.frame.to_arena(lat, lon)
         roll, pitch = math.degrees(phi), math.degrees(theta)
         return {"x": x, "y": y, "vx": ve * FT, "vy": vn * FT, "airspeed": vt * FT, "altitude": h_ft * FT,
                 "roll_deg": roll, "pitch_deg": pitch, "alpha_deg": math.degrees(alpha),
                 "sideslip_deg": math.degrees(beta), "bank_deg": velocity_bank_deg(phi, theta, psi, alpha, beta),
-                "load_factor": math.sqrt(nx * nx + ny * ny + nz * nz), "ay_measured": -ay,
+                "load_factor": math.sqrt(nx * nx + ny * ny + nz * nz),
+                "ay_measured": -ground_track_ay(u, v, w, nx, ny, nz, phi, theta, vg),
                 "saturated": saturation_flags(bank_cmd, aileron, rudder, throttle, elevator, bank_limit, pitch_limit,
                                               pitch)}
 
@@ -353,9 +356,10 @@ class JSBSimFleet:
         targets = next_speed(speeds, accel[envs, :, 0], accel[envs, :, 1], duration, self.params.v_min,
                              self.params.v_max) if len(envs) else speeds
         states, reasons = [], []
+        targets, lateral = targets.tolist(), accel[envs, :, 1].tolist()  # Python floats, read once
         for k, env in enumerate(envs):
             for i, craft in enumerate(self.aircraft[env]):
-                craft.command_speed(float(targets[k, i]), float(accel[env, i, 1]), duration)
+                craft.command_speed(targets[k][i], lateral[k][i], duration)
                 if self._sample_every:
                     samples, done = [], 0
                     while done < self.frames:

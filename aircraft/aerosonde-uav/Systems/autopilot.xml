@@ -32,7 +32,57 @@
   <property value="18"> ap/limit/speed-min-mps </property>
   <property value="35"> ap/limit/speed-max-mps </property>
 
-  <channel name="measurements">
+  <!-- Integrator triggers: -1 resets the integrators while disengaged, +1 holds them while their
+       command saturates (JSBSim's pid trigger). They read the commands of the frame before
+       (computed further down). Anti-windup is no part of the linear design, so they run at half
+       rate: a hold starts or ends at most one frame later. -->
+  <channel name="integrator triggers" execrate="2">
+    <fcs_function name="ap/trigger/lateral">
+      <function>
+        <ifthen>
+          <lt> <property> ap/engage </property> <value> 0.5 </value> </lt>
+          <value> -1 </value>
+          <!-- hold only while the bank command is clipped and the error would drive it further in -->
+          <and>
+            <gt> <abs> <property> ap/bank-cmd-raw-rad </property> </abs>
+                 <toradians> <property> ap/limit/bank-deg </property> </toradians> </gt>
+            <gt>
+              <product> <property> ap/ay-error </property> <property> ap/bank-cmd-raw-rad </property> </product>
+              <value> 0 </value>
+            </gt>
+          </and>
+        </ifthen>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/trigger/longitudinal">
+      <function>
+        <ifthen>
+          <lt> <property> ap/engage </property> <value> 0.5 </value> </lt>
+          <value> -1 </value>
+          <or>
+            <le> <property> ap/throttle-cmd-raw </property> <value> 0 </value> </le>
+            <ge> <property> ap/throttle-cmd-raw </property> <value> 1 </value> </ge>
+            <ge> <abs> <property> ap/elevator-cmd-raw </property> </abs> <value> 1 </value> </ge>
+          </or>
+        </ifthen>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/trigger/sideslip">
+      <function>
+        <ifthen>
+          <lt> <property> ap/engage </property> <value> 0.5 </value> </lt>
+          <value> -1 </value>
+          <ge> <abs> <property> ap/rudder-cmd-raw </property> </abs> <value> 1 </value> </ge>
+        </ifthen>
+      </function>
+    </fcs_function>
+  </channel>
+
+  <!-- The a_y integral and its measurement at half rate (30 Hz at 60 Hz): the integral corrects
+       slowly (crossover near 1 rad/s), the bank feed-forward below follows the command every frame,
+       and the design models the integral's hold (harness/autopilot/design.py). At 10 Hz the flown
+       a_y overshoots more than the design predicts. -->
+  <channel name="lateral acceleration integral" execrate="2">
     <!-- Lateral acceleration of the ground track, positive to the right: the horizontal inertial
          acceleration perpendicular to the ground velocity, (v_N a_E - v_E a_N) / V_g. Gravity is
          vertical, so the horizontal acceleration is that of the specific force, g (Nx, Ny, -Nz) in
@@ -80,55 +130,6 @@
         </quotient>
       </function>
     </fcs_function>
-  </channel>
-
-  <!-- Integrator triggers: -1 resets the integrators while disengaged, +1 holds them while their
-       command saturates (JSBSim's pid trigger). They read the commands of the frame before
-       (computed further down). Anti-windup is no part of the linear design, so they run at half
-       rate: a hold starts or ends at most one frame later. -->
-  <channel name="integrator triggers" execrate="2">
-    <fcs_function name="ap/trigger/lateral">
-      <function>
-        <ifthen>
-          <lt> <property> ap/engage </property> <value> 0.5 </value> </lt>
-          <value> -1 </value>
-          <!-- hold only while the bank command is clipped and the error would drive it further in -->
-          <and>
-            <gt> <abs> <property> ap/bank-cmd-raw-rad </property> </abs>
-                 <toradians> <property> ap/limit/bank-deg </property> </toradians> </gt>
-            <gt>
-              <product> <property> ap/ay-error </property> <property> ap/bank-cmd-raw-rad </property> </product>
-              <value> 0 </value>
-            </gt>
-          </and>
-        </ifthen>
-      </function>
-    </fcs_function>
-    <fcs_function name="ap/trigger/longitudinal">
-      <function>
-        <ifthen>
-          <lt> <property> ap/engage </property> <value> 0.5 </value> </lt>
-          <value> -1 </value>
-          <or>
-            <le> <property> ap/throttle-cmd-raw </property> <value> 0 </value> </le>
-            <ge> <property> ap/throttle-cmd-raw </property> <value> 1 </value> </ge>
-            <ge> <abs> <property> ap/elevator-cmd-raw </property> </abs> <value> 1 </value> </ge>
-          </or>
-        </ifthen>
-      </function>
-    </fcs_function>
-    <fcs_function name="ap/trigger/sideslip">
-      <function>
-        <ifthen>
-          <lt> <property> ap/engage </property> <value> 0.5 </value> </lt>
-          <value> -1 </value>
-          <ge> <abs> <property> ap/rudder-cmd-raw </property> </abs> <value> 1 </value> </ge>
-        </ifthen>
-      </function>
-    </fcs_function>
-  </channel>
-
-  <channel name="lateral">
     <fcs_function name="ap/ay-error">
       <function> <difference> <property> ap/ay-cmd-mps2 </property> <property> ap/ay-mps2 </property> </difference> </function>
     </fcs_function>
@@ -137,6 +138,9 @@
       <kp> 0 </kp> <ki> ap/gain/ay-ki </ki> <kd> 0 </kd>
       <trigger> ap/trigger/lateral </trigger>
     </pid>
+  </channel>
+
+  <channel name="lateral">
     <!-- Bank command: coordinated-turn feed-forward atan(a_y / g) plus the integral correction. -->
     <fcs_function name="ap/bank-cmd-raw-rad">
       <function>
