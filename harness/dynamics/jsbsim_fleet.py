@@ -276,6 +276,16 @@ class FlyingAircraft:
         return None
 
 
+# Aircraft of fleets that have ended, by what they were built for: a new fleet (the next shard, the
+# next level of a protocol) takes them instead of loading FDMs again. A flight does not depend on
+# what its aircraft flew before, so this changes no result.
+_IDLE_AIRCRAFT: dict = {}
+
+
+def _aircraft_key(settings: JSBSimSettings, frame: ArenaFrame, params: WorldParams) -> tuple:
+    return settings.model_dump_json(), frame, params.v_min, params.v_max
+
+
 class JSBSimFleet:
     """The backend the world plugs in: ``n_envs`` x 3 aircraft, advanced by one decision step at a time.
 
@@ -294,13 +304,25 @@ class JSBSimFleet:
         self.n_envs = n_envs
         self.frames = frames_per_step(settings.rate_hz, params.dt)
         frame = ArenaFrame.from_home(home if home is not None else HomePosition())
-        self.aircraft = [[FlyingAircraft(settings, frame, params) for _ in range(n_uavs)] for _ in range(n_envs)]
+        self._key = _aircraft_key(settings, frame, params)
+        idle = _IDLE_AIRCRAFT.setdefault(self._key, [])
+        self.aircraft = [[idle.pop() if idle else FlyingAircraft(settings, frame, params) for _ in range(n_uavs)]
+                         for _ in range(n_envs)]
         self.upset = np.zeros((n_envs, n_uavs), dtype=bool)
         self.upset_reason = np.full((n_envs, n_uavs), "", dtype=object)
         self._telemetry = {name: np.full((n_envs, n_uavs), np.nan) for name in TELEMETRY_COLUMNS}
         self._saturated = np.full((n_envs, n_uavs), "", dtype=object)
         self._sample_every = 0  # frames between sub-step samples (0: none)
         self._substeps: dict = {}
+
+    def close(self) -> None:
+        """Hand the aircraft to the next fleet built for the same settings (done when the fleet goes)."""
+        aircraft, self.aircraft = getattr(self, "aircraft", []), []
+        _IDLE_AIRCRAFT.setdefault(self._key, []).extend(craft for row in aircraft for craft in row)
+
+    def __del__(self) -> None:
+        if getattr(self, "aircraft", None):
+            self.close()
 
     def sample_substeps(self, rate_hz: float) -> None:
         """Keep the state every 1 / ``rate_hz`` s inside each step (rounded to whole frames); reading
