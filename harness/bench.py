@@ -157,7 +157,7 @@ def _bare_airframe_copy(aircraft: str, tmp: str) -> str:
 
 
 def bench_jsbsim(scenario: Scenario, n_envs: int = 48, min_seconds: float = 3.0, seed: int = 0,
-                 rounds: int = 3) -> dict:
+                 rounds: int = 5) -> dict:
     """Aircraft-steps/s of the JSBSim backend against bare ``run()`` of the same airframe, one run.
 
     Backend: the scripted pursuers fly ``scenario`` through the world with one JSBSim fleet of
@@ -170,8 +170,9 @@ def bench_jsbsim(scenario: Scenario, n_envs: int = 48, min_seconds: float = 3.0,
     Engaged: the shipped airframe with its autopilot engaged, ``run()`` in a loop (the C++ cost of
     the control laws alone). ``ratio_vs_bare_run`` = backend / bare.
 
-    The three are measured in ``rounds`` alternating rounds of about ``min_seconds / rounds`` of
-    backend each, and the fastest round of each counts: a shared machine's speed drifts between
+    The three are measured in ``rounds`` alternating rounds of at least ``min_seconds / rounds`` of
+    backend each (one call of ``4 n_envs`` episodes at least; the first round includes the fleet's
+    FDM loads), and the fastest round of each counts: a shared machine's speed drifts between
     seconds (by up to half on the 2-core machine), and both sides of the ratio see the same drift.
     """
     import tempfile
@@ -219,6 +220,7 @@ def bench_jsbsim(scenario: Scenario, n_envs: int = 48, min_seconds: float = 3.0,
             frames = max(int(backend_rates[-1] * elapsed / 4), 20000)
             bare_rates.append(loop_rate(bare_fdm, frames))
             engaged_rates.append(loop_rate(engaged_fdm, frames))
+    fleet.close()  # the time split's fleet flies these aircraft, as the next shard of a run would
     split = _jsbsim_time_split(scenario, bundle, n_envs, batch_episodes, seed)
     backend_rate, bare_rate, engaged_rate = max(backend_rates), max(bare_rates), max(engaged_rates)
     return {"scenario": scenario.name, "rate_hz": settings.rate_hz, "n_envs": n_envs, "episodes": episodes,
@@ -235,7 +237,8 @@ def _jsbsim_time_split(scenario: Scenario, bundle, n_envs: int, episodes: int, s
     ``reset`` (the FDM reset for each later flight), ``trim`` (the level trims, once per condition),
     ``preroll`` (the rest of an aircraft's start), ``aircraft_python`` (commands written, state
     read and converted, upset checks) and ``world`` (everything else: policy, observations, lasers,
-    collisions, rewards, the runner). The fleet is new, so its first round's loads are in."""
+    collisions, rewards, the runner, and the timers' own cost). The fleet takes the aircraft the
+    backend run left (``JSBSimFleet.close``), as a run's next shard does: ``load`` is then ~0."""
     from harness.dynamics import jsbsim_fleet
     from harness.dynamics.jsbsim_fleet import JSBSimFleet
     from harness.rollout import run_episodes
@@ -253,13 +256,13 @@ def _jsbsim_time_split(scenario: Scenario, bundle, n_envs: int, episodes: int, s
         return wrapper
 
     fleet = JSBSimFleet(resolve_params(scenario), n_envs, scenario.jsbsim, scenario.home)
-    for row in fleet.aircraft:
-        for craft in row:
-            craft.advance = timed(craft.advance, "run")
-            craft.start = timed(craft.start, "start")
-            craft._fresh_fdm = timed(craft._fresh_fdm, "fresh")
-            for name in ("command_speed", "read", "upset"):
-                setattr(craft, name, timed(getattr(craft, name), "aircraft_python"))
+    wrapped = {"run": ("advance",), "start": ("start",), "fresh": ("_fresh_fdm",),
+               "aircraft_python": ("command_speed", "read", "upset")}
+    crafts = [craft for row in fleet.aircraft for craft in row]
+    for craft in crafts:
+        for key, names in wrapped.items():
+            for name in names:
+                setattr(craft, name, timed(getattr(craft, name), key))  # an instance attribute over the method
     saved = jsbsim_fleet.load_aircraft, jsbsim_fleet.level_trim
     jsbsim_fleet.load_aircraft = timed(saved[0], "load")
     jsbsim_fleet.level_trim = timed(saved[1], "trim")
@@ -270,6 +273,11 @@ def _jsbsim_time_split(scenario: Scenario, bundle, n_envs: int, episodes: int, s
         total = time.perf_counter() - t0
     finally:
         jsbsim_fleet.load_aircraft, jsbsim_fleet.level_trim = saved
+        for craft in crafts:  # the aircraft go on to other fleets without the timers
+            for names in wrapped.values():
+                for name in names:
+                    del craft.__dict__[name]
+        fleet.close()
     parts = {"run": spent["run"], "load": spent["load"], "reset": spent["fresh"] - spent["load"], "trim": spent["trim"],
              "preroll": spent["start"] - spent["fresh"] - spent["trim"], "aircraft_python": spent["aircraft_python"]}
     parts["world"] = total - sum(parts.values())

@@ -26,8 +26,15 @@ from typing import Optional
 
 import numpy as np
 
-from harness.airframe import (FT, STALL_ALPHA_DEG, TrimError, ground_track_ay, initial_conditions_xml, level_trim,
-                              load_aircraft)
+from harness.airframe import (
+    FT,
+    STALL_ALPHA_DEG,
+    TrimError,
+    ground_track_ay,
+    initial_conditions_xml,
+    level_trim,
+    load_aircraft,
+)
 from harness.dynamics import TELEMETRY_COLUMNS
 from harness.dynamics.pointmass import next_speed
 from harness.geodetic import ArenaFrame, compass_heading_deg
