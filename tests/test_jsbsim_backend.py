@@ -229,12 +229,12 @@ def test_the_cached_level_trim_is_placed_trimmed_where_asked(heading):
     initialization file: the aircraft starts at the asked position, altitude and heading, in level
     flight at the trim speed, and stays there through the pre-roll."""
     from harness.airframe import FT, initial_conditions_xml, level_trim, load_aircraft
-    from harness.dynamics.jsbsim_fleet import _InitialConditionsFile
+    from harness.dynamics.jsbsim_fleet import initial_conditions_file
     from harness.geodetic import compass_heading_deg
 
     trimmed = level_trim("aerosonde-uav", 18.0, 300.0, 40.0, -105.0, 1.0 / 60.0)
     fdm = load_aircraft(dt=1.0 / 60.0)
-    fdm.load_ic(_InitialConditionsFile().write(initial_conditions_xml(trimmed, 40.003, -105.002, 300.0,
+    fdm.load_ic(initial_conditions_file().write(initial_conditions_xml(trimmed, 40.003, -105.002, 300.0,
                                                                       compass_heading_deg(heading))), False)
     for name, value in trimmed.controls:
         fdm[name] = value

@@ -17,11 +17,11 @@ command, and the altitude command is home's.
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import math
 import os
 import tempfile
-from pathlib import Path
 from typing import Optional
 
 import numpy as np
@@ -111,33 +111,37 @@ def writable_properties(fdm, prefixes=RESTORED_PREFIXES) -> list[str]:
     return names
 
 
-_SCRATCH: list = []
-
-
-def _scratch_dir() -> Path:
-    """A folder for this process's initialization files, removed at exit."""
-    if not _SCRATCH:
-        _SCRATCH.append(tempfile.TemporaryDirectory(prefix="harness-ic-"))
-    return Path(_SCRATCH[0].name)
-
-
 class _InitialConditionsFile:
-    """One aircraft's initialization file, rewritten in place for each start (opening and closing
-    a file costs ~0.2 ms on some disks; a write into an open one ~2 us)."""
+    """The process's initialization file, rewritten in place for each start: JSBSim reads it at once
+    (``load_ic``), so one file serves every aircraft of the process. Opening and closing a file costs
+    ~0.2 ms on some disks; a write into the open one ~2 us."""
 
     def __init__(self) -> None:
-        self.path = _scratch_dir() / f"ic-{os.getpid()}-{id(self)}.xml"
-        self.fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_TRUNC, 0o600)
+        self.fd, self.path = tempfile.mkstemp(prefix="harness-ic-", suffix=".xml")
+        self.pid = os.getpid()
+        atexit.register(self._remove)
 
     def write(self, text: str) -> str:
         data = text.encode()
         os.pwrite(self.fd, data, 0)
         os.ftruncate(self.fd, len(data))
-        return str(self.path)
+        return self.path
 
-    def __del__(self) -> None:
-        with contextlib.suppress(Exception):
-            os.close(self.fd)
+    def _remove(self) -> None:
+        if os.getpid() == self.pid:  # not from a forked child: the file is its parent's
+            with contextlib.suppress(OSError):
+                os.close(self.fd)
+                os.unlink(self.path)
+
+
+_IC_FILE: list = []
+
+
+def initial_conditions_file() -> _InitialConditionsFile:
+    """This process's initialization file (made on first use, and anew in a forked child)."""
+    if not _IC_FILE or _IC_FILE[0].pid != os.getpid():
+        _IC_FILE[:] = [_InitialConditionsFile()]
+    return _IC_FILE[0]
 
 
 class FlyingAircraft:
@@ -151,7 +155,6 @@ class FlyingAircraft:
         self.altitude_m = frame.altitude_m
         self.dt = 1.0 / settings.rate_hz
         self.fdm = None  # loaded by the first start(), reset by the next ones
-        self._ic_file: Optional[_InitialConditionsFile] = None
         self.stall_alpha_deg = STALL_ALPHA_DEG.get(settings.aircraft, math.inf)
         self.v_min = params.v_min if params is not None else 18.0
         self.v_max = params.v_max if params is not None else 35.0
@@ -174,8 +177,8 @@ class FlyingAircraft:
         lead = PREROLL_FRAMES * self.dt * speed
         heading = math.radians(heading_deg)
         lat, lon = self.frame.to_geodetic(x - lead * math.cos(heading), y - lead * math.sin(heading))
-        fdm.load_ic(self._ic_file.write(initial_conditions_xml(trimmed, lat, lon, self.altitude_m,
-                                                               compass_heading_deg(heading_deg))), False)
+        fdm.load_ic(initial_conditions_file().write(initial_conditions_xml(trimmed, lat, lon, self.altitude_m,
+                                                                          compass_heading_deg(heading_deg))), False)
         for name, value in trimmed.controls:
             fdm[name] = value
         fdm.run_ic()
@@ -211,8 +214,6 @@ class FlyingAircraft:
             manager = self.fdm.get_property_manager()
             self._loaded_values = [(node, node.get_double_value()) for node in
                                    (manager.get_node(name) for name in writable_properties(self.fdm))]
-            if self._ic_file is None:
-                self._ic_file = _InitialConditionsFile()
             self._bind()
         else:
             self.fdm.reset_to_initial_conditions(2)  # 2: without run_ic; the caller sets the state first
