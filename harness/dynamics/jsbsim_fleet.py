@@ -351,10 +351,8 @@ class JSBSimFleet:
         alpha = np.array([state["alpha_deg"] for state in states])
         t["altitude_m"][envs, uavs] = altitude
         t["altitude_error_m"][envs, uavs] = altitude - self.aircraft[0][0].altitude_m
-        for name, key in (("airspeed", "airspeed"), ("bank_deg", "bank_deg"), ("roll_deg", "roll_deg"),
-                          ("pitch_deg", "pitch_deg"), ("load_factor", "load_factor"),
-                          ("sideslip_deg", "sideslip_deg")):
-            t[name][envs, uavs] = [state[key] for state in states]
+        for name in ("airspeed", "bank_deg", "roll_deg", "pitch_deg", "load_factor", "sideslip_deg"):
+            t[name][envs, uavs] = [state[name] for state in states]
         t["alpha_deg"][envs, uavs] = alpha
         t["stall_margin_deg"][envs, uavs] = self.aircraft[0][0].stall_alpha_deg - alpha
         self._saturated[envs, uavs] = [",".join(state["saturated"]) for state in states]
