@@ -254,17 +254,31 @@ class FlyingAircraft:
 
     def read(self) -> dict:
         """The state in SI and arena terms."""
-        (lat, lon, h_ft, ve, vn, vt, phi, theta, psi, alpha, beta, nx, ny, nz, u, v, w, vg, bank_cmd, aileron, rudder,
-         throttle, elevator, bank_limit, pitch_limit) = [node.get_double_value() for node in self._read_nodes]
+        return self.state(self.values())
+
+    def values(self) -> list[float]:
+        """The raw property values a state is made of (``STATE_PROPERTIES``, ``COMMAND_PROPERTIES``)."""
+        return [node.get_double_value() for node in self._read_nodes]
+
+    def kinematics(self, values: list[float]) -> dict:
+        """The part of ``state(values)`` a decision step needs (position, velocity, the upset checks)."""
+        lat, lon, h_ft, ve, vn, vt, phi, theta, _, alpha = values[:10]
         x, y = self.frame.to_arena(lat, lon)
-        roll, pitch = math.degrees(phi), math.degrees(theta)
         return {"x": x, "y": y, "vx": ve * FT, "vy": vn * FT, "airspeed": vt * FT, "altitude": h_ft * FT,
-                "roll_deg": roll, "pitch_deg": pitch, "alpha_deg": math.degrees(alpha),
-                "sideslip_deg": math.degrees(beta), "bank_deg": velocity_bank_deg(phi, theta, psi, alpha, beta),
-                "load_factor": math.sqrt(nx * nx + ny * ny + nz * nz),
-                "ay_measured": -ground_track_ay(u, v, w, nx, ny, nz, phi, theta, vg),
-                "saturated": saturation_flags(bank_cmd, aileron, rudder, throttle, elevator, bank_limit, pitch_limit,
-                                              pitch)}
+                "roll_deg": math.degrees(phi), "pitch_deg": math.degrees(theta), "alpha_deg": math.degrees(alpha)}
+
+    def state(self, values: list[float]) -> dict:
+        """``kinematics`` plus the telemetry: sideslip, bank of the lift vector, load factor, the
+        ground track's a_y and the saturated limits."""
+        (_, _, _, _, _, _, phi, theta, psi, alpha, beta, nx, ny, nz, u, v, w, vg, bank_cmd, aileron, rudder,
+         throttle, elevator, bank_limit, pitch_limit) = values
+        state = self.kinematics(values)
+        state.update(sideslip_deg=math.degrees(beta), bank_deg=velocity_bank_deg(phi, theta, psi, alpha, beta),
+                     load_factor=math.sqrt(nx * nx + ny * ny + nz * nz),
+                     ay_measured=-ground_track_ay(u, v, w, nx, ny, nz, phi, theta, vg),
+                     saturated=saturation_flags(bank_cmd, aileron, rudder, throttle, elevator, bank_limit,
+                                                pitch_limit, state["pitch_deg"]))
+        return state
 
     def upset(self, state: dict) -> Optional[str]:
         """Why this state ends the flight (stall, bank, pitch, altitude, non-finite), or None."""
@@ -322,6 +336,10 @@ class JSBSimFleet:
         self._saturated = np.full((n_envs, n_uavs), "", dtype=object)
         self._sample_every = 0  # frames between sub-step samples (0: none)
         self._substeps: dict = {}
+        # Each aircraft's raw values after its last step; the telemetry is made from them when asked
+        # for (only the run record asks), not at every step.
+        self._values: dict = {}
+        self._stale: set = set()
 
     def close(self) -> None:
         """Hand the aircraft to the next fleet built for the same settings (done when the fleet goes)."""
@@ -341,6 +359,11 @@ class JSBSimFleet:
         return self._substeps
 
     def telemetry(self) -> dict[str, np.ndarray]:
+        if self._stale:
+            keys = sorted(self._stale)
+            self._store(np.array([env for env, _ in keys]), np.array([i for _, i in keys]),
+                        [self.aircraft[env][i].state(self._values[env, i]) for env, i in keys])
+            self._stale.clear()
         return {**{name: values.copy() for name, values in self._telemetry.items()},
                 "saturated": self._saturated.copy()}
 
@@ -367,8 +390,8 @@ class JSBSimFleet:
                 heading = math.degrees(math.atan2(vel[k, i, 1], vel[k, i, 0]))
                 craft.start(float(pos[k, i, 0]), float(pos[k, i, 1]), heading, speed,
                             seed=3 * episode_seed + i)
-            self._store(np.full(len(self.aircraft[env]), env), np.arange(len(self.aircraft[env])),
-                        [craft.read() for craft in self.aircraft[env]])
+                self._values[int(env), i] = craft.values()
+                self._stale.add((int(env), i))
             self.upset[env] = False
             self.upset_reason[env] = ""
 
@@ -398,14 +421,16 @@ class JSBSimFleet:
                     self._substeps[int(env), i] = samples
                 else:
                     craft.advance(self.frames)
-                state = craft.read()
+                values = craft.values()
+                self._values[int(env), i] = values
+                self._stale.add((int(env), i))
+                state = craft.kinematics(values)
                 states.append(state)
                 reasons.append(craft.upset(state))
         if not states:
             return new_pos, new_vel
         n_uavs = self.upset.shape[1]
         env_of, uav_of = np.repeat(envs, n_uavs), np.tile(np.arange(n_uavs), len(envs))
-        self._store(env_of, uav_of, states)
         new_pos[env_of, uav_of] = [(state["x"], state["y"]) for state in states]
         new_vel[env_of, uav_of] = [(state["vx"], state["vy"]) for state in states]
         self.upset[env_of, uav_of] = [reason is not None for reason in reasons]
