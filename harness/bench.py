@@ -257,7 +257,7 @@ def _jsbsim_time_split(scenario: Scenario, bundle, n_envs: int, episodes: int, s
 
     fleet = JSBSimFleet(resolve_params(scenario), n_envs, scenario.jsbsim, scenario.home)
     wrapped = {"run": ("advance",), "start": ("start",), "fresh": ("_fresh_fdm",),
-               "aircraft_python": ("command_speed", "read", "upset")}
+               "aircraft_python": ("command_speed", "values", "kinematics", "upset")}
     crafts = [craft for row in fleet.aircraft for craft in row]
     for craft in crafts:
         for key, names in wrapped.items():
