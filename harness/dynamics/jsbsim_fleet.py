@@ -22,6 +22,7 @@ import contextlib
 import math
 import os
 import tempfile
+from pathlib import Path
 from typing import Optional
 
 import numpy as np
@@ -114,11 +115,19 @@ def writable_properties(fdm, prefixes=RESTORED_PREFIXES) -> list[str]:
 class _InitialConditionsFile:
     """The process's initialization file, rewritten in place for each start: JSBSim reads it at once
     (``load_ic``), so one file serves every aircraft of the process. Opening and closing a file costs
-    ~0.2 ms on some disks; a write into the open one ~2 us."""
+    ~0.2 ms on some disks; a write into the open one ~2 us. The file is removed at exit; those of
+    processes that ended without (a worker ends with ``os._exit``, a killed run with a signal) are
+    removed by the next process that makes one."""
 
     def __init__(self) -> None:
-        self.fd, self.path = tempfile.mkstemp(prefix="harness-ic-", suffix=".xml")
+        folder, user = Path(tempfile.gettempdir()), os.getuid() if hasattr(os, "getuid") else 0
+        for stale in folder.glob(f"harness-ic-{user}-*.xml"):
+            with contextlib.suppress(ValueError, OSError):
+                if not _process_alive(int(stale.stem.rsplit("-", 1)[1])):
+                    stale.unlink()
         self.pid = os.getpid()
+        self.path = str(folder / f"harness-ic-{user}-{self.pid}.xml")
+        self.fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_TRUNC, 0o600)
         atexit.register(self._remove)
 
     def write(self, text: str) -> str:
@@ -132,6 +141,16 @@ class _InitialConditionsFile:
             with contextlib.suppress(OSError):
                 os.close(self.fd)
                 os.unlink(self.path)
+
+
+def _process_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 _IC_FILE: list = []
