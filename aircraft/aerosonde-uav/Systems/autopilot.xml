@@ -17,8 +17,9 @@
   hold (a command at its limit is saturated).
   Servo lag (50 ms) is modelled here, not in the FCS: trim runs with integration suspended.
 
-  The laws run every frame, so each component costs run time: a value used once is written where it
-  is used rather than as a component of its own.
+  A channel runs every frame unless its execrate says otherwise, and each component costs run time
+  every frame it runs: a value used once is written where it is used rather than as a component of
+  its own.
 -->
 <system name="autopilot">
   <property value="0"> ap/engage </property>
