@@ -22,9 +22,9 @@ BACKENDS = ("pointmass", "jsbsim", "reduced")
 # degrees); the run record stores them as columns of the same names. A backend without attitude
 # (the point mass) reports none of them.
 # Environments stepped at once when a command is not told (results do not depend on it). JSBSim's
-# aircraft are memory-bound: each frame of an FDM that another one has just pushed out of the cache
-# costs ~10 us more, and beyond ~48 environments (144 FDMs) the cache misses outgrow what a larger
-# batch saves in the world's per-step overhead.
+# aircraft are memory-bound: an FDM that the others have pushed out of the cache flies its first
+# frames slower, and beyond ~48 environments (144 FDMs) the cache misses outgrow what a larger batch
+# saves in the world's per-step overhead (`harness bench jsbsim --envs N`).
 DEFAULT_BATCH = {"pointmass": 256, "reduced": 256, "jsbsim": 48}
 
 

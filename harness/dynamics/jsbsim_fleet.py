@@ -114,8 +114,8 @@ def writable_properties(fdm, prefixes=RESTORED_PREFIXES) -> list[str]:
 
 class _InitialConditionsFile:
     """The process's initialization file, rewritten in place for each start: JSBSim reads it at once
-    (``load_ic``), so one file serves every aircraft of the process. Opening and closing a file costs
-    ~0.2 ms on some disks; a write into the open one ~2 us. The file is removed at exit; those of
+    (``load_ic``), so one file serves every aircraft of the process, and a write into the open file
+    spares an open and a close per start (slow on some disks). The file is removed at exit; those of
     processes that ended without (a worker ends with ``os._exit``, a killed run with a signal) are
     removed by the next process that makes one."""
 
@@ -226,7 +226,8 @@ class FlyingAircraft:
         autopilot's saturation flags feed its integrator triggers): every writable ``ap/``, ``fcs/``
         and ``atmosphere/`` property that changed goes back to its value after loading, so a flight
         does not depend on the flights before it. A reset does not clear the MIL-spec turbulence
-        filters, so with turbulence every start loads the aircraft afresh (~4 ms; a reset ~0.1 ms).
+        filters, so with turbulence every start loads the aircraft afresh (a load costs far more than
+        a reset: it parses the airframe's files).
         """
         if self.fdm is None or self.settings.wind.turbulence != "none":
             self.fdm = load_aircraft(self.settings.aircraft, dt=self.dt, root=self.root)
