@@ -9,8 +9,8 @@ from typing import Callable, Iterator, Optional, Sequence
 
 import numpy as np
 
-from harness.metrics import SUCCESS_KS
-from harness.scenario import Scenario
+from harness.analysis.metrics import SUCCESS_KS
+from harness.world.scenario import Scenario
 
 
 @contextlib.contextmanager
@@ -56,8 +56,8 @@ def bench_world(scenario: Scenario, batches: Sequence[int] = (1, 64, 256, 1024),
     last episodes finishing while the rest of the batch idles) weighs as little as it does in a long
     evaluation.
     """
-    from harness.policy import PolicyBundle
-    from harness.rollout import run_episodes
+    from harness.policies.actors import PolicyBundle
+    from harness.rollout.runner import run_episodes
 
     target = scenario.model_copy(update={"target": scenario.target.model_copy(update={"behaviour": "learned"})})
     rows = []
@@ -83,9 +83,9 @@ def bench_record(scenario: Scenario, episodes: int = 500, rounds: int = 5, seed:
     import tempfile
     from pathlib import Path
 
-    from harness.policy import load_policy
-    from harness.record import StepRecorder
-    from harness.rollout import run_episodes
+    from harness.policies.actors import load_policy
+    from harness.rollout.runner import run_episodes
+    from harness.sinks.record import StepRecorder
 
     bundle = load_policy("scripted", scenario)
     times = {"plain": [], "recorded": []}
@@ -177,11 +177,11 @@ def bench_jsbsim(scenario: Scenario, n_envs: int = 48, min_seconds: float = 3.0,
     """
     import tempfile
 
-    from harness.airframe import load_aircraft, trim
+    from harness.airframe.model import load_aircraft, trim
     from harness.dynamics.jsbsim_fleet import JSBSimFleet
-    from harness.policy import load_policy
-    from harness.rollout import run_episodes
-    from harness.scenario import resolve_params
+    from harness.policies.actors import load_policy
+    from harness.rollout.runner import run_episodes
+    from harness.world.scenario import resolve_params
 
     bundle = load_policy("scripted", scenario)
     settings = scenario.jsbsim
@@ -241,8 +241,8 @@ def _jsbsim_time_split(scenario: Scenario, bundle, n_envs: int, episodes: int, s
     backend run left (``JSBSimFleet.close``), as a run's next shard does: ``load`` is then ~0."""
     from harness.dynamics import jsbsim_fleet
     from harness.dynamics.jsbsim_fleet import JSBSimFleet
-    from harness.rollout import run_episodes
-    from harness.scenario import resolve_params
+    from harness.rollout.runner import run_episodes
+    from harness.world.scenario import resolve_params
 
     spent = dict.fromkeys(("run", "load", "fresh", "trim", "start", "aircraft_python"), 0.0)
 
@@ -294,10 +294,10 @@ def bench_validate(policy: str, episodes: int = 200, seed: int = 1_000_000, leve
     Each worker setting flies the same episodes (the success figures must agree: checked); the
     workers of a setting start once for all its levels, and their start-up is in the time.
     """
-    from harness.metrics import summarise
-    from harness.parallel import WorkerPool
-    from harness.runs import RunRequest, RunSpec, fly_runs
-    from harness.scenario import load_scenario
+    from harness.analysis.metrics import summarise
+    from harness.rollout.parallel import WorkerPool
+    from harness.rollout.runs import RunRequest, RunSpec, fly_runs
+    from harness.world.scenario import load_scenario
 
     rows = []
     for n in workers:
@@ -329,6 +329,6 @@ def bench_validate(policy: str, episodes: int = 200, seed: int = 1_000_000, leve
 
 
 def default_cores() -> int:
-    from harness.parallel import default_workers
+    from harness.rollout.parallel import default_workers
 
     return default_workers()

@@ -114,12 +114,12 @@ def _output_folder(out: str, results: tuple[str, ...] = ("summary.json",)) -> Pa
 def _fly(run, *args, **kwargs):
     """Run episodes; a failure the inputs caused (an aircraft that will not load or trim) becomes a
     one-line error."""
-    from harness.airframe import AircraftError, TrimError
+    from harness.airframe.model import AircraftError, TrimError
     from harness.dynamics.reduced import ModelError
-    from harness.matchup import MatchupError
-    from harness.policy import PolicyError
-    from harness.runs import RunError
-    from harness.scenario import ScenarioError
+    from harness.policies.actors import PolicyError
+    from harness.rollout.matchup import MatchupError
+    from harness.rollout.runs import RunError
+    from harness.world.scenario import ScenarioError
 
     try:
         return run(*args, **kwargs)
@@ -132,9 +132,9 @@ def _fly(run, *args, **kwargs):
 def _check_buildable(loaded) -> None:
     """What flying would find wrong with the scenario (geometry that cannot be drawn, an airframe
     that will not load), found before any output folder is touched."""
-    from harness.airframe import AircraftError
-    from harness.scenario import ScenarioError
-    from harness.world import check_buildable
+    from harness.airframe.model import AircraftError
+    from harness.world.rules import check_buildable
+    from harness.world.scenario import ScenarioError
 
     try:
         check_buildable(loaded)
@@ -143,7 +143,7 @@ def _check_buildable(loaded) -> None:
 
 
 def _load_scenario(source: str):
-    from harness.scenario import ScenarioError, load_scenario
+    from harness.world.scenario import ScenarioError, load_scenario
 
     try:
         return load_scenario(source)
@@ -159,7 +159,7 @@ def _progress(total: int, description: str):
 
 def _matchup(loaded, policy: str, settings: dict, target: Optional[str], target_from: Optional[str],
              options: tuple[str, str, str] = ("", "--target", "--target-policy")):
-    from harness.matchup import MatchupError, build_matchup
+    from harness.rollout.matchup import MatchupError, build_matchup
 
     try:
         matchup = build_matchup(loaded, policy, settings, target, target_from, options)
@@ -206,8 +206,8 @@ def evaluate(
     spawn: bool = typer.Option(False, "--spawn", help="With --rrd: open the rerun viewer on it."),
 ) -> None:
     """Run episodes of a scenario and report success@1/5/10 with Wilson 95 % intervals."""
-    from harness.metrics import SUCCESS_KS, run_header, summarise
-    from harness.runs import RunSpec
+    from harness.analysis.metrics import SUCCESS_KS, run_header, summarise
+    from harness.rollout.runs import RunSpec
 
     check_backend(backend)
     check_episodes(episodes)
@@ -242,7 +242,7 @@ def evaluate(
     summary["errors"] = outcome.errors
     if folder is not None:
         from harness.atomic import write_json
-        from harness.runs import finish_folder
+        from harness.rollout.runs import finish_folder
 
         finish_folder(folder, outcome, bundle.name)
         write_json(folder / "summary.json", summary)  # last: it marks the folder complete
@@ -287,7 +287,7 @@ def _check_rrd(rrd: Optional[Path]) -> None:
 def _write_rrd(rrd: Path, runs: dict, spawn: bool = False, episodes: Optional[int] = None) -> None:
     """The rerun recording, written whole (temporary name, then renamed); --spawn opens the viewer."""
     from harness.atomic import atomic_path
-    from harness.rerun_sink import MAX_EPISODES, open_viewer, write_rrd
+    from harness.sinks.rerun import MAX_EPISODES, open_viewer, write_rrd
 
     with atomic_path(rrd) as tmp:
         logged = write_rrd(tmp, runs, max_episodes=episodes or MAX_EPISODES)
@@ -313,7 +313,7 @@ def _report_errors(outcome, folder: Optional[Path]) -> None:
 def _run_folder(out: str, identity: dict, resume: bool) -> Path:
     """--out checked before any work; with --resume, the run it holds must be this one."""
     from harness.atomic import check_output_folder
-    from harness.runs import RunError, check_resume
+    from harness.rollout.runs import RunError, check_resume
 
     try:
         folder = check_output_folder(Path(out) if out else "")
@@ -328,8 +328,8 @@ def _fly_run(spec, episodes: int, folder: Optional[Path], workers: Optional[int]
              resume: bool, identity: dict, description: str):
     """Fly a run with a progress bar (episodes, rate, time left, across workers); Ctrl-C keeps
     every finished episode in the folder and says how to continue."""
-    from harness.parallel import ClusterError, default_workers, disconnect_ray
-    from harness.runs import fly_run
+    from harness.rollout.parallel import ClusterError, default_workers, disconnect_ray
+    from harness.rollout.runs import fly_run
 
     n_workers = default_workers() if workers is None else workers
     done = [0]
@@ -351,7 +351,7 @@ def _fly_run(spec, episodes: int, folder: Optional[Path], workers: Optional[int]
         if folder is None:
             fail(f"interrupted after {done[0]} of {episodes} episodes; nothing written (rerun to start over)",
                  code=130)
-        from harness.runs import read_journal
+        from harness.rollout.runs import read_journal
 
         kept = len(read_journal(folder))
         fail(f"interrupted: {kept} of {episodes} episodes kept in {folder}; continue with --resume", code=130)
@@ -388,7 +388,7 @@ def crossplay(
     which side a figure owes to (the README's shipped cross-play table is this command's output).
     """
 
-    from harness.matchup import MatchupError, crossplay_matchups, crossplay_table, fly_crossplay
+    from harness.rollout.matchup import MatchupError, crossplay_matchups, crossplay_table, fly_crossplay
 
     check_backend(backend)
     check_episodes(episodes * len(pursuers) * len(targets), option="--episodes (times the pairs)")
@@ -403,7 +403,7 @@ def crossplay(
     try:
         with _progress(episodes * len(pursuers) * len(targets), f"{base.name or 'scenario'} crossplay [{backend}]") \
                 as bar:
-            from harness.parallel import default_workers
+            from harness.rollout.parallel import default_workers
 
             report = _fly(fly_crossplay, base, pursuers, targets, matchups, episodes, seed, backend, batch,
                           progress=bar.update, workers=default_workers() if workers is None else workers)
@@ -447,10 +447,10 @@ def validate(
     as_json: bool = typer.Option(False, "--json", help="Print summary.json to stdout."),
 ) -> None:
     """Fly the same episodes on the point mass and on JSBSim; paired success, tracking, verdicts, report."""
-    from harness.parallel import ClusterError, disconnect_ray
-    from harness.report import write_report
-    from harness.validate import VALIDATION_BACKENDS
-    from harness.validate import validate as run_validation
+    from harness.analysis.report import write_report
+    from harness.analysis.validate import VALIDATION_BACKENDS
+    from harness.analysis.validate import validate as run_validation
+    from harness.rollout.parallel import ClusterError, disconnect_ray
 
     check_episodes(episodes * len(scenarios) * (len(VALIDATION_BACKENDS) + 1))
     check_workers(workers)
@@ -463,8 +463,8 @@ def validate(
     names = [m[0].name for m in matchups]
     if len(set(names)) != len(names):
         fail(f"scenarios: {', '.join(names)}: each scenario once (their folders are named after them)")
-    from harness.scenario import ScenarioError
-    from harness.sweep import parse_vary, varied
+    from harness.analysis.sweep import parse_vary, varied
+    from harness.world.scenario import ScenarioError
 
     varies = []
     for text in sweeps:
@@ -477,7 +477,7 @@ def validate(
         varies.append((key, values))
     if paper_data is not None and not (Path(paper_data) / "result.xlsx").is_file():
         fail(f"--paper-data: {paper_data}: no result.xlsx; not the paper's published data folder")
-    from harness.runs import RUN_SCHEMA
+    from harness.rollout.runs import RUN_SCHEMA
 
     identity = {"schema": RUN_SCHEMA, "command": "validate", "scenarios": names, "policy": matchups[0][1].name,
                 "policy_source": policy, "episodes": episodes, "seed": seed, "target": target}
@@ -485,7 +485,7 @@ def validate(
     rows = None
     try:
         if ray is not None:
-            from harness.parallel import connect_ray
+            from harness.rollout.parallel import connect_ray
 
             connect_ray(ray)  # before the folder is touched
         folder = _output_folder(str(folder))
@@ -493,20 +493,20 @@ def validate(
 
         _write_json(folder / "run.json", identity)
         if sweep:
-            from harness.turn_sweep import jsbsim_turn_sweep
+            from harness.analysis.turn_sweep import jsbsim_turn_sweep
 
             rows = jsbsim_turn_sweep(matchups[0][0].jsbsim, [20.0, 25.0, 32.0], [2.5, 10.0], home=matchups[0][0].home)
         with _progress(episodes * len(matchups) * len(VALIDATION_BACKENDS), "validate") as bar:
-            from harness.parallel import default_workers
+            from harness.rollout.parallel import default_workers
 
             summary = _fly(run_validation, matchups, episodes, seed, folder, progress=bar.update, sweep=rows,
                            policy=policy, workers=default_workers() if workers is None else workers, ray=ray,
                            resume=resume)
         if sweep:
-            from harness.airframe import turn_envelope
-            from harness.autopilot.flight_tests import fly_step
-            from harness.scenario import resolve_params
-            from harness.validate import envelope_verdicts
+            from harness.airframe.flight_tests import fly_step
+            from harness.airframe.model import turn_envelope
+            from harness.analysis.validate import envelope_verdicts
+            from harness.world.scenario import resolve_params
 
             first = matchups[0][0]
             envelope = turn_envelope(first.jsbsim.aircraft, [20.0, 24.0, 28.0, 32.0])
@@ -520,7 +520,7 @@ def validate(
                               "ay_flown": trace.ay[5::6].round(4).tolist()})
             summary["turn_sweep_steps"] = steps
         if varies:
-            from harness.sweep import sweep as run_sweep
+            from harness.analysis.sweep import sweep as run_sweep
 
             base = matchups[0][0]
             summary["sweeps"] = [_fly(run_sweep, base, policy, key, values, episodes,
@@ -528,7 +528,7 @@ def validate(
                                       workers=default_workers() if workers is None else workers)
                                  for key, values in varies]
         if paper_data is not None:
-            from harness.paper_check import check
+            from harness.analysis.paper_check import check
 
             summary["paper_check"] = check(Path(paper_data), _paper_measure(policy, episodes, episodes))
     except ClusterError as error:
@@ -542,7 +542,7 @@ def validate(
 
     write_json(folder / "summary.json", summary)  # last: it marks the folder complete
     if rrd is not None:
-        from harness.record import read_record
+        from harness.sinks.record import read_record
 
         _write_rrd(rrd, {f"{entry['scenario']}/{backend}":
                          read_record(folder / entry["scenario"] / backend / "steps.parquet")
@@ -551,7 +551,7 @@ def validate(
         typer.echo(json.dumps(summary, indent=2, allow_nan=False))
         return
     for entry in summary["scenarios"]:
-        from harness.report import paired_cell
+        from harness.analysis.report import paired_cell
 
         p = entry["paired"]["success@10"]
         pm, js = (entry["backends"][b]["success@10"]["rate"] * 100 for b in ("pointmass", "jsbsim"))
@@ -598,8 +598,8 @@ def stream(
     spawn: bool = typer.Option(False, "--spawn", help="With --rrd: open the rerun viewer on it."),
 ) -> None:
     """Stream a run to a ground station as MAVLink 2: one system per vehicle (docs/mavlink.md)."""
-    from harness.mavlink_stream import StreamError, read_signing_key
-    from harness.record import RecordError, read_record
+    from harness.sinks.mavlink import StreamError, read_signing_key
+    from harness.sinks.record import RecordError, read_record
 
     pace = _speed(speed)
     _check_rrd(rrd)
@@ -610,7 +610,7 @@ def stream(
     try:
         key = read_signing_key(signing_key) if signing_key is not None else None
         if mavlink is not None:
-            from harness.mavlink_stream import open_connection
+            from harness.sinks.mavlink import open_connection
 
             open_connection(mavlink, 255).close()  # the address is checked before anything flies
     except StreamError as error:
@@ -635,7 +635,7 @@ def stream(
         source_episodes = _fly_each(loaded, bundle, backend, episodes, loaded.seed if seed is None else seed, flown,
                                     rate_hz)
         total = episodes
-    from harness.mavlink_stream import stream_episodes
+    from harness.sinks.mavlink import stream_episodes
 
     try:
         with _progress(total, "streaming") as bar:
@@ -645,12 +645,12 @@ def stream(
     except KeyboardInterrupt:
         fail("interrupted; the stream stopped" + (f" ({tlog} holds what was sent)" if tlog else ""), code=130)
     if flown is not None:  # what was streamed, as one run record
-        from harness.record import merge_tables
+        from harness.sinks.record import merge_tables
 
         table = merge_tables(flown)
         metadata = json.loads(table.schema.metadata[b"harness"])
         if folder is not None:
-            from harness.record import write_table
+            from harness.sinks.record import write_table
 
             write_table(table, folder / "steps.parquet", policy=bundle.name)
     if rrd is not None:
@@ -666,10 +666,10 @@ def _fly_each(loaded, bundle, backend: str, episodes: int, seed: int, flown: lis
     record rows, metadata and the aircraft's sub-step states (JSBSim) yielded for the stream; the
     tables gathered in ``flown``."""
     from harness.dynamics import SubstepSampling, make_backend
-    from harness.mavlink_stream import SubstepFeed
-    from harness.record import StepRecorder
-    from harness.rollout import run_episodes
-    from harness.scenario import resolve_params
+    from harness.rollout.runner import run_episodes
+    from harness.sinks.mavlink import SubstepFeed
+    from harness.sinks.record import StepRecorder
+    from harness.world.scenario import resolve_params
 
     fleet = make_backend(backend, resolve_params(loaded), 1, loaded)
     if isinstance(fleet, SubstepSampling):
@@ -691,8 +691,8 @@ def record_to_tlog(
 ) -> None:
     """The .tlog a stream of the record would write (ending now), without streaming."""
     from harness.atomic import atomic_path
-    from harness.mavlink_stream import StreamError, read_signing_key, record_duration_s, stream_record
-    from harness.record import RecordError, read_record
+    from harness.sinks.mavlink import StreamError, read_signing_key, record_duration_s, stream_record
+    from harness.sinks.record import RecordError, read_record
 
     _check_output_file(out, "--out", "run.tlog")
     try:
@@ -714,7 +714,7 @@ def record_to_rrd(
     spawn: bool = typer.Option(False, "--spawn", help="Open the rerun viewer on it."),
 ) -> None:
     """A rerun recording of run records (docs/rerun.md)."""
-    from harness.record import RecordError, read_record
+    from harness.sinks.record import RecordError, read_record
 
     _check_rrd(out)
     runs = {}
@@ -746,10 +746,10 @@ def replay(
     as_json: bool = typer.Option(False, "--json", help="Print replay.json to stdout."),
 ) -> None:
     """Fly a recorded run's commands open loop on another backend; path divergence against time."""
-    from harness.record import RecordError, read_record
-    from harness.replay import plot_replay
-    from harness.replay import replay as run_replay
-    from harness.scenario import ScenarioError, load_scenario
+    from harness.analysis.replay import plot_replay
+    from harness.analysis.replay import replay as run_replay
+    from harness.sinks.record import RecordError, read_record
+    from harness.world.scenario import ScenarioError, load_scenario
 
     check_backend(backend)
     check_workers(workers)
@@ -767,7 +767,7 @@ def replay(
             loaded = _load_scenario("level0")
     folder = _output_folder(out, ("replay.json",)) if out is not None else None
     try:
-        from harness.parallel import default_workers
+        from harness.rollout.parallel import default_workers
 
         paths = [] if rrd is not None else None
         result = _fly(run_replay, Path(record), backend, loaded,
@@ -780,7 +780,7 @@ def replay(
         plot_replay(result, folder / "replay.png")
         write_json(folder / "replay.json", result)
     if rrd is not None:
-        from harness.replay import flown_frame
+        from harness.analysis.replay import flown_frame
 
         recorded = read_record(Path(record))[0]
         name = metadata.get("scenario") or "run"
@@ -804,15 +804,15 @@ def replay(
 def _paper_measure(policy: str, episodes: int, jsbsim_episodes: int):
     """The harness's own figures for paper-check: the shipped policy's success per level and backend
     (seeds 10^6 L), and at level 3 with another laser range."""
-    from harness.metrics import summarise
-    from harness.policy import load_policy
-    from harness.rollout import run_episodes
-    from harness.scenario import load_scenario
+    from harness.analysis.metrics import summarise
+    from harness.policies.actors import load_policy
+    from harness.rollout.runner import run_episodes
+    from harness.world.scenario import load_scenario
 
     def measure(kind: str, options: dict) -> dict:
         if kind == "turn":  # one steady JSBSim turn and the airframe's envelope at that speed
-            from harness.airframe import turn_envelope
-            from harness.turn_sweep import jsbsim_turn_sweep
+            from harness.airframe.model import turn_envelope
+            from harness.analysis.turn_sweep import jsbsim_turn_sweep
 
             scenario = load_scenario("level0")
             (point,) = jsbsim_turn_sweep(scenario.jsbsim, [options["speed"]], [options["ay"]], home=scenario.home)
@@ -842,7 +842,7 @@ def paper_check(
     as_json: bool = typer.Option(False, "--json", help='Print {"claims": [...]} as JSON.'),
 ) -> None:
     """The paper's claims against its published data and the harness's own measurements."""
-    from harness.paper_check import PaperDataError, check, claims_markdown
+    from harness.analysis.paper_check import PaperDataError, check, claims_markdown
 
     path = Path(folder)
     if not path.is_dir():
@@ -872,9 +872,9 @@ def sweep_cmd(
     as_json: bool = typer.Option(False, "--json", help="Print sweep.json to stdout."),
 ) -> None:
     """Success@1/5/10 with Wilson intervals at each value of one scenario key."""
-    from harness.parallel import default_workers
-    from harness.scenario import ScenarioError
-    from harness.sweep import parse_vary, plot_sweep, sweep, varied
+    from harness.analysis.sweep import parse_vary, plot_sweep, sweep, varied
+    from harness.rollout.parallel import default_workers
+    from harness.world.scenario import ScenarioError
 
     check_backend(backend)
     check_workers(workers)
@@ -921,14 +921,14 @@ def turn_sweep(
     as_json: bool = typer.Option(False, "--json", help="Print the points as a JSON list."),
 ) -> None:
     """Hold constant turn commands and compare the fitted radius with V^2/a_y."""
-    from harness.scenario import resolve_params
-    from harness.turn_sweep import pointmass_turn_sweep
+    from harness.analysis.turn_sweep import pointmass_turn_sweep
+    from harness.world.scenario import resolve_params
 
     check_backend(backend)
     speed_values, ay_values = _floats(speeds, "--speeds", 1.0, 200.0), _floats(ay, "--ay", 0.01, 100.0)
     loaded = _load_scenario(scenario)
     if backend == "jsbsim":
-        from harness.turn_sweep import jsbsim_turn_sweep
+        from harness.analysis.turn_sweep import jsbsim_turn_sweep
 
         rows = jsbsim_turn_sweep(loaded.jsbsim, speed_values, ay_values, home=loaded.home)
         if as_json:
@@ -970,9 +970,9 @@ def turn_sweep(
 def scenario_check(files: list[str] = typer.Argument(..., help="Scenario files to validate.")) -> None:
     """Validate scenario files and build what an evaluation would (initial geometry, the JSBSim
     airframe); one line per file, exit 2 if any is bad."""
-    from harness.airframe import AircraftError
-    from harness.scenario import ScenarioError, load_scenario, resolve_params
-    from harness.world import check_buildable
+    from harness.airframe.model import AircraftError
+    from harness.world.rules import check_buildable
+    from harness.world.scenario import ScenarioError, load_scenario, resolve_params
 
     bad = 0
     for name in files:
@@ -995,7 +995,7 @@ def scenario_check(files: list[str] = typer.Argument(..., help="Scenario files t
 @scenario_app.command("schema")
 def scenario_schema() -> None:
     """Print the scenario JSON Schema."""
-    from harness.scenario import scenario_json_schema
+    from harness.world.scenario import scenario_json_schema
 
     typer.echo(json.dumps(scenario_json_schema(), indent=2))
 
@@ -1003,7 +1003,7 @@ def scenario_schema() -> None:
 @scenario_app.command("list")
 def scenario_list() -> None:
     """List the shipped scenarios."""
-    from harness.scenario import load_scenario, shipped_scenarios
+    from harness.world.scenario import load_scenario, shipped_scenarios
 
     for path in shipped_scenarios():
         loaded = load_scenario(path)
@@ -1218,7 +1218,7 @@ def train(
     check_workers(workers)
     from typing import get_args
 
-    from harness.scenario import RewardForms, TargetKinematics
+    from harness.world.scenario import RewardForms, TargetKinematics
 
     if promotion not in (None, "project", "paper"):
         fail(f"--promotion: unknown rule {promotion!r}; available: project, paper")
@@ -1241,7 +1241,7 @@ def train(
         if target_sizes == actor_layers:
             target_sizes = None  # the same layers: the default arithmetic
     teacher_settings = parse_teacher_settings(teacher)
-    from harness.actor_features import feature_count
+    from harness.policies.features import feature_count
 
     try:
         feature_count(actor_features)
@@ -1306,7 +1306,7 @@ def train(
     if eval_episodes is not None:
         config.eval_episodes = eval_episodes
     try:
-        from harness.parallel import default_workers
+        from harness.rollout.parallel import default_workers
 
         trainer = Trainer(config, out, command=command, resume=resume, log=lambda m: tqdm_write(m),
                           resumes=resumes, workers=default_workers() if workers is None else workers)
@@ -1342,7 +1342,7 @@ def _layer_sizes(text: str) -> tuple[int, ...]:
 
 def parse_teacher_settings(assignments: list[str], option: str = "--teacher") -> dict:
     """The scripted pursuers' settings with each ``KEY=VALUE`` applied (one-line errors naming ``option``)."""
-    from harness.matchup import MatchupError, parse_scripted_settings
+    from harness.rollout.matchup import MatchupError, parse_scripted_settings
 
     try:
         return parse_scripted_settings(assignments, option)
@@ -1359,7 +1359,7 @@ def tqdm_write(message: str) -> None:
 @policy_app.command("info")
 def policy_info(folder: Path = typer.Argument(..., help="Policy folder.")) -> None:
     """Print a policy's card."""
-    from harness.policy import PolicyError, read_card
+    from harness.policies.actors import PolicyError, read_card
 
     try:
         read_card(folder)
@@ -1374,8 +1374,8 @@ def policy_export_onnx(
     out: Optional[Path] = typer.Option(None, "--out", help="Output folder (default: the policy folder)."),
 ) -> None:
     """Write each actor of a policy as an ONNX model (input: observation, output: action in [-1, 1])."""
-    from harness.policy import PolicyError
-    from harness.policy_io import export_onnx
+    from harness.policies.actors import PolicyError
+    from harness.policies.export import export_onnx
 
     try:
         written = export_onnx(folder, out or folder)
@@ -1392,9 +1392,9 @@ def autopilot_design(
     as_json: bool = typer.Option(False, "--json", help="Print design.json to stdout as well."),
 ) -> None:
     """Design every autopilot loop from JSBSim's linearisation; write gains, design.json and a report."""
-    from harness.airframe import AircraftError, TrimError
-    from harness.autopilot.design import design_aircraft, fly_design
-    from harness.autopilot.report import all_margins_met, design_json, flown_agrees, write_design
+    from harness.airframe.design import design_aircraft, fly_design
+    from harness.airframe.design_report import all_margins_met, design_json, flown_agrees, write_design
+    from harness.airframe.model import AircraftError, TrimError
     from harness.paths import data_dir
 
     grid = _floats(speeds, "--speeds", 5.0, 100.0)
@@ -1432,11 +1432,11 @@ def calibrate(
     as_json: bool = typer.Option(False, "--json", help="Print the model file's content to stdout."),
 ) -> None:
     """Fit the reduced-order backend to JSBSim flights; write aircraft/NAME/design/reduced-order.json."""
-    from harness.airframe import AircraftError
-    from harness.calibrate import calibrate as fit
-    from harness.calibrate import prediction_errors, write_model
+    from harness.airframe.calibrate import calibrate as fit
+    from harness.airframe.calibrate import prediction_errors, write_model
+    from harness.airframe.model import AircraftError
     from harness.dynamics.reduced import ReducedOrderModel
-    from harness.record import RecordError, read_record
+    from harness.sinks.record import RecordError, read_record
 
     if record is not None:
         try:
@@ -1449,7 +1449,7 @@ def calibrate(
         fail(f"--aircraft {aircraft}: {error}")
     data["command"] = f"harness calibrate --aircraft {aircraft}"
     if record is not None:
-        from harness.scenario import Scenario, resolve_params
+        from harness.world.scenario import Scenario, resolve_params
 
         model = ReducedOrderModel(**data["model"])
         try:
@@ -1485,7 +1485,7 @@ def airframe_envelope(
     as_json: bool = typer.Option(False, "--json"),
 ) -> None:
     """Largest steady level-turn bank, load factor and R_min that trim at each speed."""
-    from harness.airframe import AircraftError, turn_envelope
+    from harness.airframe.model import AircraftError, turn_envelope
 
     try:
         rows = turn_envelope(aircraft, _floats(speeds, "--speeds", low=1.0, high=200.0))

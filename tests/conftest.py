@@ -5,8 +5,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from harness.scenario import Scenario, load_scenario
-from harness.world import VecWorld
+from harness.world.rules import VecWorld
+from harness.world.scenario import Scenario, load_scenario
 
 # The installed console script, as a user runs it (beside this interpreter in a venv, or on PATH).
 _BESIDE = Path(sys.executable).with_name("harness")

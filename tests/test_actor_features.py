@@ -5,9 +5,9 @@ import pytest
 import torch
 import yaml
 
-from harness.actor_features import feature_count, teammates_in_heading_frame, with_features
-from harness.policy import PolicyError, load_policy
-from harness.scenario import load_scenario, resolve_params
+from harness.policies.actors import PolicyError, load_policy
+from harness.policies.features import feature_count, teammates_in_heading_frame, with_features
+from harness.world.scenario import load_scenario, resolve_params
 from tests.test_policy import write_policy
 
 ARENA = (1000.0, 1000.0)

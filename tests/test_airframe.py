@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from harness.airframe import G, load_aircraft, trim, trim_grid
+from harness.airframe.model import G, load_aircraft, trim, trim_grid
 from harness.paths import data_dir
 
 
@@ -56,7 +56,7 @@ def test_envelope_cli_prints_clean_json():
 
 @pytest.mark.parametrize("speed", [20.0, 32.0])
 def test_linearised_modes_are_those_of_a_conventional_aircraft(speed):
-    from harness.airframe import dynamic_modes, linearise
+    from harness.airframe.model import dynamic_modes, linearise
 
     fdm = load_aircraft()
     trim(fdm, speed)
@@ -91,7 +91,7 @@ def _probe_aircraft(root):
 def test_control_laws_run_at_the_rate_the_model_flies(tmp_path):
     """FCS components take their time step when built: at every allowed jsbsim.rate_hz an integrator
     of 1 reads the simulated time and a 50 ms lag filter its analytic response."""
-    from harness.scenario import frames_per_step
+    from harness.world.scenario import frames_per_step
 
     root = _probe_aircraft(tmp_path)
     rates = [rate for rate in range(60, 121) if rate * 0.5 == int(rate * 0.5)]

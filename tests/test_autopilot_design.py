@@ -2,8 +2,8 @@
 
 import pytest
 
-from harness.airframe import linearise, load_aircraft, trim
-from harness.autopilot.design import MIN_GAIN_MARGIN_DB, MIN_PHASE_MARGIN_DEG, actuator, design_roll
+from harness.airframe.design import MIN_GAIN_MARGIN_DB, MIN_PHASE_MARGIN_DEG, actuator, design_roll
+from harness.airframe.model import linearise, load_aircraft, trim
 
 
 @pytest.mark.parametrize("speed", [20.0, 24.0, 28.0, 32.0])
@@ -37,7 +37,7 @@ def test_actuator_model_lags_and_delays():
 @pytest.mark.slow
 @pytest.mark.parametrize("speed", [20.0, 32.0])
 def test_sideslip_loop_margins_with_roll_loop_closed(speed):
-    from harness.autopilot.design import design_sideslip
+    from harness.airframe.design import design_sideslip
 
     fdm = load_aircraft()
     trim(fdm, speed)
@@ -86,8 +86,8 @@ def test_the_autopilot_as_flown_is_the_autopilot_as_designed():
 
 @pytest.mark.slow
 def test_the_flown_figures_in_design_json_are_reproduced_by_flying_the_shipped_gains():
-    from harness.autopilot.flight_tests import lateral_figures
-    from harness.scenario import JSBSimSettings
+    from harness.airframe.flight_tests import lateral_figures
+    from harness.world.scenario import JSBSimSettings
 
     stored = _shipped_design()["flown"]["lateral"]
     fresh = lateral_figures(JSBSimSettings(), [row["speed"] for row in stored])
@@ -99,7 +99,7 @@ def test_the_design_models_the_a_y_integral_at_the_rate_the_autopilot_runs_it():
     rate whose hold the lateral-acceleration design puts in its loop."""
     import xml.etree.ElementTree as ET
 
-    from harness.autopilot.design import AY_INTEGRAL_FRAMES
+    from harness.airframe.design import AY_INTEGRAL_FRAMES
     from harness.paths import data_dir
 
     root = ET.parse(data_dir("aircraft") / "aerosonde-uav" / "Systems" / "autopilot.xml").getroot()

@@ -178,7 +178,7 @@ def test_malformed_policy_folders(tmp_path, fault):
     ("no gains", "see its messages on stderr"), ("bad gains", "autopilot-gains.xml"),
 ])
 def test_a_broken_aircraft_folder_is_one_error_and_jsbsim_text_stays_off_stdout(tmp_path, capfd, fault, needle):
-    from harness.airframe import AircraftError, load_aircraft
+    from harness.airframe.model import AircraftError, load_aircraft
 
     source = Path(__file__).resolve().parents[1] / "aircraft" / "aerosonde-uav"
     root = tmp_path / "aircraft"

@@ -4,9 +4,9 @@ import numpy as np
 from pettingzoo.test import parallel_api_test
 
 import harness
-from harness.policy import load_policy
-from harness.rollout import run_episodes
-from harness.scenario import load_scenario
+from harness.policies.actors import load_policy
+from harness.rollout.runner import run_episodes
+from harness.world.scenario import load_scenario
 
 
 def test_parallel_api_level3():

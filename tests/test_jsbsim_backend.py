@@ -7,14 +7,14 @@ import re
 import numpy as np
 import pytest
 
-from harness.scenario import JSBSimSettings, load_scenario, resolve_params
+from harness.world.scenario import JSBSimSettings, load_scenario, resolve_params
 
 SWEEP = {}
 
 
 def sweep():
     if not SWEEP:
-        from harness.turn_sweep import jsbsim_turn_sweep
+        from harness.analysis.turn_sweep import jsbsim_turn_sweep
 
         SWEEP["rows"] = jsbsim_turn_sweep(JSBSimSettings(), [20.0, 25.0, 32.0], [2.5, 10.0])
     return SWEEP["rows"]
@@ -42,7 +42,7 @@ def test_velocity_bank_matches_euler_roll_at_zero_incidence():
 
 
 def test_arena_frame_round_trip_and_orientation():
-    from harness.geodetic import ArenaFrame
+    from harness.world.geodetic import ArenaFrame
 
     frame = ArenaFrame(40.0, -105.0, 300.0)
     lat, lon = frame.to_geodetic(1000.0, 500.0)
@@ -54,7 +54,7 @@ def test_arena_frame_round_trip_and_orientation():
 
 @pytest.mark.parametrize("speed", [20.0, pytest.param(32.0, marks=pytest.mark.slow)])
 def test_every_loop_meets_the_margins(speed):
-    from harness.autopilot.design import MIN_GAIN_MARGIN_DB, MIN_PHASE_MARGIN_DEG, design_copy, design_speed
+    from harness.airframe.design import MIN_GAIN_MARGIN_DB, MIN_PHASE_MARGIN_DEG, design_copy, design_speed
 
     with design_copy("aerosonde-uav") as root:
         loops = design_speed("aerosonde-uav", speed, root)
@@ -66,7 +66,7 @@ def test_every_loop_meets_the_margins(speed):
 @pytest.mark.slow  # the whole design, ~40 s
 def test_shipped_gains_and_design_json_come_from_the_design():
     """The committed data file is what `harness autopilot design` writes today."""
-    from harness.autopilot.design import design_aircraft, gains_xml
+    from harness.airframe.design import design_aircraft, gains_xml
     from harness.paths import data_dir
 
     folder = data_dir("aircraft") / "aerosonde-uav"
@@ -87,8 +87,8 @@ def test_shipped_gains_and_design_json_come_from_the_design():
 
 
 def test_episodes_through_the_jsbsim_backend_are_deterministic_and_succeed():
-    from harness.policy import load_policy
-    from harness.rollout import run_episodes
+    from harness.policies.actors import load_policy
+    from harness.rollout.runner import run_episodes
 
     scenario = load_scenario("level0")
     bundle = load_policy("scripted", scenario)
@@ -99,8 +99,8 @@ def test_episodes_through_the_jsbsim_backend_are_deterministic_and_succeed():
 
 
 def test_upset_ends_the_episode_with_its_own_cause():
-    from harness.policy import load_policy
-    from harness.rollout import run_episodes
+    from harness.policies.actors import load_policy
+    from harness.rollout.runner import run_episodes
 
     scenario = load_scenario({"level": 0, "jsbsim": {"upset": {"bank_deg": 5.0}}})
     records = run_episodes(scenario, load_policy("scripted", scenario), 2, seed=100000, backend="jsbsim")
@@ -124,7 +124,7 @@ def test_make_env_runs_on_jsbsim():
 
 
 def test_rate_that_does_not_divide_the_step_is_refused():
-    from harness.scenario import ScenarioError
+    from harness.world.scenario import ScenarioError
 
     with pytest.raises(ScenarioError, match="jsbsim.rate_hz"):
         load_scenario({"level": 0, "jsbsim": {"rate_hz": 75}})
@@ -148,7 +148,7 @@ def test_bench_and_design_cli(tmp_path):
 
 def test_wind_and_turbulence_are_applied_after_trim_and_stay_deterministic():
     from harness.dynamics.jsbsim_fleet import FlyingAircraft
-    from harness.geodetic import ArenaFrame
+    from harness.world.geodetic import ArenaFrame
 
     settings = JSBSimSettings(wind={"east_mps": 6.0, "turbulence": "milspec", "turbulence_severity": 3})
     runs = []
@@ -168,9 +168,9 @@ def test_wind_and_turbulence_are_applied_after_trim_and_stay_deterministic():
 
 
 def test_every_shipped_scenario_runs_on_jsbsim():
-    from harness.policy import load_policy
-    from harness.rollout import run_episodes
-    from harness.scenario import shipped_scenarios
+    from harness.policies.actors import load_policy
+    from harness.rollout.runner import run_episodes
+    from harness.world.scenario import shipped_scenarios
 
     for path in shipped_scenarios():
         scenario = load_scenario(path)
@@ -183,8 +183,8 @@ def test_every_shipped_scenario_runs_on_jsbsim():
 
 
 def test_turbulent_episodes_do_not_depend_on_the_batch():
-    from harness.policy import load_policy
-    from harness.rollout import run_episodes
+    from harness.policies.actors import load_policy
+    from harness.rollout.runner import run_episodes
 
     scenario = load_scenario({"level": 0, "jsbsim": {"wind": {"turbulence": "milspec", "turbulence_severity": 4}}})
     bundle = load_policy("scripted", scenario)
@@ -209,7 +209,7 @@ def test_a_reused_aircraft_flies_as_a_fresh_one(turbulence):
     as loaded; with turbulence, loaded afresh): a flight is bitwise the same whatever flew before,
     limits saturated (bank, throttle) included, so an episode does not depend on its batch slot."""
     from harness.dynamics.jsbsim_fleet import FlyingAircraft
-    from harness.geodetic import ArenaFrame
+    from harness.world.geodetic import ArenaFrame
 
     settings = JSBSimSettings(wind={"east_mps": 3.0, "turbulence": turbulence})
     frame = ArenaFrame(40.0, -105.0, 300.0)
@@ -228,9 +228,9 @@ def test_the_cached_level_trim_is_placed_trimmed_where_asked(heading):
     """One level trim per speed and altitude (computed at home, heading north) placed by an
     initialization file: the aircraft starts at the asked position, altitude and heading, in level
     flight at the trim speed, and stays there through the pre-roll."""
-    from harness.airframe import FT, initial_conditions_xml, level_trim, load_aircraft
+    from harness.airframe.model import FT, initial_conditions_xml, level_trim, load_aircraft
     from harness.dynamics.jsbsim_fleet import initial_conditions_file
-    from harness.geodetic import compass_heading_deg
+    from harness.world.geodetic import compass_heading_deg
 
     trimmed = level_trim("aerosonde-uav", 18.0, 300.0, 40.0, -105.0, 1.0 / 60.0)
     fdm = load_aircraft(dt=1.0 / 60.0)
@@ -264,9 +264,9 @@ def test_saturation_flags_follow_the_autopilot_limits():
 def test_ground_track_ay_is_the_horizontal_acceleration_across_the_ground_track():
     """The a_y measured from body axes (d . (v x a) / V_g) equals (v_N a_E - v_E a_N) / V_g with the
     specific force rotated to north and east, in a turning, climbing, sideslipping JSBSim flight."""
-    from harness.airframe import G, measured_ay
+    from harness.airframe.model import G, measured_ay
     from harness.dynamics.jsbsim_fleet import FlyingAircraft
-    from harness.geodetic import ArenaFrame
+    from harness.world.geodetic import ArenaFrame
 
     craft = FlyingAircraft(JSBSimSettings(wind={"east_mps": 4.0}), ArenaFrame(40.0, -105.0, 300.0))
     craft.start(0.0, 0.0, 30.0, 22.0)

@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from harness.scenario import Scenario, resolve_params
-from harness.world import laser_directions, laser_ranges
+from harness.world.rules import laser_directions, laser_ranges
+from harness.world.scenario import Scenario, resolve_params
 
 P = resolve_params(Scenario(preset="paper-data", level=1))  # L = 200 m, 1000 x 1000 arena
 

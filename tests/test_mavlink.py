@@ -15,9 +15,9 @@ from pymavlink.dialects.v20 import common as mavlink
 from typer.testing import CliRunner
 
 from harness.cli import app
-from harness.geodetic import ArenaFrame
-from harness.record import read_record
-from harness.scenario import HomePosition
+from harness.sinks.record import read_record
+from harness.world.geodetic import ArenaFrame
+from harness.world.scenario import HomePosition
 
 BIN = Path(sys.executable).parent
 
@@ -257,7 +257,7 @@ def test_a_record_of_another_schema_is_refused(tmp_path, jsbsim_record):
 @pytest.mark.slow
 def test_ten_minutes_in_real_time_lose_no_message_and_keep_the_pace(tmp_path):
     """Four vehicles at 10 Hz for 10 simulated minutes, paced to real time, on loopback."""
-    from harness.mavlink_stream import stream_record
+    from harness.sinks.mavlink import stream_record
 
     invoke("evaluate", "level3", "--episodes", "60", "--seed", "8", "--record", "--out", tmp_path, "--workers", "1")
     table, metadata = read_record(tmp_path / "steps.parquet")

@@ -27,7 +27,7 @@ def test_wheel_carries_the_data_folders(tmp_path):
     assert any(n.startswith("harness/data/aircraft/") for n in names)
     assert any(n.startswith("harness/data/policies/") for n in names)
     # Run from outside the checkout with only the unpacked wheel on the path.
-    code = ("import harness, harness.paths as p; from harness.scenario import load_scenario;"
+    code = ("import harness, harness.paths as p; from harness.world.scenario import load_scenario;"
             "print(harness.__file__); print(p.data_dir('scenarios')); print(load_scenario('level3').level)")
     proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True,
                           env={"PYTHONPATH": str(site), "PATH": "/usr/bin:/bin"})

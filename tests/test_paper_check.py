@@ -6,9 +6,9 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
+from harness.analysis.metrics import PAPER_SUCCESS
+from harness.analysis.paper_check import check
 from harness.cli import app
-from harness.metrics import PAPER_SUCCESS
-from harness.paper_check import check
 
 PAPER_DATA = Path(__file__).resolve().parents[2] / "shared" / "paper-data"
 needs_data = pytest.mark.skipif(not (PAPER_DATA / "result.xlsx").is_file(),

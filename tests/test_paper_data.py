@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from harness.dynamics.pointmass import pointmass_step
-from harness.scenario import Scenario, resolve_params
+from harness.world.scenario import Scenario, resolve_params
 
 PAPER_DATA = Path(__file__).resolve().parents[2] / "shared" / "paper-data"
 RESULT = PAPER_DATA / "result.xlsx"

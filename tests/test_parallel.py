@@ -5,7 +5,7 @@ import json
 from typer.testing import CliRunner
 
 from harness.cli import app
-from harness.parallel import shards
+from harness.rollout.parallel import shards
 
 
 def test_shards_cover_the_run_in_order_and_small_runs_stay_in_one_process():
@@ -74,9 +74,9 @@ def test_every_shipped_scenario_crosses_to_a_worker_process_with_and_without_ove
     (whose reward overrides are models built at import time), must pickle and resolve the same there."""
     import multiprocessing
 
-    from harness.runs import RunSpec
-    from harness.scenario import load_scenario, resolve_params, shipped_scenarios
+    from harness.rollout.runs import RunSpec
     from harness.train.trainer import TrainConfig, level_scenario
+    from harness.world.scenario import load_scenario, resolve_params, shipped_scenarios
 
     scenarios = [load_scenario(name) for name in shipped_scenarios()]
     config = TrainConfig(target_contact_cost=7.0)

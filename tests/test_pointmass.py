@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
+from harness.analysis.turn_sweep import pointmass_turn_sweep
 from harness.dynamics.pointmass import pointmass_step
-from harness.scenario import Scenario, resolve_params
-from harness.turn_sweep import pointmass_turn_sweep
+from harness.world.scenario import Scenario, resolve_params
 
 PARAMS = resolve_params(Scenario(preset="paper-data", level=0))
 

@@ -3,7 +3,7 @@ import pytest
 import yaml
 from safetensors.numpy import save_file
 
-from harness.policy import (
+from harness.policies.actors import (
     PolicyError,
     ScriptedEvader,
     ScriptedPursuers,
@@ -12,8 +12,8 @@ from harness.policy import (
     orbit_field,
     target_policy,
 )
-from harness.rollout import run_episodes
-from harness.scenario import load_scenario, resolve_params
+from harness.rollout.runner import run_episodes
+from harness.world.scenario import load_scenario, resolve_params
 
 
 def write_policy(folder, params, uav_in=26, target_in=23, layout=None):

@@ -8,8 +8,8 @@ import typer
 import yaml
 
 from harness.cli import app
-from harness.record import COLUMNS
-from harness.scenario import load_scenario
+from harness.sinks.record import COLUMNS
+from harness.world.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 USER_DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]

@@ -11,10 +11,10 @@ import pyarrow.parquet as pq
 import pytest
 from conftest import HARNESS
 
-from harness.policy import load_policy
-from harness.record import COLUMN_NAMES, RecordError, StepRecorder, read_record
-from harness.rollout import run_episodes
-from harness.scenario import load_scenario
+from harness.policies.actors import load_policy
+from harness.rollout.runner import run_episodes
+from harness.sinks.record import COLUMN_NAMES, RecordError, StepRecorder, read_record
+from harness.world.scenario import load_scenario
 
 
 def _evaluate(tmp_path: Path, name: str, *extra: str) -> Path:

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from harness.calibrate import calibrate, second_order_response
+from harness.airframe.calibrate import calibrate, second_order_response
 from harness.cli import app
 from harness.dynamics.reduced import ModelError, ReducedOrderFleet, ReducedOrderModel, model_path
-from harness.scenario import load_scenario, resolve_params
+from harness.world.scenario import load_scenario, resolve_params
 
 
 def test_the_stored_model_is_what_calibration_fits_today():

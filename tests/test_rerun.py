@@ -11,7 +11,7 @@ import pytest
 from typer.testing import CliRunner
 
 from harness.cli import app
-from harness.record import read_record
+from harness.sinks.record import read_record
 
 RERUN = Path(sys.executable).with_name("rerun")
 

@@ -3,7 +3,7 @@ import sys
 
 import pytest
 
-from harness.scenario import ScenarioError, load_scenario, resolve_params, shipped_scenarios
+from harness.world.scenario import ScenarioError, load_scenario, resolve_params, shipped_scenarios
 
 GOOD_STATE = """
 initial_state:
@@ -84,7 +84,7 @@ def test_overrides_apply_over_preset_and_level():
 
 
 def test_schema_rejects_unknown_keys():
-    from harness.scenario import scenario_json_schema
+    from harness.world.scenario import scenario_json_schema
 
     schema = scenario_json_schema()
     assert schema["additionalProperties"] is False

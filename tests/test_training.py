@@ -11,10 +11,10 @@ import yaml
 from typer.testing import CliRunner
 
 from harness.cli import app
-from harness.scenario import resolve_params
 from harness.train.curriculum import CurriculumConfig
 from harness.train.maddpg import MADDPGConfig
 from harness.train.trainer import TrainConfig, Trainer, evaluate_policy_folder, finish_run, level_scenario
+from harness.world.scenario import resolve_params
 
 
 def tiny_config(**overrides) -> TrainConfig:
@@ -125,8 +125,8 @@ def test_finish_run_plots_evaluates_and_exports(tmp_path):
     import onnx
     from onnx.reference import ReferenceEvaluator
 
-    from harness.policy import load_policy
-    from harness.scenario import load_scenario
+    from harness.policies.actors import load_policy
+    from harness.world.scenario import load_scenario
 
     model = onnx.load(tmp_path / "onnx" / "pursuer.onnx")
     onnx.checker.check_model(model)
@@ -201,7 +201,7 @@ def test_train_cli_refuses_to_resume_a_config_without_its_teacher(tmp_path):
 
 def test_train_cli_teacher_settings_are_the_full_set_and_bad_ones_are_refused(tmp_path):
     from harness.cli import parse_teacher_settings
-    from harness.policy import scripted_pursuer_settings
+    from harness.policies.actors import scripted_pursuer_settings
 
     settings = parse_teacher_settings(["chase_speed=29", "turn_time=0.75"])
     assert settings == {**scripted_pursuer_settings(), "chase_speed": 29.0, "turn_time": 0.75}
@@ -230,8 +230,8 @@ def test_actor_features_reach_the_card_numpy_and_onnx(tmp_path):
     assert card["networks"]["pursuer"]["features"] == {"name": "teammates-heading-frame",
                                                        "arena": [1000.0, 1000.0], "length_scale": 50.0}
     assert card["networks"]["target"]["layers"][0] == 23 and "features" not in card["networks"]["target"]
-    from harness.policy import load_policy
-    from harness.scenario import load_scenario
+    from harness.policies.actors import load_policy
+    from harness.world.scenario import load_scenario
 
     bundle = load_policy(folder, load_scenario("level0"))
     rng = np.random.default_rng(0)
@@ -335,8 +335,8 @@ def test_freeze_target_after_on_resume_is_recorded_and_old_configs_still_resume(
 
 
 def test_target_actor_hidden_trains_ships_and_loads_a_narrower_target(tmp_path):
-    from harness.policy import load_policy
-    from harness.scenario import load_scenario
+    from harness.policies.actors import load_policy
+    from harness.world.scenario import load_scenario
 
     run = tmp_path / "run"
     args = ["train", "--out", str(run), "--minutes", "0.1", "--n-envs", "4", "--imitation-episodes", "0",
@@ -378,13 +378,13 @@ def test_final_evaluation_sharded_over_two_worker_processes_gives_the_one_proces
     """The final evaluation large enough to be cut into shards (the shard floor lowered here so that
     16 episodes make four) flies on two spawned workers: its scenarios cross processes, and the card's
     figures are those of one process."""
-    import harness.parallel
+    import harness.rollout.parallel
 
     trainer = Trainer(tiny_config(max_env_steps=16), tmp_path / "run")
     trainer.run()
     trainer.export(tmp_path / "policy")
-    monkeypatch.setitem(harness.parallel.MIN_SHARD, "pointmass", 4)
-    assert len(harness.parallel.shards(16, 2, "pointmass")) == 4
+    monkeypatch.setitem(harness.rollout.parallel.MIN_SHARD, "pointmass", 4)
+    assert len(harness.rollout.parallel.shards(16, 2, "pointmass")) == 4
     one = evaluate_policy_folder(tmp_path / "policy", trainer.config, 16, workers=1)
     two = evaluate_policy_folder(tmp_path / "policy", trainer.config, 16, workers=2)
     assert one == two and one["levels"]["level3"]["success@10"]["n"] == 16

@@ -5,8 +5,8 @@ import json
 import pytest
 from typer.testing import CliRunner
 
+from harness.analysis.validate import newcombe_paired_interval, paired_success, parity_verdict, verdicts
 from harness.cli import app
-from harness.validate import newcombe_paired_interval, paired_success, parity_verdict, verdicts
 
 
 def _episodes(successes, salt=0.0):
@@ -46,7 +46,7 @@ def test_copies_of_one_episode_are_one_episode_and_get_no_interval():
 def test_newcombe_interval_matches_its_definition_and_covers():
     # Hand computation of method 10 for a = 5, b = 3, c = 1, d = 1 (n = 10).
     low, high = newcombe_paired_interval(5, 3, 1, 1)
-    from harness.metrics import wilson_interval
+    from harness.analysis.metrics import wilson_interval
 
     l1, u1 = wilson_interval(8, 10)
     l2, u2 = wilson_interval(6, 10)
@@ -131,8 +131,8 @@ def test_validate_refuses_bad_input_before_flying(tmp_path):
 
 
 def test_open_loop_replay_is_exact_on_its_own_backend_and_diverges_on_jsbsim(tmp_path):
-    from harness.replay import replay
-    from harness.scenario import load_scenario
+    from harness.analysis.replay import replay
+    from harness.world.scenario import load_scenario
 
     out = tmp_path / "pm"
     result = CliRunner().invoke(app, ["evaluate", "level2", "--policy", "scripted", "--episodes", "3", "--seed", "5",
@@ -156,10 +156,10 @@ def test_open_loop_replay_is_exact_on_its_own_backend_and_diverges_on_jsbsim(tmp
 
 
 def test_robustness_options_are_deterministic_batch_independent_and_bite():
-    from harness.policy import load_policy
-    from harness.rollout import run_episodes
-    from harness.scenario import load_scenario
-    from harness.world import VecWorld
+    from harness.policies.actors import load_policy
+    from harness.rollout.runner import run_episodes
+    from harness.world.rules import VecWorld
+    from harness.world.scenario import load_scenario
 
     base = run_episodes(load_scenario("level1"), load_policy("scripted", load_scenario("level1")), 30, seed=5)
     for params in ({"laser_noise_m": 20.0}, {"command_delay_steps": 2}):

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from conftest import fixed_scenario
 
-from harness.scenario import Scenario
-from harness.world import CAUSE, VecWorld, encirclement_ratio
+from harness.world.rules import CAUSE, VecWorld, encirclement_ratio
+from harness.world.scenario import Scenario
 
 HOLD = np.zeros((1, 3, 2))
 STILL = np.zeros((1, 2))
@@ -159,7 +159,7 @@ def test_paper_target_reward_terms_by_hand():
 
 def test_target_kinematics_paper_clips_each_axis():
     """Eq. 4: each axis of the multirotor's acceleration limited alike; norm-clip limits the length."""
-    from harness.world import target_acceleration
+    from harness.world.rules import target_acceleration
 
     action = np.array([[1.0, 1.0], [2.0, -0.5]])
     paper = target_acceleration(action, VecWorld(Scenario(level=3), 1).params)

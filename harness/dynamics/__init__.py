@@ -1,5 +1,5 @@
 """Fixed-wing dynamics backends. Each advances the three UAVs of N environments over one decision
-step; the world (``harness.world``) owns everything else (target, lasers, collisions, capture,
+step; the world (``harness.world.rules``) owns everything else (target, lasers, collisions, capture,
 rewards): ``pointmass`` (the paper's model), ``jsbsim`` (6-DoF aircraft and their autopilot) and
 ``reduced`` (a point mass with the aircraft-plus-autopilot response calibrated on JSBSim).
 
@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Optional, Protocol, Sequence, runtime_checkabl
 import numpy as np
 
 if TYPE_CHECKING:
-    from harness.scenario import Scenario, WorldParams
+    from harness.world.scenario import Scenario, WorldParams
 
 BACKENDS = ("pointmass", "jsbsim", "reduced")
 

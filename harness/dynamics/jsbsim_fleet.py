@@ -4,7 +4,7 @@ Each UAV is one ``jsbsim.FGFDMExec`` with the airframe from ``aircraft/<name>/``
 control laws are a JSBSim system (``Systems/autopilot.xml``) that runs inside the C++ step, so Python
 only writes the commands once per decision step and reads the state back at its end.
 
-Frame convention: ``harness.geodetic`` maps arena metres to geodetic degrees about the scenario's
+Frame convention: ``harness.world.geodetic`` maps arena metres to geodetic degrees about the scenario's
 ``home``, and the UAVs fly at ``home.altitude_m``; arena headings are counter-clockwise from +x
 (east), JSBSim's psi clockwise from north: psi = 90 deg - heading. A positive arena a_y turns left
 (counter-clockwise), which is a negative (left-wing-down) bank.
@@ -27,7 +27,7 @@ from typing import Optional
 
 import numpy as np
 
-from harness.airframe import (
+from harness.airframe.model import (
     FT,
     STALL_ALPHA_DEG,
     TrimError,
@@ -38,8 +38,8 @@ from harness.airframe import (
 )
 from harness.dynamics import TELEMETRY_COLUMNS
 from harness.dynamics.pointmass import next_speed
-from harness.geodetic import ArenaFrame, compass_heading_deg
-from harness.scenario import HomePosition, JSBSimSettings, WorldParams, frames_per_step
+from harness.world.geodetic import ArenaFrame, compass_heading_deg
+from harness.world.scenario import HomePosition, JSBSimSettings, WorldParams, frames_per_step
 
 PREROLL_FRAMES = 15  # frames flown on the trim path so the servo lags settle before engaging
 

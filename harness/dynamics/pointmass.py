@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from harness.scenario import WorldParams
+from harness.world.scenario import WorldParams
 
 
 def trajectory_frame(vel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -25,7 +25,7 @@ from typing import Optional
 import numpy as np
 
 from harness.dynamics.pointmass import next_speed
-from harness.scenario import WorldParams
+from harness.world.scenario import WorldParams
 
 MODEL_FILE = "reduced-order.json"
 SCHEMA = "harness-reduced-order/1"

@@ -21,7 +21,7 @@ from typing import Optional
 import numpy as np
 import torch
 
-from harness.actor_features import feature_count, with_features
+from harness.policies.features import feature_count, with_features
 
 N_AGENTS = 4  # uav_0, uav_1, uav_2, target
 N_PURSUERS = 3
@@ -57,7 +57,7 @@ class MADDPGConfig:
     # trained by its own reward alone after the warm start, as in the paper).
     anchor_weight: float = 0.0
     target_anchor_weight: float = 0.0
-    # Fixed input features appended to the pursuers' observation (harness.actor_features; None: the
+    # Fixed input features appended to the pursuers' observation (harness.policies.features; None: the
     # paper's observation alone). A departure from the paper's actor, named in the card.
     actor_features: Optional[str] = None
     actor_feature_length: float = 50.0  # m: the features' length scale L

@@ -15,7 +15,7 @@ class NaiveMADDPG:
     def __init__(self, batched):
         import torch
 
-        from harness.policy_io import torch_mlp
+        from harness.policies.export import torch_mlp
 
         self.torch = torch
         self.config = batched.config

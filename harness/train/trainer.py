@@ -29,13 +29,13 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 import torch
 
+from harness.analysis.metrics import PAPER_SUCCESS, SUCCESS_KS
 from harness.atomic import current_folder, staged_folder, write_json, write_text
-from harness.metrics import PAPER_SUCCESS, SUCCESS_KS
-from harness.policy import ScriptedEvader, ScriptedPursuers, scripted_pursuer_settings
-from harness.scenario import Scenario, resolve_params
+from harness.policies.actors import ScriptedEvader, ScriptedPursuers, scripted_pursuer_settings
 from harness.train.curriculum import Curriculum, CurriculumConfig
 from harness.train.maddpg import MADDPG, N_AGENTS, MADDPGConfig, ReplayBuffer
-from harness.world import CAUSES, VecWorld, target_observation_layout, uav_observation_layout
+from harness.world.rules import CAUSES, VecWorld, target_observation_layout, uav_observation_layout
+from harness.world.scenario import Scenario, resolve_params
 
 TRAIN_SEED_BASE = 100_000_000  # training episodes use seeds >= this; evaluation seeds below it are fresh
 EVAL_SEED_BASE = 50_000_000  # periodic evaluations during training (never used by training episodes)
@@ -392,8 +392,8 @@ class Trainer:
 
     def evaluate_levels(self, episodes: int, seed: int) -> dict[int, dict]:
         """Greedy evaluation of the current actors on every level (learned target)."""
-        from harness.metrics import summarise
-        from harness.runs import RunRequest, RunSpec, fly_runs
+        from harness.analysis.metrics import summarise
+        from harness.rollout.runs import RunRequest, RunSpec, fly_runs
 
         tmp = self.run_dir / "policies" / ".eval"
         self.export(tmp, evaluation=None)
@@ -429,7 +429,7 @@ class Trainer:
 
     def export(self, folder: Path, evaluation: Optional[dict] = None) -> None:
         """Write the current actors as a policy folder (card.yaml + actors.safetensors)."""
-        from harness.policy_io import write_policy
+        from harness.policies.export import write_policy
 
         history = [{"level": lv, "episodes": ep, "env_steps": st, "forced": bool(forced)}
                    for lv, ep, st, forced in self.curriculum.history]
@@ -528,8 +528,8 @@ def evaluate_policy_folder(folder: Path, config: TrainConfig, episodes: int, see
                            workers: int = 1) -> dict:
     """success@1/5/10 on every level (learned target), beside the paper's figures; the levels' episodes
     on ``workers`` processes (the figures do not depend on it)."""
-    from harness.metrics import summarise
-    from harness.runs import RunRequest, RunSpec, fly_runs
+    from harness.analysis.metrics import summarise
+    from harness.rollout.runs import RunRequest, RunSpec, fly_runs
 
     out = {"episodes_per_level": episodes, "seed": seed, "backend": "pointmass",
            "target_kinematics": config.target_kinematics, "levels": {}}

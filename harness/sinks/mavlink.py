@@ -1,6 +1,6 @@
 """MAVLink 2 from a run record: what a ground station (QGroundControl, MAVProxy) shows of a run.
 
-A sink of the run record (``harness.record``): it reads the table, never the world or a backend.
+A sink of the run record (``harness.sinks.record``): it reads the table, never the world or a backend.
 One MAVLink system per vehicle (system ids 1-3 the UAVs, 4 the target, component 1), each on its
 own connection, with
 
@@ -14,7 +14,7 @@ own connection, with
   uploaded by the ground station through the mission protocol's handshake, which a one-way stream
   cannot hold, and obstacles change every episode; every ground station shows STATUSTEXT.
 
-Positions come from the record's arena metres about the scenario's home (``harness.geodetic``).
+Positions come from the record's arena metres about the scenario's home (``harness.world.geodetic``).
 The record holds decision steps (every ``dt``, 0.5 s in the paper's world); between two steps, a
 live JSBSim run sends the aircraft's own states (:class:`SubstepFeed`), anything else is
 interpolated linearly (positions, velocities, altitude, roll, pitch); commands hold their step's
@@ -128,9 +128,9 @@ def episode_samples(frame, episode: int, metadata: dict, rate_hz: float,
     """(time since the episode's start, {vehicle: Sample}) at ``rate_hz`` for one recorded episode;
     ``substeps`` (a :class:`SubstepFeed`'s samples) replace the interpolation between decision
     steps by the aircraft's own states."""
-    from harness.airframe import coordinated_roll_deg
-    from harness.geodetic import ArenaFrame
-    from harness.scenario import HomePosition
+    from harness.airframe.model import coordinated_roll_deg
+    from harness.world.geodetic import ArenaFrame
+    from harness.world.scenario import HomePosition
 
     home = HomePosition(**metadata["home"])
     arena = ArenaFrame.from_home(home)
@@ -474,7 +474,7 @@ def stream_episodes(episodes, url: Optional[str], rate_hz: float = 10.0, speed: 
 
 def run_parameters(metadata: dict) -> dict:
     """The parameters answered to PARAM_REQUEST_*: the record's dt, radii, and the scenario's limits."""
-    from harness.scenario import ScenarioError, load_scenario, resolve_params
+    from harness.world.scenario import ScenarioError, load_scenario, resolve_params
 
     try:
         params = resolve_params(load_scenario(metadata.get("scenario") or "level0"))

@@ -9,8 +9,8 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from harness.scenario import AGENT_NAMES, TARGET_NAME, UAV_NAMES, Scenario, load_scenario
-from harness.world import CAUSES, N_UAVS, VecWorld, observation_bounds
+from harness.world.rules import CAUSES, N_UAVS, VecWorld, observation_bounds
+from harness.world.scenario import AGENT_NAMES, TARGET_NAME, UAV_NAMES, Scenario, load_scenario
 
 
 class EncirclementEnv(ParallelEnv):

@@ -4,7 +4,7 @@ episodes through :func:`run_episodes`, and everything that watches a run is a ho
 A hook (:class:`EpisodeHook`) is told when episodes start (their initial state is in the world),
 after each batched step (the world holds the state at the end of that step, before any finished
 environment is restarted), and when an episode ends (the world still holds its final state). The
-per-episode results (:class:`EpisodeSummaries`) and the run record (``harness.record.StepRecorder``)
+per-episode results (:class:`EpisodeSummaries`) and the run record (``harness.sinks.record.StepRecorder``)
 are two such hooks.
 """
 
@@ -14,10 +14,10 @@ from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
 
-from harness.metrics import SUCCESS_KS
-from harness.policy import PolicyBundle, target_policy
-from harness.scenario import Scenario
-from harness.world import CAUSES, StepResult, VecWorld
+from harness.analysis.metrics import SUCCESS_KS
+from harness.policies.actors import PolicyBundle, target_policy
+from harness.world.rules import CAUSES, StepResult, VecWorld
+from harness.world.scenario import Scenario
 
 
 class EpisodeHook:
@@ -91,7 +91,7 @@ def run_episodes(scenario: Scenario, bundle: PolicyBundle, episodes: int, seed: 
 
     Each episode runs until its capture run reaches max(K, 10), a collision, or the step limit, so
     that one episode yields success@1, @5 and @10 (the policy does not see K). Results are in episode
-    order and do not depend on ``batch``. ``hooks`` watch the run (e.g. ``harness.record.StepRecorder``).
+    order and do not depend on ``batch``. ``hooks`` watch the run (e.g. ``harness.sinks.record.StepRecorder``).
 
     Returns
     -------

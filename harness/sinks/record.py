@@ -1,6 +1,6 @@
 """The run record: what happened at every step of every episode, one row per (episode, step, vehicle).
 
-Written by :class:`StepRecorder`, a hook on the episode runner (``harness.rollout``), as Parquet
+Written by :class:`StepRecorder`, a hook on the episode runner (``harness.rollout.runner``), as Parquet
 (``steps.parquet``); metrics, reports, MAVLink and rerun read this one table. :data:`COLUMNS`
 declares every column once (name, type, unit, meaning); ``docs/record.md`` prints the same table.
 
@@ -19,9 +19,9 @@ from typing import Optional
 import numpy as np
 
 from harness.dynamics import TELEMETRY_COLUMNS
-from harness.rollout import EpisodeHook
-from harness.scenario import AGENT_NAMES
-from harness.world import CAUSE, CAUSES, N_UAVS, StepResult, VecWorld
+from harness.rollout.runner import EpisodeHook
+from harness.world.rules import CAUSE, CAUSES, N_UAVS, StepResult, VecWorld
+from harness.world.scenario import AGENT_NAMES
 
 SCHEMA = "harness-record/1"  # in the file's metadata; readers refuse another
 VEHICLES = AGENT_NAMES  # uav_0, uav_1, uav_2, target

@@ -28,9 +28,9 @@ def replay(record_path: Path, backend: str = "jsbsim", scenario=None, batch: int
     episodes still flying; the times at which the median position divergence first exceeds the
     record's r_safe and capture radius (null if never).
     """
-    from harness.parallel import MIN_SHARD, execute
-    from harness.record import read_record
-    from harness.scenario import Scenario, resolve_params
+    from harness.rollout.parallel import MIN_SHARD, execute
+    from harness.sinks.record import read_record
+    from harness.world.scenario import Scenario, resolve_params
 
     table, metadata = read_record(record_path)
     frame = table.to_pandas()
@@ -65,7 +65,7 @@ def replay(record_path: Path, backend: str = "jsbsim", scenario=None, batch: int
                      "length": np.array([lengths[e] for e in chunk])})
     divergence = [[] for _ in range(horizon + 1)]
     heading = [[] for _ in range(horizon + 1)]
-    from harness.runs import input_errors
+    from harness.rollout.runs import input_errors
 
     for job, outcome in execute(replay_chunk, jobs, workers, fatal=input_errors()):
         if isinstance(outcome, BaseException):
@@ -98,7 +98,7 @@ def replay_chunk(job: dict, progress=None) -> dict:
     """Fly one chunk of recorded episodes open loop (in any process); per step, the UAVs' position
     (m) and heading (deg) divergences from the record."""
     from harness.dynamics import make_backend
-    from harness.scenario import resolve_params
+    from harness.world.scenario import resolve_params
 
     pos_rec, vel_rec, cmd, length = job["pos_rec"], job["vel_rec"], job["cmd"], job["length"]
     n, horizon = pos_rec.shape[0], pos_rec.shape[1] - 1
@@ -140,7 +140,7 @@ def flown_frame(chunks: list[dict], dt: float):
     replay does not have is null), for the rerun sink."""
     import pandas as pd
 
-    from harness.record import COLUMN_NAMES
+    from harness.sinks.record import COLUMN_NAMES
 
     rows = []
     for chunk in chunks:

@@ -8,7 +8,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from harness.world import FAILURE_CAUSES
+from harness.world.rules import FAILURE_CAUSES
 
 SUCCESS_KS = (1, 5, 10)
 # The paper's success@1 / @5 / @10 per curriculum level (its evaluation CSVs count the same).
@@ -17,7 +17,7 @@ PAPER_SUCCESS = {0: (0.986, 0.970, 0.951), 1: (0.860, 0.839, 0.794), 2: (0.840, 
 
 def run_header(scenario, policy_name: str, backend: str, seed: int) -> dict:
     """The keys every run summary starts with: what was flown, under which rules (docs/outputs.md)."""
-    from harness.scenario import resolve_params
+    from harness.world.scenario import resolve_params
 
     params = resolve_params(scenario)
     return {"scenario": scenario.name, "preset": scenario.preset, "level": scenario.level, "policy": policy_name,

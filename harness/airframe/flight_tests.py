@@ -2,10 +2,10 @@
 
 Each test starts one aircraft trimmed in level flight (through ``FlyingAircraft``, exactly as the
 JSBSim backend flies it), steps one command and samples the response every frame. The design
-(``harness.autopilot.design``) predicts the same responses on its linear model; comparing the two
+(``harness.airframe.design``) predicts the same responses on its linear model; comparing the two
 is how a design is known to be the one that flies.
 
-The lateral acceleration measured is the ground track's (``harness.airframe.measured_ay``: the
+The lateral acceleration measured is the ground track's (``harness.airframe.model.measured_ay``: the
 horizontal inertial acceleration perpendicular to the ground velocity, positive to the right), the
 quantity the point mass's a_y means, computed every frame from the state (the autopilot's own
 measurement, ``ap/ay-mps2``, is the same quantity but updates at the a_y integral's half rate).
@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from harness.airframe import G, measured_ay
+from harness.airframe.model import G, measured_ay
 
 
 def step_metrics(t: np.ndarray, y: np.ndarray, start: float, target: float, band: float = 0.05) -> dict:
@@ -68,8 +68,8 @@ def fly_step(settings, speed: float, command: str, before: float, after: float, 
     aircraft folder's parent (default: the project's ``aircraft/``).
     """
     from harness.dynamics.jsbsim_fleet import FlyingAircraft
-    from harness.geodetic import ArenaFrame
-    from harness.scenario import HomePosition
+    from harness.world.geodetic import ArenaFrame
+    from harness.world.scenario import HomePosition
 
     frame = ArenaFrame.from_home(home if home is not None else HomePosition())
     craft = FlyingAircraft(settings, frame, root=root)
@@ -132,8 +132,8 @@ def reversal_bound(settings, speed: float, ay: float = 10.0, window_s: float = 4
     fast any autopilot could reverse on this airframe with this roll authority.
     """
     from harness.dynamics.jsbsim_fleet import FlyingAircraft
-    from harness.geodetic import ArenaFrame
-    from harness.scenario import HomePosition
+    from harness.world.geodetic import ArenaFrame
+    from harness.world.scenario import HomePosition
 
     frame = ArenaFrame.from_home(home if home is not None else HomePosition())
     craft = FlyingAircraft(settings, frame, root=root)
@@ -197,7 +197,7 @@ def flown_checks(settings, loops, speeds, home=None, root=None) -> list[dict]:
 
 
 def _trim_altitude(home) -> float:
-    from harness.scenario import HomePosition
+    from harness.world.scenario import HomePosition
 
     return (home if home is not None else HomePosition()).altitude_m
 

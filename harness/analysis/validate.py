@@ -17,8 +17,8 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from harness.airframe import G, coordinated_roll_deg
-from harness.metrics import SUCCESS_KS
+from harness.airframe.model import G, coordinated_roll_deg
+from harness.analysis.metrics import SUCCESS_KS
 
 VALIDATION_BACKENDS = ("pointmass", "jsbsim")  # always flown; "reduced" too where the aircraft has a model
 PARITY_POINTS = 5.0  # |success difference| allowed, percentage points
@@ -35,7 +35,7 @@ def newcombe_paired_interval(both: int, b_only: int, a_only: int, neither: int,
     where a margin is empty); it stays inside [-1, 1] and holds its coverage at small n, where
     Wald's does not.
     """
-    from harness.metrics import wilson_interval
+    from harness.analysis.metrics import wilson_interval
 
     n = both + b_only + a_only + neither
     if n == 0:
@@ -81,7 +81,7 @@ def paired_success(a: Sequence[dict], b: Sequence[dict], k: int,
     """
     from scipy.stats import binomtest
 
-    from harness.metrics import episode_fingerprint
+    from harness.analysis.metrics import episode_fingerprint
 
     if [e["seed"] for e in a] != [e["seed"] for e in b]:
         raise ValueError("paired episodes must have the same seeds in the same order")
@@ -278,18 +278,18 @@ def fly_backend(
     """One scenario on one backend, recorded: writes episodes.jsonl, steps.parquet, summary.json
     (as ``harness evaluate --record`` does) and returns (summary, episodes). ``policy`` is the
     bundle's specification ('scripted' or its folder): workers (``workers`` > 1, or Ray) load it
-    themselves. The folder is a resumable run (``harness.runs``): ``resume`` continues it.
+    themselves. The folder is a resumable run (``harness.rollout.runs``): ``resume`` continues it.
 
     Raises
     ------
-    harness.runs.RunError
+    harness.rollout.runs.RunError
         ``resume`` and the folder holds another run; or episodes failed twice (the message says which).
     """
     import time
 
+    from harness.analysis.metrics import run_header, summarise
     from harness.atomic import write_json
-    from harness.metrics import run_header, summarise
-    from harness.runs import RunError, RunSpec, check_resume, finish_folder, fly_run
+    from harness.rollout.runs import RunError, RunSpec, check_resume, finish_folder, fly_run
 
     spec = RunSpec(scenario, policy, backend, seed, record=True)
     identity = spec.identity("validate", episodes, bundle.name)
@@ -356,7 +356,7 @@ def validate(
     Writes DIR/<scenario>/<backend>/{episodes.jsonl, summary.json, steps.parquet}; returns the
     content of DIR/summary.json (``policy``, ``episodes``, ``seed``, ``scenarios``, ``verdicts``).
     """
-    from harness.parallel import WorkerPool
+    from harness.rollout.parallel import WorkerPool
 
     with WorkerPool(workers) if workers > 1 and ray is None else contextlib.nullcontext():
         return _validate(matchups, episodes, seed, out, progress, sweep, policy, workers, ray, resume)
@@ -380,7 +380,7 @@ def _validate(matchups, episodes, seed, out, progress, sweep, policy, workers, r
             for k in SUCCESS_KS
         }
         frame = pd.read_parquet(out / scenario.name / "jsbsim" / "steps.parquet")
-        from harness.replay import replay
+        from harness.analysis.replay import replay
 
         open_loop = replay(out / scenario.name / "pointmass" / "steps.parquet", "jsbsim", scenario)
         entries.append(

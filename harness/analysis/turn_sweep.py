@@ -6,10 +6,10 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from harness.airframe import G, measured_ay
+from harness.airframe.model import G, measured_ay
+from harness.analysis.metrics import fit_circle
 from harness.dynamics.pointmass import hold_speed_ax
-from harness.metrics import fit_circle
-from harness.scenario import WorldParams
+from harness.world.scenario import WorldParams
 
 
 def pointmass_turn_sweep(params: WorldParams, speeds: Sequence[float], lateral: Sequence[float],
@@ -63,7 +63,7 @@ def jsbsim_turn_sweep(settings, speeds: Sequence[float], lateral: Sequence[float
     steady turn at the given speed). After ``hold_s`` seconds the last ``fit_s`` seconds are fitted
     with a circle and averaged. The first ``step_s`` seconds give the a_y step response of the ground
     track's lateral acceleration (the autopilot's feedback, the point mass's a_y):
-    ``harness.autopilot.flight_tests.step_metrics`` and the largest sideslip.
+    ``harness.airframe.flight_tests.step_metrics`` and the largest sideslip.
 
     Returns
     -------
@@ -78,10 +78,10 @@ def jsbsim_turn_sweep(settings, speeds: Sequence[float], lateral: Sequence[float
     """
     import math
 
-    from harness.autopilot.flight_tests import step_metrics
+    from harness.airframe.flight_tests import step_metrics
     from harness.dynamics.jsbsim_fleet import FlyingAircraft
-    from harness.geodetic import ArenaFrame
-    from harness.scenario import HomePosition
+    from harness.world.geodetic import ArenaFrame
+    from harness.world.scenario import HomePosition
 
     frame = ArenaFrame.from_home(home if home is not None else HomePosition())
     craft = FlyingAircraft(settings, frame)

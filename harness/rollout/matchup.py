@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Optional, Sequence, get_args
 
-from harness.policy import (
+from harness.policies.actors import (
     PolicyBundle,
     PolicyError,
     ScriptedPursuers,
@@ -22,7 +22,7 @@ from harness.policy import (
     scripted_pursuer_settings,
     target_policy,
 )
-from harness.scenario import Scenario, TargetSpec, resolve_params
+from harness.world.scenario import Scenario, TargetSpec, resolve_params
 
 CROSSPLAY_BEHAVIOURS = ("stationary", "evader")
 
@@ -143,8 +143,8 @@ def fly_crossplay(base: Scenario, pursuers: Sequence[str], targets: Sequence[str
                   workers: int = 1) -> dict:
     """Fly every pair on the same ``episodes`` from ``seed`` (all pairs' shards together on
     ``workers`` processes); the ``crossplay.json`` report."""
-    from harness.metrics import summarise
-    from harness.runs import RunError, RunRequest, RunSpec, fly_runs
+    from harness.analysis.metrics import summarise
+    from harness.rollout.runs import RunError, RunRequest, RunSpec, fly_runs
 
     specs = crossplay_cells(pursuers, targets)
     flat = [(r, c) for r, row in enumerate(specs) for c, cell in enumerate(row) if cell is not None]

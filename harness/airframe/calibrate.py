@@ -2,7 +2,7 @@
 
 For each airspeed of the design grid the aircraft and its autopilot fly steps of lateral
 acceleration (0 -> 5, 0 -> 10 and +10 -> -10 m/s^2) and of airspeed (+-2 m/s) through the same
-``FlyingAircraft`` the JSBSim backend uses (``harness.autopilot.flight_tests``). A second-order
+``FlyingAircraft`` the JSBSim backend uses (``harness.airframe.flight_tests``). A second-order
 response with a dead time (natural frequency, damping, delay: the lowest order that shows the
 overshoot the flights have) is fitted to each channel by least squares on the frame-by-frame
 traces, normalised per step. The tables go to ``aircraft/<name>/design/reduced-order.json``, which
@@ -61,8 +61,8 @@ def fit_second_order(traces: Sequence[tuple[np.ndarray, np.ndarray]], h: float) 
 
 def calibrate(aircraft: str = "aerosonde-uav", speeds: Sequence[float] = CAL_SPEEDS, settings=None) -> dict:
     """Fly the calibration steps at each speed and fit both channels; the reduced-order.json content."""
-    from harness.autopilot.flight_tests import fly_step
-    from harness.scenario import JSBSimSettings
+    from harness.airframe.flight_tests import fly_step
+    from harness.world.scenario import JSBSimSettings
 
     settings = settings or JSBSimSettings(aircraft=aircraft)
     h = 0.5 / 20  # the backend's integration step (harness.dynamics.reduced.SUBSTEPS)
@@ -106,7 +106,7 @@ def prediction_errors(record_path: Path, model: ReducedOrderModel, params, horiz
     (2 s). Returns median and 90th percentile of each.
     """
     from harness.dynamics.pointmass import pointmass_step
-    from harness.record import read_record
+    from harness.sinks.record import read_record
 
     table, _ = read_record(record_path)
     frame = table.to_pandas()

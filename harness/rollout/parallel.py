@@ -2,7 +2,7 @@
 
 A run of N episodes is cut into shards of consecutive episodes (:func:`shards`); every episode
 keeps its index and its seed, and episodes do not depend on the batch they fly in, so the merged
-results are those of a single process whatever the number of workers (``harness.runs``).
+results are those of a single process whatever the number of workers (``harness.rollout.runs``).
 
 :func:`execute` runs a shard function over jobs and yields each job's outcome as it arrives. A job
 that fails (the function raised, or its worker process died) is retried once with the episodes it

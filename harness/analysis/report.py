@@ -10,10 +10,10 @@ from pathlib import Path
 
 import numpy as np
 
-from harness.airframe import coordinated_roll_deg
-from harness.metrics import SUCCESS_KS
-from harness.validate import PARITY_POINTS
-from harness.world import FAILURE_CAUSES
+from harness.airframe.model import coordinated_roll_deg
+from harness.analysis.metrics import SUCCESS_KS
+from harness.analysis.validate import PARITY_POINTS
+from harness.world.rules import FAILURE_CAUSES
 
 
 def _figures(summary: dict, out: Path) -> dict[str, Path]:
@@ -116,12 +116,12 @@ def _figures(summary: dict, out: Path) -> dict[str, Path]:
         fig.savefig(written["turn_steps"], dpi=100)
         plt.close(fig)
     for k, result in enumerate(summary.get("sweeps", [])):
-        from harness.sweep import plot_sweep
+        from harness.analysis.sweep import plot_sweep
 
         written[f"sweep_{k}"] = plot_sweep(result, folder / f"sweep_{k}.png")
     for entry in scenarios:
         if "open_loop" in entry:
-            from harness.replay import plot_replay
+            from harness.analysis.replay import plot_replay
 
             written[f"open_loop_{entry['scenario']}"] = plot_replay(
                 entry["open_loop"], folder / f"open_loop_{entry['scenario']}.png"
@@ -157,7 +157,7 @@ def _arena_plot(entry: dict, out: Path, path: Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from harness.record import read_record
+    from harness.sinks.record import read_record
 
     scenario = entry["scenario"]
     records = {b: read_record(out / scenario / b / "steps.parquet") for b in ("pointmass", "jsbsim")}
@@ -419,7 +419,7 @@ def report_markdown(summary: dict, figures: dict[str, Path]) -> str:
         )
         lines += ["", f"![sweep_{k}]({figures[f'sweep_{k}'].relative_to(figures[f'sweep_{k}'].parents[1])})", ""]
     if summary.get("paper_check"):
-        from harness.paper_check import claims_markdown
+        from harness.analysis.paper_check import claims_markdown
 
         lines += ["## The paper's claims against its data", "", claims_markdown(summary["paper_check"]), ""]
     lines += ["## Verdicts", ""]

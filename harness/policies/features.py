@@ -10,7 +10,7 @@ hands the actor that geometry; it is a parameter-free
 function of the observation, so the policy still sees nothing the paper's actor does not (a named
 departure in the card: ``networks.<net>.features``).
 
-The same function serves numpy (``harness.policy.MLPActor``) and torch (training, ONNX export):
+The same function serves numpy (``harness.policies.actors.MLPActor``) and torch (training, ONNX export):
 it uses only operations both spell alike, with ``xp`` the array module.
 """
 

@@ -21,7 +21,7 @@ from pathlib import Path
 import control
 import numpy as np
 
-from harness.airframe import FT, G, Linearisation, TrimError, linearise
+from harness.airframe.model import FT, G, Linearisation, TrimError, linearise
 
 SERVO_TAU = 0.05  # s, first-order servo lag
 SAMPLE_DELAY = 1.0 / 60.0  # s, one control sample at 60 Hz
@@ -404,7 +404,7 @@ def design_copy(aircraft: str):
     JSBSim must load the model: a copy keeps the design independent of the file it is about to
     replace (which may be missing or stale), and leaves that file untouched until the end.
     """
-    from harness.airframe import AircraftError
+    from harness.airframe.model import AircraftError
     from harness.paths import data_dir
 
     source = data_dir("aircraft") / aircraft
@@ -435,7 +435,7 @@ def feedforward_tables(aircraft: str, speeds=FEEDFORWARD_SPEEDS, banks=FEEDFORWA
     trims at each speed (banks that fail to trim are left out). Also the throttle per m/s^2 of
     acceleration, 1 / (dV'/d throttle) from the level linearisation.
     """
-    from harness.airframe import load_aircraft, trim
+    from harness.airframe.model import load_aircraft, trim
 
     rows = {k: {"level": [], "per_load": []} for k in ("throttle", "elevator", "alpha_rad", "theta_rad")}
     per_ax = []
@@ -474,7 +474,7 @@ def feedforward_slopes(feedforward: dict, speed: float) -> dict:
 def design_speed(aircraft: str, speed: float, root=None, feedforward: dict | None = None) -> list[LoopDesign]:
     """Every loop at one trimmed speed, inner to outer (``feedforward``: the trim tables, whose
     slopes with the speed reference enter the speed loop's predicted response)."""
-    from harness.airframe import load_aircraft, trim
+    from harness.airframe.model import load_aircraft, trim
 
     fdm = load_aircraft(aircraft, root=root)
     trim(fdm, speed, aircraft=aircraft)
@@ -573,9 +573,9 @@ def fly_design(design: dict, command: str, settings=None) -> dict:
     the ``flown`` section of design.json: ``checks`` (small steps of each commanded loop at the
     lowest and highest design speeds, flown beside the linear prediction, ``agrees``), ``lateral``
     (the a_y figures of merit at every design speed) and ``all_agree``."""
-    from harness.autopilot.flight_tests import flown_checks, lateral_figures
+    from harness.airframe.flight_tests import flown_checks, lateral_figures
     from harness.paths import data_dir
-    from harness.scenario import JSBSimSettings
+    from harness.world.scenario import JSBSimSettings
 
     aircraft = design["aircraft"]
     settings = settings or JSBSimSettings(aircraft=aircraft)

@@ -10,8 +10,8 @@ import yaml
 from safetensors.numpy import save_file
 
 from harness.atomic import staged_folder
-from harness.policy import expected_layouts
-from harness.scenario import UAV_NAMES, WorldParams
+from harness.policies.actors import expected_layouts
+from harness.world.scenario import UAV_NAMES, WorldParams
 
 
 def write_policy(folder: Path, nets: dict[str, list[tuple[np.ndarray, np.ndarray]]], params: WorldParams,
@@ -22,7 +22,7 @@ def write_policy(folder: Path, nets: dict[str, list[tuple[np.ndarray, np.ndarray
     ``nets`` maps a network name to its layers (weight (out, in), bias (out,)). A network named
     ``pursuer`` serves all three UAVs; otherwise ``uav_0..2`` each have their own; ``target`` is the
     target's actor. ``features`` maps a network name to the input features it takes after the
-    observation (``harness.actor_features``: name, arena, length_scale), recorded in the card.
+    observation (``harness.policies.features``: name, arena, length_scale), recorded in the card.
     """
     folder = Path(folder)
     tensors = {f"{net}.{k}.{part}": np.ascontiguousarray(value, dtype=np.float32)
@@ -58,10 +58,10 @@ def write_policy(folder: Path, nets: dict[str, list[tuple[np.ndarray, np.ndarray
 def _features_module(spec: dict):
     import torch
 
-    from harness.actor_features import with_features
+    from harness.policies.features import with_features
 
     class Features(torch.nn.Module):
-        """The actor's fixed input features (harness.actor_features), as the first ONNX layer."""
+        """The actor's fixed input features (harness.policies.features), as the first ONNX layer."""
 
         def forward(self, obs):
             return with_features(obs, spec["name"], tuple(spec["arena"]), spec["length_scale"], torch)
@@ -92,8 +92,8 @@ def export_onnx(folder: Path, out: Path) -> list[Path]:
     """Write each network of a policy folder as ``<net>.onnx`` (observation -> action in [-1, 1])."""
     import torch
 
-    from harness.actor_features import feature_count
-    from harness.policy import load_actor, read_card, read_tensors
+    from harness.policies.actors import load_actor, read_card, read_tensors
+    from harness.policies.features import feature_count
 
     folder, out = Path(folder), Path(out)
     weights = folder / "actors.safetensors"

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from harness.autopilot.design import MIN_GAIN_MARGIN_DB, MIN_PHASE_MARGIN_DEG, SAMPLE_DELAY, SERVO_TAU, gains_xml
+from harness.airframe.design import MIN_GAIN_MARGIN_DB, MIN_PHASE_MARGIN_DEG, SAMPLE_DELAY, SERVO_TAU, gains_xml
 
 LOOP_TITLES = {
     "roll": "Roll attitude (aileron; pole placement, PD)",
@@ -99,7 +99,7 @@ def _plots(design: dict, folder: Path) -> None:
 
 def _flown_markdown(flown: dict) -> list[str]:
     lines = ["## As designed and as flown", "",
-             "The written gains flown in JSBSim at the backend's rate (`harness/autopilot/flight_tests.py`): a "
+             "The written gains flown in JSBSim at the backend's rate (`harness/airframe/flight_tests.py`): a "
              "small step of each loop's own command, its 10-90 % rise time, overshoot and settling (5 %) against "
              "the linear design's prediction sampled the same way; they agree when the rise time is within "
              "25 % and the overshoot within 10 points.", "",

@@ -2,7 +2,7 @@
 
 A run is N episodes of one matchup (:class:`RunSpec`) on one backend. Its episodes are cut into
 shards of consecutive indices, flown in this process, on worker processes or as Ray tasks
-(``harness.parallel``); every episode keeps its index and its seed, so the results do not depend on
+(``harness.rollout.parallel``); every episode keeps its index and its seed, so the results do not depend on
 how the run was cut, where it flew, or how often it was interrupted.
 
 A run with a folder is resumable. While it flies the folder holds::
@@ -49,7 +49,7 @@ class RunSpec:
     """Everything a worker needs to fly a run's episodes: plain data, so it crosses processes and
     machines (the policy is loaded where it flies, from its specification)."""
 
-    scenario: object  # harness.scenario.Scenario
+    scenario: object  # harness.world.scenario.Scenario
     policy: str  # 'scripted' or a policy folder
     backend: str
     seed: int
@@ -140,7 +140,7 @@ def read_journal(folder: Path) -> dict[int, dict]:
     return done
 
 
-# The keys every journal line has (harness.rollout's episode result); a line without them is a stub.
+# The keys every journal line has (harness.rollout.runner's episode result); a line without them is a stub.
 RESULT_KEYS = ("episode", "seed", "outcome", "failure_cause", "end_cause", "steps", "longest_capture_run",
                "success@1", "success@5", "success@10", "return_pursuers", "return_target", "target_mean_speed")
 
@@ -150,7 +150,7 @@ def _read_part(path: Path):
     read or is no run record of this harness (a crash mid-write, another program's file)."""
     import pyarrow as pa
 
-    from harness.record import COLUMN_NAMES, SCHEMA
+    from harness.sinks.record import COLUMN_NAMES, SCHEMA
 
     try:
         if path.suffix == ".parquet":
@@ -235,7 +235,7 @@ def read_parts(folder: Path, episodes: set[int]):
     import pyarrow as pa
     import pyarrow.compute as pc
 
-    from harness.record import merge_tables
+    from harness.sinks.record import merge_tables
 
     tables, claimed = [], set()
     finished = Path(folder) / "steps.parquet"  # a finished run's record, resumed (nothing or little to fly)
@@ -277,9 +277,9 @@ def _inject_fault(episode_ids: Sequence[int], attempt: int, worker: bool) -> Non
 def fly_shard(job: dict, progress: Optional[Callable[[int], None]] = None) -> dict:
     """Fly ``job['episodes']`` of ``job['spec']``; journal them to ``job['folder']`` as they end, or
     return them (results and record table) when there is no folder."""
-    from harness.matchup import build_matchup
-    from harness.record import StepRecorder
-    from harness.rollout import run_episodes
+    from harness.rollout.matchup import build_matchup
+    from harness.rollout.runner import run_episodes
+    from harness.sinks.record import StepRecorder
 
     spec: RunSpec = job["spec"]
     ids = list(job["episodes"])
@@ -325,11 +325,11 @@ def fly_shard(job: dict, progress: Optional[Callable[[int], None]] = None) -> di
 def input_errors() -> tuple[type, ...]:
     """Errors a run's input caused (a scenario whose geometry cannot be drawn, an aircraft that will
     not trim, a policy that does not fit): flying the shard again cannot help, so the run stops."""
-    from harness.airframe import AircraftError, TrimError
+    from harness.airframe.model import AircraftError, TrimError
     from harness.dynamics.reduced import ModelError
-    from harness.matchup import MatchupError
-    from harness.policy import PolicyError
-    from harness.scenario import ScenarioError
+    from harness.policies.actors import PolicyError
+    from harness.rollout.matchup import MatchupError
+    from harness.world.scenario import ScenarioError
 
     return (AircraftError, TrimError, ModelError, MatchupError, PolicyError, ScenarioError)
 
@@ -364,10 +364,10 @@ def fly_runs(requests: Sequence[RunRequest], workers: int = 1, ray: Optional[str
     """Several runs' shards through one executor, so that no worker waits for the slowest shard of
     one run before the next run starts (a protocol's levels, validate's backends); as :func:`fly_run`
     for each."""
-    from harness.parallel import execute, shards
+    from harness.rollout.parallel import execute, shards
 
     if ray is not None:
-        from harness.parallel import connect_ray
+        from harness.rollout.parallel import connect_ray
 
         connect_ray(ray)  # before any folder is touched: an unreachable cluster changes nothing
     states = []
@@ -429,7 +429,7 @@ def _gather(request: RunRequest, state: dict) -> RunOutcome:
         if folder is not None:
             table = read_parts(folder, set(done))
         else:
-            from harness.record import merge_tables
+            from harness.sinks.record import merge_tables
 
             table = merge_tables(state["tables"])
     if folder is not None:
@@ -444,7 +444,7 @@ def finish_folder(folder: Path, outcome: RunOutcome, policy_name: str) -> None:
     """A complete run's record as steps.parquet (the parts removed); an incomplete one keeps its parts."""
     import shutil
 
-    from harness.record import write_table
+    from harness.sinks.record import write_table
 
     folder = Path(folder)
     if outcome.table is not None and not outcome.errors:

@@ -9,7 +9,7 @@ from typing import Sequence
 
 import numpy as np
 
-from harness.metrics import SUCCESS_KS
+from harness.analysis.metrics import SUCCESS_KS
 
 
 def parse_vary(text: str) -> tuple[str, list]:
@@ -25,7 +25,7 @@ def parse_vary(text: str) -> tuple[str, list]:
 def varied(base, key: str, value):
     """The scenario ``base`` with its dotted ``key`` set to ``value``, validated (ScenarioError names the
     key when it does not exist or the value does not fit)."""
-    from harness.scenario import load_scenario
+    from harness.world.scenario import load_scenario
 
     data = base.model_dump(exclude_none=True)
     node = data
@@ -33,7 +33,7 @@ def varied(base, key: str, value):
     for part in parts[:-1]:
         node = node.setdefault(part, {})
         if not isinstance(node, dict):
-            from harness.scenario import ScenarioError
+            from harness.world.scenario import ScenarioError
 
             raise ScenarioError(f"--vary {key}: {part} is not a section")
     node[parts[-1]] = value
@@ -45,8 +45,8 @@ def sweep(base, policy: str, key: str, values: Sequence, episodes: int, seed: in
           progress=None, workers: int = 1) -> dict:
     """Fly ``episodes`` episodes (the same seeds) of ``policy`` ('scripted' or a folder) at each value
     of ``key``, the values' shards together on ``workers`` processes; the sweep.json content."""
-    from harness.metrics import summarise
-    from harness.runs import RunRequest, RunSpec, fly_runs
+    from harness.analysis.metrics import summarise
+    from harness.rollout.runs import RunRequest, RunSpec, fly_runs
 
     scenarios = [varied(base, key, value) for value in values]  # every value checked before any flies
     start = time.perf_counter()
@@ -56,7 +56,7 @@ def sweep(base, policy: str, key: str, values: Sequence, episodes: int, seed: in
     rows = []
     for value, outcome in zip(values, outcomes):
         if outcome.errors:
-            from harness.runs import RunError
+            from harness.rollout.runs import RunError
 
             raise RunError(f"--vary {key}={value}: {len(outcome.errors[0]['episodes'])} episodes failed twice "
                            f"({outcome.errors[0]['error']})")

@@ -1,6 +1,6 @@
 """rerun recordings (.rrd) of run records: arena, obstacles, capture circle, paths, poses, time series.
 
-A sink of the run record (``harness.record``), like the MAVLink stream: it reads tables, never the
+A sink of the run record (``harness.sinks.record``), like the MAVLink stream: it reads tables, never the
 world or a backend. Each run (a record: one evaluation, or one backend of a validation) gets its own
 root entity, so the runs of a validation lie in the same 3-D space, side by side in the entity tree
 and overlaid in the view. Everything is logged in columns (``send_columns``, one call per entity per
@@ -90,7 +90,7 @@ def _blueprint(names: list[str]):
 
 def _log_episode(recording, rr, base: str, rows, metadata: dict, home_altitude: float) -> int:
     """One episode's entities (see the module docstring); returns how many were logged."""
-    from harness.airframe import coordinated_roll_deg
+    from harness.airframe.model import coordinated_roll_deg
 
     count = 0
     episode = str(int(rows["episode"].iloc[0]))

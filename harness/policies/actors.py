@@ -21,10 +21,10 @@ from typing import Any, Optional, Protocol
 import numpy as np
 import yaml
 
-from harness.actor_features import feature_count, with_features
 from harness.dynamics.pointmass import hold_speed_ax
-from harness.scenario import TARGET_NAME, UAV_NAMES, Scenario, WorldParams, resolve_params
-from harness.world import N_UAVS, laser_directions, target_observation_layout, uav_observation_layout
+from harness.policies.features import feature_count, with_features
+from harness.world.rules import N_UAVS, laser_directions, target_observation_layout, uav_observation_layout
+from harness.world.scenario import TARGET_NAME, UAV_NAMES, Scenario, WorldParams, resolve_params
 
 
 class PolicyError(ValueError):
@@ -283,7 +283,7 @@ class MLPActor:
 
     weights: list[np.ndarray]
     biases: list[np.ndarray]
-    # Input features appended to the observation first (harness.actor_features; the card's
+    # Input features appended to the observation first (harness.policies.features; the card's
     # networks.<net>.features: name, arena, length_scale), or None.
     features: Optional[dict] = None
 

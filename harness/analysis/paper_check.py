@@ -17,8 +17,8 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from harness.airframe import G
-from harness.metrics import PAPER_SUCCESS
+from harness.airframe.model import G
+from harness.analysis.metrics import PAPER_SUCCESS
 
 TABLE3_STEPS = (100, 120, 140, 160)
 TABLE3_TARGET_SPEED = (0.0, 0.0, 10.0, 15.0)

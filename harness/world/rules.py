@@ -18,7 +18,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from harness.scenario import AGENT_NAMES, Scenario, ScenarioError, WorldParams, resolve_params
+from harness.world.scenario import AGENT_NAMES, Scenario, ScenarioError, WorldParams, resolve_params
 
 N_UAVS = 3
 _TEAMMATES = np.array([[j for j in range(N_UAVS) if j != i] for i in range(N_UAVS)])  # (3, 2)
@@ -686,8 +686,8 @@ class VecWorld:
 def check_buildable(scenario: Scenario, episodes: int = 8) -> None:
     """Build what an evaluation of ``scenario`` would build, and raise what it would raise: the
     initial geometry of a few episodes (``GeometryError``) and the JSBSim airframe it names
-    (``harness.airframe.AircraftError``)."""
+    (``harness.airframe.model.AircraftError``)."""
     VecWorld(scenario, episodes).reset()
-    from harness.airframe import load_aircraft
+    from harness.airframe.model import load_aircraft
 
     load_aircraft(scenario.jsbsim.aircraft, dt=1.0 / scenario.jsbsim.rate_hz)

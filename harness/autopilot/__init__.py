@@ -1,1 +1,0 @@
-"""Acceleration-tracking autopilot: loop design from JSBSim's linearisation (``design``)."""

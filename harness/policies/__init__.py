@@ -1,0 +1,1 @@
+"""Policies: scripted baselines and learned-actor folders, their fixed input features, export."""
