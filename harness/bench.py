@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import os
 import time
+from pathlib import Path
 from typing import Callable, Iterator, Optional, Sequence
 
 import numpy as np
@@ -103,6 +104,35 @@ def bench_record(scenario: Scenario, episodes: int = 500, rounds: int = 5, seed:
     plain, recorded = episodes / min(times["plain"]), episodes / min(times["recorded"])
     return {"benchmark": "record", "scenario": scenario.name, "episodes": episodes, "rounds": rounds,
             "episodes_per_s": plain, "recorded_episodes_per_s": recorded, "recording_overhead": 1.0 - recorded / plain}
+
+
+_PEAK = """
+import resource, subprocess, sys
+subprocess.run(sys.argv[1:], check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
+"""
+
+
+def record_peak_memory(scenario: str, policy: str, sizes: Sequence[int], workers: int = 2, seed: int = 0) -> list[dict]:
+    """Peak resident memory of ``harness evaluate SCENARIO --policy P --episodes N --record --workers W``
+    at each N of ``sizes``: the largest process of the run (its own or a worker), measured by the
+    kernel (``ru_maxrss`` of a fresh parent per run), with the run's wall time."""
+    import subprocess
+    import sys
+    import tempfile
+
+    rows = []
+    for n in sizes:
+        with tempfile.TemporaryDirectory(prefix="harness-bench-") as tmp:
+            command = [sys.executable, "-m", "harness.cli", "evaluate", scenario, "--policy", policy, "--episodes",
+                       str(n), "--seed", str(seed), "--record", "--workers", str(workers), "--out", f"{tmp}/run"]
+            start = time.perf_counter()
+            out = subprocess.run([sys.executable, "-c", _PEAK, *command], check=True, capture_output=True, text=True)
+            wall = time.perf_counter() - start
+            size = (Path(tmp) / "run" / "steps.parquet").stat().st_size
+        rows.append({"episodes": n, "peak_rss_mb": int(out.stdout.split()[-1]) / 1024.0, "wall_s": wall,
+                     "record_mb": size / 2**20})
+    return rows
 
 
 # --------------------------------------------------------------------------------------------------

@@ -249,3 +249,142 @@ def test_usage_errors_are_one_line_like_every_other_error(args, needle, tmp_path
     assert result.exit_code == 2, result.output
     lines = result.output.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("harness: error: ") and needle in lines[0], result.output
+
+
+# ---- the classes of issue 27's bad-input list: one test per class --------------------------------
+
+@pytest.mark.parametrize("section, key", [("", "level"), ("", "capture_steps"), ("params", "max_steps"),
+                                          ("params", "laser_noise_m")])
+def test_booleans_are_not_numbers(tmp_path, section, key):
+    text = "level: 0\n" + (f"{key}: true\n" if not section else f"{section}: {{{key}: true}}\n")
+    if key == "level":
+        text = "level: true\n"
+    path = tmp_path / "bool.yaml"
+    path.write_text(text)
+    one_line_error(run("scenario", "check", path), key)
+
+
+@pytest.mark.parametrize("vary, needle", [("seed=1,2", "changes no episode"), ("name=a,b", "changes no episode"),
+                                          ("params.laser_noise_m=0,0.0", "give the same scenario")])
+def test_a_sweep_that_would_fly_identical_rows_is_refused(tmp_path, vary, needle):
+    out = tmp_path / "sweep"
+    one_line_error(run("sweep", "level0", "--policy", "scripted", "--vary", vary, "--episodes", 2, "--out", out),
+                   "--vary", needle)
+    assert not out.exists()
+
+
+def test_a_seed_beyond_64_bits_is_refused_before_anything_is_written(tmp_path):
+    out = tmp_path / "run"
+    one_line_error(run("evaluate", "level0", "--episodes", 2, "--seed", 2**70, "--out", out), "--seed")
+    assert not out.exists()
+
+
+def _record(tmp_path):
+    out = tmp_path / "rec"
+    assert run("evaluate", "level0", "--episodes", 2, "--record", "--out", out).exit_code == 0
+    return out / "steps.parquet"
+
+
+def _rewrite(path, dest, column=None, values=None, metadata=None):
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(path)
+    meta = json.loads(table.schema.metadata[b"harness"])
+    if metadata is not None:
+        meta = metadata(meta)
+    if column is not None:
+        table = table.set_column(table.column_names.index(column), column, values(table))
+    table = table.replace_schema_metadata({b"harness": json.dumps(meta).encode()})
+    pq.write_table(table, dest)
+    return dest
+
+
+def _nan_x(table):
+    import pyarrow as pa
+
+    x = table["x"].to_numpy().copy()
+    x[3] = np.nan
+    return pa.array(x, pa.float64())
+
+
+def _inf_y(table):
+    import pyarrow as pa
+
+    y = table["y"].to_numpy().copy()
+    y[0] = np.inf
+    return pa.array(y, pa.float64())
+
+
+def _text_step(table):
+    import pyarrow as pa
+
+    return pa.array([str(v) for v in table["step"].to_pylist()], pa.string())
+
+
+def _float_episode(table):
+    import pyarrow as pa
+
+    return pa.array(table["episode"].to_numpy().astype(float), pa.float64())
+
+
+def _unknown_vehicle(table):
+    import pyarrow as pa
+
+    names = table["vehicle"].cast(pa.string()).to_pylist()
+    names[0] = "uav_9"
+    return pa.array(names, pa.string())
+
+
+def _huge_step(table):
+    import pyarrow as pa
+
+    steps = table["step"].to_numpy().astype(np.int64)
+    steps[-1] = 2**40
+    return pa.array(steps, pa.int64())
+
+
+RECORD_FAULTS = {
+    "nan-position": (dict(column="x", values=_nan_x), "column 'x'"),
+    "inf-position": (dict(column="y", values=_inf_y), "column 'y'"),
+    "text-step": (dict(column="step", values=_text_step), "column 'step'"),
+    "float-episode": (dict(column="episode", values=_float_episode), "column 'episode'"),
+    "unknown-vehicle": (dict(column="vehicle", values=_unknown_vehicle), "uav_9"),
+    "huge-step": (dict(column="step", values=_huge_step), "column 'step'"),
+    "dt-zero": (dict(metadata=lambda m: {**m, "dt": 0}), "'dt'"),
+    "no-home": (dict(metadata=lambda m: {k: v for k, v in m.items() if k != "home"}), "'home'"),
+}
+
+
+@pytest.fixture(scope="module")
+def good_record(tmp_path_factory):
+    return _record(tmp_path_factory.mktemp("record"))
+
+
+@pytest.mark.parametrize("fault", sorted(RECORD_FAULTS))
+def test_records_that_cannot_be_drawn_are_refused_by_every_reader(tmp_path, good_record, fault):
+    change, needle = RECORD_FAULTS[fault]
+    bad = _rewrite(good_record, tmp_path / "bad.parquet", **change)
+    for args in (["record", "to-tlog", bad, "--out", tmp_path / "x.tlog"],
+                 ["record", "to-rrd", bad, "--out", tmp_path / "x.rrd"],
+                 ["replay", bad, "--backend", "pointmass", "--out", tmp_path / "replay"],
+                 ["stream", bad, "--tlog", tmp_path / "s.tlog", "--speed", "max"]):
+        one_line_error(run(*args), str(bad), needle)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.parquet"]  # nothing written
+
+
+def test_bad_paper_data_is_refused_before_flying_and_leaves_the_run_alone(tmp_path):
+    paper = tmp_path / "paper"
+    paper.mkdir()
+    (paper / "result.xlsx").write_text("not a workbook")
+    (paper / "evaluate").mkdir()
+    out = tmp_path / "validation"
+    out.mkdir()
+    (out / "summary.json").write_text('{"kept": true}')
+    one_line_error(run("validate", "level0", "--policy", "scripted", "--episodes", 1, "--no-turn-sweep",
+                       "--paper-data", paper, "--out", out), "--paper-data", "evaluate")
+    assert (out / "summary.json").read_text() == '{"kept": true}'
+    assert sorted(p.name for p in out.iterdir()) == ["summary.json"]
+
+
+def test_calibrate_refuses_a_point_mass_record_before_flying(good_record):
+    one_line_error(run("calibrate", "--record", good_record), "--record", "JSBSim run record")

@@ -200,7 +200,7 @@ def test_train_cli_refuses_to_resume_a_config_without_its_teacher(tmp_path):
 
 
 def test_train_cli_teacher_settings_are_the_full_set_and_bad_ones_are_refused(tmp_path):
-    from harness.cli import parse_teacher_settings
+    from harness.cli.common import parse_teacher_settings
     from harness.policies.actors import scripted_pursuer_settings
 
     settings = parse_teacher_settings(["chase_speed=29", "turn_time=0.75"])

@@ -18,6 +18,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from harness.errors import InputError
 from harness.paths import data_dir
 
 FT = 0.3048
@@ -95,11 +96,11 @@ def quiet_stdout():
         os.close(saved)
 
 
-class TrimError(RuntimeError):
+class TrimError(InputError, RuntimeError):
     """JSBSim could not trim the aircraft at the requested condition."""
 
 
-class AircraftError(ValueError):
+class AircraftError(InputError):
     """An airframe folder that JSBSim cannot load (one-line message naming the folder or file)."""
 
 

@@ -19,12 +19,13 @@ import numpy as np
 
 from harness.airframe.model import G
 from harness.analysis.metrics import PAPER_SUCCESS
+from harness.errors import InputError
 
 TABLE3_STEPS = (100, 120, 140, 160)
 TABLE3_TARGET_SPEED = (0.0, 0.0, 10.0, 15.0)
 
 
-class PaperDataError(ValueError):
+class PaperDataError(InputError):
     """A folder that is not the paper's published data (one line naming the missing file)."""
 
 
@@ -99,18 +100,59 @@ def _reachable(v: np.ndarray, v_next: np.ndarray, ay_max: float, ax_max: float =
     return lo <= hi * (1 + 1e-9) + tol
 
 
-def check(folder: Path, measure: Optional[Callable[[str, dict], dict]] = None) -> dict:
-    """The claims table: ``{"claims": [{"claim", "paper", "data", "harness", "verdict"}, ...]}``.
+def read_paper_data(folder: Path) -> tuple[dict, dict]:
+    """The published figures :func:`check` reads: (success rates of ``evaluate/``, the logged
+    trajectories of ``result.xlsx``), read whole so that a bad folder is refused before any work.
 
-    ``measure(kind, options)`` supplies the harness's own figures (success rates of the shipped
-    policy per level, on a backend or at a laser range); without it those cells say "not measured".
+    Raises
+    ------
+    PaperDataError
+        A file missing, unreadable or without the sheets, columns or rows the check reads (one line
+        naming the folder and what is wrong).
     """
+    import zipfile
+
     folder = Path(folder)
+    if not folder.is_dir():
+        raise PaperDataError(f"{folder}: no such folder (the paper's published data)")
     for needed in ("result.xlsx", "evaluate"):
         if not (folder / needed).exists():
             raise PaperDataError(f"{folder}: no {needed}; not the paper's published data folder")
-    rates = evaluation_rates(folder)
-    logs = trajectories(folder)
+    try:
+        rates = evaluation_rates(folder)
+    except (OSError, UnicodeDecodeError, csv.Error, KeyError, AttributeError, ZeroDivisionError) as error:
+        raise PaperDataError(f"{folder / 'evaluate'}: not the paper's evaluation logs ({_why(error)})") from None
+    missing = [f"level{level}-{k}-*.csv" for level in range(4) for k in (1, 5, 10) if (level, k) not in rates]
+    if missing:
+        raise PaperDataError(f"{folder / 'evaluate'}: no {missing[0]} (the paper's evaluation logs: levels 0-3 "
+                             "at K = 1, 5, 10)")
+    from openpyxl.utils.exceptions import InvalidFileException
+
+    try:
+        logs = trajectories(folder)
+    except (OSError, zipfile.BadZipFile, InvalidFileException, KeyError, ValueError, IndexError,
+            TypeError) as error:
+        raise PaperDataError(f"{folder / 'result.xlsx'}: not the paper's trajectory workbook ({_why(error)})") from None
+    if any(log["rows"] < 2 for log in logs.values()):
+        raise PaperDataError(f"{folder / 'result.xlsx'}: a level's sheet holds fewer than two logged steps")
+    return rates, logs
+
+
+def _why(error: Exception) -> str:
+    text = str(error).strip().splitlines()[0] if str(error).strip() else ""
+    return f"{type(error).__name__}: {text}" if text else type(error).__name__
+
+
+def check(folder: Path, measure: Optional[Callable[[str, dict], dict]] = None,
+          data: Optional[tuple[dict, dict]] = None) -> dict:
+    """The claims table: ``{"claims": [{"claim", "paper", "data", "harness", "verdict"}, ...]}``.
+
+    ``measure(kind, options)`` supplies the harness's own figures (success rates of the shipped
+    policy per level, on a backend or at a laser range; :func:`harness_measurements`); without it
+    those cells say "not measured". ``data``: what :func:`read_paper_data` read from ``folder``.
+    """
+    folder = Path(folder)
+    rates, logs = read_paper_data(folder) if data is None else data
     claims = []
 
     # Lateral acceleration the logged pursuer flights need, from their heading changes.
@@ -211,6 +253,38 @@ def check(folder: Path, measure: Optional[Callable[[str, dict], dict]] = None) -
                        "paper": " / ".join(f"{100 * v:.1f}" for v in PAPER_SUCCESS[level]), "data": data,
                        "harness": harness, "verdict": verdict})
     return {"folder": str(folder), "claims": claims}
+
+
+def harness_measurements(policy: str, episodes: int, jsbsim_episodes: int) -> Callable[[str, dict], dict]:
+    """The harness's own figures for :func:`check`: the policy's success per level and backend
+    (seeds 10^6 L; ``episodes`` on the point mass, ``jsbsim_episodes`` on JSBSim), at level 3 with
+    another laser range, and one steady JSBSim turn beside the airframe's envelope."""
+    from harness.analysis.metrics import summarise
+    from harness.policies.actors import load_policy
+    from harness.rollout.runner import run_episodes
+    from harness.world.scenario import load_scenario
+
+    def measure(kind: str, options: dict) -> dict:
+        if kind == "turn":  # one steady JSBSim turn and the airframe's envelope at that speed
+            from harness.airframe.model import turn_envelope
+            from harness.analysis.turn_sweep import jsbsim_turn_sweep
+
+            scenario = load_scenario("level0")
+            (point,) = jsbsim_turn_sweep(scenario.jsbsim, [options["speed"]], [options["ay"]], home=scenario.home)
+            (envelope,) = turn_envelope(scenario.jsbsim.aircraft, [options["speed"]])
+            return {**point, "radius_min": envelope["radius_min"]}
+        if kind == "laser":
+            scenario = load_scenario({"name": "level3", "level": 3, "params": {"laser_range": options["laser_range"]}})
+            n, backend, level = episodes, "pointmass", 3
+        else:
+            level, backend = options["level"], options["backend"]
+            scenario = load_scenario(f"level{level}")
+            n = episodes if backend == "pointmass" else jsbsim_episodes
+        summary = summarise(run_episodes(scenario, load_policy(policy, scenario), n, seed=1_000_000 * level,
+                                         backend=backend), 1.0)
+        return {"episodes": n, **{f"success@{k}": summary[f"success@{k}"]["rate"] * 100 for k in (1, 5, 10)}}
+
+    return measure
 
 
 def claims_markdown(result: dict) -> str:

@@ -65,9 +65,9 @@ def replay(record_path: Path, backend: str = "jsbsim", scenario=None, batch: int
                      "length": np.array([lengths[e] for e in chunk])})
     divergence = [[] for _ in range(horizon + 1)]
     heading = [[] for _ in range(horizon + 1)]
-    from harness.rollout.runs import input_errors
+    from harness.errors import InputError
 
-    for job, outcome in execute(replay_chunk, jobs, workers, fatal=input_errors()):
+    for job, outcome in execute(replay_chunk, jobs, workers, fatal=(InputError,)):
         if isinstance(outcome, BaseException):
             raise outcome
         for k in range(horizon + 1):

@@ -41,6 +41,29 @@ def varied(base, key: str, value):
     return load_scenario(data)
 
 
+NO_EFFECT = ("seed", "name", "description")  # a sweep flies its own seeds; names change no episode
+
+
+def varied_all(base, key: str, values: Sequence) -> list:
+    """:func:`varied` for every value, refusing a sweep that would fly identical rows: a key that
+    changes no episode (``NO_EFFECT``) or two values that give the same scenario (``ScenarioError``
+    naming the key and values)."""
+    from harness.world.scenario import ScenarioError
+
+    if key in NO_EFFECT:
+        raise ScenarioError(f"--vary {key}: changes no episode (a sweep flies the same seeds at every value); "
+                            "vary a key under params, jsbsim, target, ...")
+    scenarios, seen = [], {}
+    for value in values:
+        scenario = varied(base, key, value)
+        fingerprint = scenario.model_dump_json(exclude={"name", "description"})
+        if fingerprint in seen:
+            raise ScenarioError(f"--vary {key}: values {seen[fingerprint]!r} and {value!r} give the same scenario")
+        seen[fingerprint] = value
+        scenarios.append(scenario)
+    return scenarios
+
+
 def sweep(base, policy: str, key: str, values: Sequence, episodes: int, seed: int, backend: str,
           progress=None, workers: int = 1) -> dict:
     """Fly ``episodes`` episodes (the same seeds) of ``policy`` ('scripted' or a folder) at each value

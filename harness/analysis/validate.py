@@ -338,28 +338,107 @@ def envelope_verdicts(envelope: list[dict], ay_max: float) -> list[dict]:
     return rows
 
 
+TURN_SWEEP_SPEEDS = (20.0, 25.0, 32.0)  # m/s: the JSBSim turn sweep's points (radius and bank checks)
+TURN_SWEEP_AY = (2.5, 10.0)  # m/s^2: Table 1's a_y_max and the paper-data preset's
+ENVELOPE_SPEEDS = (20.0, 24.0, 28.0, 32.0)  # m/s: the envelope checked against the scenario's a_y_max
+STEP_SAMPLE_HZ = 10.0  # the turn sweep's step responses, as the report plots them
+
+
+def validation_episodes(matchups: list, episodes: int, sweeps: Sequence[tuple[str, Sequence]] = ()) -> int:
+    """Episodes :func:`validate` flies: every backend of every scenario, and each sweep's values."""
+    flown = sum(len(backends_for(scenario)) for scenario, _ in matchups)
+    return episodes * (flown + sum(len(values) for _, values in sweeps))
+
+
+def turn_sweep_steps(scenario, rows: list[dict]) -> list[dict]:
+    """The turn sweep's a_y step responses flown again from level flight, sampled at
+    ``STEP_SAMPLE_HZ`` (the last sample of each interval), for the report's plot."""
+    from harness.airframe.flight_tests import fly_step
+
+    stride = max(1, round(scenario.jsbsim.rate_hz / STEP_SAMPLE_HZ))
+    steps = []
+    for point in rows:
+        trace = fly_step(scenario.jsbsim, point["speed"], "ay", 0.0, point["ay"], 6.0, settle_s=0.0,
+                         home=scenario.home)
+        steps.append({"speed": point["speed"], "ay": point["ay"], "t": trace.t[stride - 1::stride].round(4).tolist(),
+                      "ay_flown": trace.ay[stride - 1::stride].round(4).tolist()})
+    return steps
+
+
 def validate(
     matchups: list,
     episodes: int,
     seed: Optional[int],
     out: Path,
     progress=None,
-    sweep: Optional[list[dict]] = None,
+    turn_sweep: bool = True,
+    sweeps: Sequence[tuple[str, Sequence]] = (),
+    paper_data: Optional[Path] = None,
     policy: str = "scripted",
     workers: int = 1,
     ray: Optional[str] = None,
     resume: bool = False,
 ) -> dict:
-    """Fly every (scenario, bundle) of ``matchups`` on both backends; the validation summary.
-    ``policy`` (the bundles' specification), ``workers``, ``ray`` and ``resume``: as ``fly_backend``.
+    """Everything ``harness validate`` does, for Python callers: the summary (DIR/summary.json's content).
 
-    Writes DIR/<scenario>/<backend>/{episodes.jsonl, summary.json, steps.parquet}; returns the
-    content of DIR/summary.json (``policy``, ``episodes``, ``seed``, ``scenarios``, ``verdicts``).
+    Parameters
+    ----------
+    matchups : list of (Scenario, PolicyBundle)
+        The scenarios (each with its pursuers and target) to fly on every backend of
+        :func:`backends_for`, the same episode seeds on each.
+    episodes, seed : int, int or None
+        Episodes per scenario and backend; the base seed (None: each scenario's own).
+    out : Path
+        The validation folder: DIR/<scenario>/<backend>/{episodes.jsonl, summary.json, steps.parquet}.
+    progress : callable, optional
+        Called with the number of episodes just finished (:func:`validation_episodes` in all).
+    turn_sweep : bool
+        Fly the JSBSim turn sweep (``TURN_SWEEP_SPEEDS`` x ``TURN_SWEEP_AY``) on the first scenario's
+        airframe, its step responses and the turn envelope at ``ENVELOPE_SPEEDS``, with their verdicts.
+    sweeps : sequence of (key, values)
+        Robustness sweeps of the first scenario on JSBSim (``harness.analysis.sweep.sweep``).
+    paper_data : Path, optional
+        The paper's published data: read (and refused, :class:`PaperDataError`) before anything
+        flies; the paper-check table joins the summary.
+    policy, workers, ray, resume
+        As :func:`fly_backend`.
+
+    Returns
+    -------
+    dict
+        ``policy``, ``episodes``, ``seed``, ``scenarios``, ``turn_sweep``, ``verdicts`` and, as
+        asked, ``envelope``, ``turn_sweep_steps``, ``sweeps``, ``paper_check`` (docs/validation.md).
     """
+    from harness.analysis import paper_check
     from harness.rollout.parallel import WorkerPool
 
+    data = paper_check.read_paper_data(Path(paper_data)) if paper_data is not None else None
+    first = matchups[0][0]
+    rows = None
+    if turn_sweep:
+        from harness.analysis.turn_sweep import jsbsim_turn_sweep
+
+        rows = jsbsim_turn_sweep(first.jsbsim, list(TURN_SWEEP_SPEEDS), list(TURN_SWEEP_AY), home=first.home)
     with WorkerPool(workers) if workers > 1 and ray is None else contextlib.nullcontext():
-        return _validate(matchups, episodes, seed, out, progress, sweep, policy, workers, ray, resume)
+        summary = _validate(matchups, episodes, seed, out, progress, rows, policy, workers, ray, resume)
+        if turn_sweep:
+            from harness.airframe.model import turn_envelope
+            from harness.world.scenario import resolve_params
+
+            envelope = turn_envelope(first.jsbsim.aircraft, list(ENVELOPE_SPEEDS))
+            summary["envelope"] = envelope
+            summary["verdicts"] += envelope_verdicts(envelope, resolve_params(first).ay_max)
+            summary["turn_sweep_steps"] = turn_sweep_steps(first, rows)
+        if sweeps:
+            from harness.analysis.sweep import sweep
+
+            summary["sweeps"] = [sweep(first, policy, key, values, episodes, first.seed if seed is None else seed,
+                                       "jsbsim", progress=progress, workers=workers)
+                                 for key, values in sweeps]
+    if data is not None:
+        summary["paper_check"] = paper_check.check(Path(paper_data), paper_check.harness_measurements(
+            policy, episodes, episodes), data=data)
+    return summary
 
 
 def _validate(matchups, episodes, seed, out, progress, sweep, policy, workers, ray, resume) -> dict:

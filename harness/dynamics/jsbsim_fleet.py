@@ -36,8 +36,8 @@ from harness.airframe.model import (
     level_trim,
     load_aircraft,
 )
-from harness.dynamics import TELEMETRY_COLUMNS
 from harness.dynamics.pointmass import next_speed
+from harness.dynamics.protocol import TELEMETRY_COLUMNS
 from harness.world.geodetic import ArenaFrame, compass_heading_deg
 from harness.world.scenario import HomePosition, JSBSimSettings, WorldParams, frames_per_step
 

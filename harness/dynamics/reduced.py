@@ -25,6 +25,7 @@ from typing import Optional
 import numpy as np
 
 from harness.dynamics.pointmass import next_speed
+from harness.errors import InputError
 from harness.world.scenario import WorldParams
 
 MODEL_FILE = "reduced-order.json"
@@ -32,7 +33,7 @@ SCHEMA = "harness-reduced-order/1"
 SUBSTEPS = 20  # integration substeps per 0.5 s decision: 25 ms, a tenth of the fastest lag fitted
 
 
-class ModelError(ValueError):
+class ModelError(InputError):
     """A missing or unreadable reduced-order model file (one line naming it)."""
 
 

@@ -22,12 +22,14 @@ import numpy as np
 import yaml
 
 from harness.dynamics.pointmass import hold_speed_ax
+from harness.errors import InputError
 from harness.policies.features import feature_count, with_features
+from harness.world.observation import pursuer_layout, target_layout
 from harness.world.rules import N_UAVS, laser_directions, target_observation_layout, uav_observation_layout
 from harness.world.scenario import TARGET_NAME, UAV_NAMES, Scenario, WorldParams, resolve_params
 
 
-class PolicyError(ValueError):
+class PolicyError(InputError):
     """A policy folder that cannot be used with a scenario; the message is one line."""
 
 
@@ -37,14 +39,6 @@ class PursuerPolicy(Protocol):
 
 class TargetPolicy(Protocol):
     def act(self, obs_target: np.ndarray, world: Any) -> np.ndarray: ...
-
-
-def _slices(layout: list[tuple[str, int]]) -> dict[str, slice]:
-    out, start = {}, 0
-    for name, size in layout:
-        out[name] = slice(start, start + size)
-        start += size
-    return out
 
 
 # --------------------------------------------------------------------------------------------------
@@ -114,20 +108,17 @@ class ScriptedPursuers:
     def __post_init__(self) -> None:
         if self.orbit_radius is None:
             self.orbit_radius = 1.05 * self.params.turn_radius_min
-        self._slice = _slices(uav_observation_layout(self.params))
+        self._layout = pursuer_layout(self.params)
         self._beams = laser_directions(self.params.laser_count)
 
     def act(self, obs_uav: np.ndarray, world: Any = None) -> np.ndarray:
         p = self.params
         obs = np.asarray(obs_uav, dtype=float)
         arena = np.array([p.arena_width, p.arena_height])
-        pos = obs[..., self._slice["own_position"]] * arena
-        vel = obs[..., self._slice["own_velocity"]] * p.v_max
-        goal = obs[..., self._slice["goal_distance_bearing"]]
-        distance = goal[..., 0] * p.diagonal
-        bearing = goal[..., 1] * np.pi
-        lasers = obs[..., self._slice["lasers"]] * p.laser_range
-        mates = obs[..., self._slice["teammate_positions"]].reshape(*obs.shape[:-1], 2, 2) * arena
+        seen = self._layout.decode(obs, p)
+        pos, vel, lasers = seen["own_position"], seen["own_velocity"], seen["lasers"]
+        distance, bearing = seen["goal_distance_bearing"][..., 0], seen["goal_distance_bearing"][..., 1]
+        mates = seen["teammate_positions"].reshape(*obs.shape[:-1], 2, 2)
         to_target = np.stack((np.cos(bearing), np.sin(bearing)), axis=-1)  # unit UAV -> target
 
         # Orbit centre: the target, moved inwards when the orbit would cross a wall.
@@ -230,7 +221,7 @@ class ScriptedEvader:
     avoid_gain: float = 3.0
 
     def __post_init__(self) -> None:
-        self._slice = _slices(target_observation_layout(self.params))
+        self._layout = target_layout(self.params)
         self._beams = laser_directions(self.params.laser_count)
 
     def act(self, obs_target: np.ndarray, world: Any) -> np.ndarray:
@@ -241,7 +232,7 @@ class ScriptedEvader:
         dist2 = np.maximum((delta**2).sum(-1), 1.0)
         flee = (delta / dist2[..., None]).sum(axis=1)
         flee /= np.maximum(np.linalg.norm(flee, axis=-1, keepdims=True), 1e-12)
-        lasers = np.asarray(obs_target, dtype=float)[:, self._slice["lasers"]] * p.laser_range
+        lasers = self._layout.decode(obs_target, p)["lasers"]
         closeness = np.clip((self.avoid_range - lasers) / self.avoid_range, 0.0, 1.0) ** 2
         desired = flee - self.avoid_gain * (closeness[..., None] * self._beams).sum(axis=-2)
         norm = np.maximum(np.linalg.norm(desired, axis=-1, keepdims=True), 1e-12)

@@ -18,6 +18,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from harness.world.observation import ObservationLayout
+
 # name -> number of features appended to the observation
 FEATURE_SETS = {"teammates-heading-frame": 8}
 
@@ -29,6 +31,10 @@ def feature_count(name: str | None) -> int:
     if name not in FEATURE_SETS:
         raise ValueError(f"unknown actor feature set {name!r}; available: {', '.join(FEATURE_SETS)}")
     return FEATURE_SETS[name]
+
+
+# The pursuer layout's fields before the lasers (their places do not depend on the laser count).
+_FIELDS = ObservationLayout.pursuer(laser_count=0).slices
 
 
 def teammates_in_heading_frame(obs: Any, arena: tuple[float, float], length_scale: float, xp: Any) -> Any:
@@ -53,14 +59,15 @@ def teammates_in_heading_frame(obs: Any, arena: tuple[float, float], length_scal
         own velocity), then closeness_j = max(1 - gap_j / L, 0), then closeness_j * left_j / gap_j
         (closeness times the sine of the teammate's bearing off the nose).
     """
-    own = obs[..., 0:2]
-    velocity = obs[..., 2:4]
+    own = obs[..., _FIELDS["own_position"]]
+    velocity = obs[..., _FIELDS["own_velocity"]]
+    mates = _FIELDS["teammate_positions"].start
     speed = xp.sqrt(velocity[..., 0:1] ** 2 + velocity[..., 1:2] ** 2) + 1e-9
     hx, hy = velocity[..., 0:1] / speed, velocity[..., 1:2] / speed
     columns_forward, columns_left, columns_near, columns_side = [], [], [], []
     for j in range(2):
-        dx = (obs[..., 4 + 2 * j:5 + 2 * j] - own[..., 0:1]) * (arena[0] / length_scale)
-        dy = (obs[..., 5 + 2 * j:6 + 2 * j] - own[..., 1:2]) * (arena[1] / length_scale)
+        dx = (obs[..., mates + 2 * j:mates + 2 * j + 1] - own[..., 0:1]) * (arena[0] / length_scale)
+        dy = (obs[..., mates + 2 * j + 1:mates + 2 * j + 2] - own[..., 1:2]) * (arena[1] / length_scale)
         forward = hx * dx + hy * dy
         left = hx * dy - hy * dx
         gap = xp.sqrt(dx**2 + dy**2) + 1e-9

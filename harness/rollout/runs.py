@@ -34,6 +34,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Optional, Sequence
 
+from harness.errors import InputError
+
 RUN_SCHEMA = "harness-run/1"
 FLUSH_S = 0.5  # finished episodes reach the folder at least this often
 PARTS = "steps.parts"
@@ -80,9 +82,26 @@ class RunSpec:
 @dataclass
 class RunOutcome:
     results: list[dict]  # one per finished episode, in episode order
-    table: object = None  # the merged run record (pyarrow.Table) when recorded
+    table: object = None  # the merged run record (pyarrow.Table) when recorded without a folder
     errors: list[dict] = field(default_factory=list)  # shards that failed twice: their missing episodes, error
     wall_s: float = 0.0  # set by the caller: the run's wall time
+    folder: Optional[Path] = None  # a recorded run's folder: its record is in the parts until finish_folder
+    recorded: bool = False  # the run has a record (in ``table``, or in ``folder``'s parts)
+
+    def record_table(self, first: Optional[int] = None):
+        """The run record (pyarrow.Table) of the first ``first`` episodes (None: all), or None when
+        not recorded. A folder's record is read from its parts: ask for few episodes (a viewer's)."""
+        if not self.recorded or not self.results:
+            return None
+        episodes = [r["episode"] for r in self.results][:first]
+        if self.folder is None:
+            import pyarrow as pa
+            import pyarrow.compute as pc
+
+            if first is None:
+                return self.table
+            return self.table.filter(pc.is_in(self.table["episode"], pa.array(episodes, pa.int64())))
+        return read_parts(self.folder, set(episodes))
 
 
 # ---- the folder ---------------------------------------------------------------------------------
@@ -230,31 +249,108 @@ class Journal:
             os.close(fd)
 
 
-def read_parts(folder: Path, episodes: set[int]):
-    """The run record of ``episodes`` from the folder's parts: each episode once, rows in order."""
+def _part_sources(folder: Path, episodes: set[int]) -> list[tuple[set[int], Path, dict]]:
+    """Where each of ``episodes`` is recorded: (the episodes a source holds for this run, its path,
+    its metadata), each episode claimed by the first source that has it (a finished run's
+    steps.parquet first, then the parts in name order). Reads the sources' schemas only."""
     import pyarrow as pa
-    import pyarrow.compute as pc
 
-    from harness.sinks.record import merge_tables
-
-    tables, claimed = [], set()
+    sources, claimed = [], set()
     finished = Path(folder) / "steps.parquet"  # a finished run's record, resumed (nothing or little to fly)
     for path in [finished] * finished.is_file() + sorted((Path(folder) / PARTS).glob("*.arrow")):
-        table = _read_part(path)
-        if table is None:
+        try:
+            if path.suffix == ".parquet":
+                import pyarrow.parquet as pq
+
+                schema = pq.read_schema(path)
+            else:
+                with pa.OSFile(str(path), "rb") as source:
+                    schema = pa.ipc.open_file(source).schema
+            metadata = json.loads((schema.metadata or {}).get(b"harness", b"{}"))
+        except (OSError, ValueError, pa.ArrowException):
             continue  # unreadable: its episodes have no line either, and fly again
-        present = set(pc.unique(table["episode"]).to_pylist())
+        present = {int(e) for e in metadata.get("obstacles", {})}  # a recorder's metadata: every episode it holds
         mine = (present & episodes) - claimed
-        if not mine:
-            continue
-        claimed |= mine
-        if mine != present:
-            table = table.filter(pc.is_in(table["episode"], pa.array(sorted(mine), pa.int64())))
-        tables.append(table)
+        if mine:
+            claimed |= mine
+            sources.append((mine, path, metadata))
     missing = episodes - claimed
     if missing:
         raise RunError(f"{folder}: record rows of episode {min(missing)} missing from {PARTS}/")
-    return merge_tables(tables)
+    return sources
+
+
+def _source_rows(path: Path, mine: set[int]):
+    """The rows of episodes ``mine`` from one source, in its order."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    table = _read_part(path)
+    if table is None:
+        raise RunError(f"{path}: unreadable run-record part; fly the run again with --resume")
+    present = set(pc.unique(table["episode"]).to_pylist())
+    if not mine <= present:
+        raise RunError(f"{path}: record rows of episode {min(mine - present)} missing")
+    if mine != present:
+        table = table.filter(pc.is_in(table["episode"], pa.array(sorted(mine), pa.int64())))
+    return table.replace_schema_metadata(None)
+
+
+def _merged_metadata(sources: list[tuple[set[int], Path, dict]]) -> dict:
+    """The record's metadata: the last source's, with every episode's obstacles in episode order."""
+    metadata: dict = dict(sources[-1][2]) if sources else {}
+    obstacles: dict = {}
+    for mine, _, meta in sources:
+        every = meta.get("obstacles", {})
+        obstacles.update({str(e): every[str(e)] for e in mine})
+    metadata["obstacles"] = {key: obstacles[key] for key in sorted(obstacles, key=int)}
+    return metadata
+
+
+def read_parts(folder: Path, episodes: set[int]):
+    """The run record of ``episodes`` from the folder's parts, in memory: each episode once, rows in
+    order (for a few episodes; :func:`merge_parts` writes a whole run at flat memory)."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    sources = _part_sources(folder, episodes)
+    merged = pa.concat_tables([_source_rows(path, mine) for mine, path, _ in sources])
+    if len(sources) > 1:
+        merged = merged.take(pc.sort_indices(merged["episode"]))  # stable: steps stay in order
+    merged = merged.combine_chunks()
+    return merged.replace_schema_metadata({b"harness": json.dumps(_merged_metadata(sources), allow_nan=False).encode()})
+
+
+MERGE_EPISODES = 256  # episodes per row group of a merged record: its memory, whatever the run's size
+
+
+def merge_parts(folder: Path, episodes: set[int], path: Path, policy: Optional[str] = None) -> None:
+    """Write the run record of ``episodes`` from the folder's parts to ``path`` (Parquet, atomically),
+    one row group per ``MERGE_EPISODES`` episodes in episode order, holding one row group at a time:
+    the file a single recorder's table would give, at a memory independent of the run's size."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+    import pyarrow.parquet as pq
+
+    from harness.atomic import atomic_path
+    from harness.sinks.record import record_schema
+
+    sources = _part_sources(folder, episodes)
+    metadata = _merged_metadata(sources)
+    if policy is not None:
+        metadata["policy"] = policy
+    schema = record_schema().with_metadata({b"harness": json.dumps(metadata, allow_nan=False).encode()})
+    order = sorted(episodes)
+    with atomic_path(Path(path)) as tmp:
+        # Dictionary pages only for the two label columns: for floats they cost 3x the write time.
+        with pq.ParquetWriter(tmp, schema, use_dictionary=["vehicle", "event"], write_statistics=False) as writer:
+            for start in range(0, len(order), MERGE_EPISODES):
+                block = set(order[start:start + MERGE_EPISODES])
+                pieces = [_source_rows(source, mine & block) for mine, source, _ in sources if mine & block]
+                rows = pa.concat_tables(pieces)
+                if len(pieces) > 1:
+                    rows = rows.take(pc.sort_indices(rows["episode"]))  # stable: steps stay in order
+                writer.write_table(rows.cast(schema.remove_metadata()).replace_schema_metadata(schema.metadata))
 
 
 # ---- a shard, wherever it flies -----------------------------------------------------------------
@@ -322,18 +418,6 @@ def fly_shard(job: dict, progress: Optional[Callable[[int], None]] = None) -> di
     return {"flown": len(results), "results": results, "table": recorder.table() if recorder is not None else None}
 
 
-def input_errors() -> tuple[type, ...]:
-    """Errors a run's input caused (a scenario whose geometry cannot be drawn, an aircraft that will
-    not trim, a policy that does not fit): flying the shard again cannot help, so the run stops."""
-    from harness.airframe.model import AircraftError, TrimError
-    from harness.dynamics.reduced import ModelError
-    from harness.policies.actors import PolicyError
-    from harness.rollout.matchup import MatchupError
-    from harness.world.scenario import ScenarioError
-
-    return (AircraftError, TrimError, ModelError, MatchupError, PolicyError, ScenarioError)
-
-
 # ---- a whole run ----------------------------------------------------------------------------------
 
 @dataclass
@@ -398,7 +482,7 @@ def fly_runs(requests: Sequence[RunRequest], workers: int = 1, ray: Optional[str
 
     if jobs:
         for job, outcome in execute(fly_shard, jobs, workers, ray=ray, progress=progress, remaining=remaining,
-                                    fatal=input_errors()):
+                                    fatal=(InputError,)):
             state = states[job["run"]]
             if isinstance(outcome, BaseException) or "error" in outcome:
                 message = outcome["error"] if isinstance(outcome, dict) else f"{type(outcome).__name__}: {outcome}"
@@ -425,30 +509,33 @@ def _gather(request: RunRequest, state: dict) -> RunOutcome:
         done = state["returned"]
     results = [done[e] for e in sorted(done)]
     table = None
-    if request.spec.record and results:
-        if folder is not None:
-            table = read_parts(folder, set(done))
-        else:
-            from harness.sinks.record import merge_tables
+    if request.spec.record and results and folder is None:
+        from harness.sinks.record import merge_tables
 
-            table = merge_tables(state["tables"])
+        table = merge_tables(state["tables"])
     if folder is not None:
         from harness.atomic import write_text
 
         # Episode order, whatever order they ended in; the journal stays valid for --resume.
         write_text(folder / "episodes.jsonl", jsonl(results))
-    return RunOutcome(results, table, state["errors"])
+    return RunOutcome(results, table, state["errors"], folder=folder, recorded=request.spec.record)
 
 
-def finish_folder(folder: Path, outcome: RunOutcome, policy_name: str) -> None:
-    """A complete run's record as steps.parquet (the parts removed); an incomplete one keeps its parts."""
+def finish_folder(folder: Path, outcome: RunOutcome, policy_name: str, record: bool = True) -> None:
+    """A complete run's record as steps.parquet (merged from the parts at flat memory, the parts then
+    removed); an incomplete one keeps its parts. ``record`` False: the parts were for another sink
+    (``--rrd``) and no steps.parquet is written."""
     import shutil
 
     from harness.sinks.record import write_table
 
     folder = Path(folder)
-    if outcome.table is not None and not outcome.errors:
-        write_table(outcome.table, folder / "steps.parquet", policy=policy_name)
+    if record and outcome.recorded and outcome.results and not outcome.errors:
+        if outcome.folder is not None:
+            merge_parts(outcome.folder, {r["episode"] for r in outcome.results}, folder / "steps.parquet",
+                        policy=policy_name)
+        else:
+            write_table(outcome.table, folder / "steps.parquet", policy=policy_name)
     else:
         (folder / "steps.parquet").unlink(missing_ok=True)  # a previous run's record is not this run's
     if not outcome.errors:

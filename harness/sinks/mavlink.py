@@ -39,6 +39,8 @@ from typing import Callable, Iterator, Optional
 
 import numpy as np
 
+from harness.errors import InputError
+
 SYSTEM_IDS = {"uav_0": 1, "uav_1": 2, "uav_2": 3, "target": 4}
 COMPONENT_ID = 1
 IDLE_S = 1.0  # simulated seconds of disarmed heartbeats between episodes
@@ -46,7 +48,7 @@ PARAMETERS = ("DT", "V_MIN", "V_MAX", "AY_MAX", "R_CAP", "R_SAFE")  # answered t
 LISTENING = ("udpin:", "udp:", "tcpin:")  # addresses that wait for the ground station to call
 
 
-class StreamError(ValueError):
+class StreamError(InputError):
     """Bad input to the MAVLink sink; one line naming the option or file."""
 
 

@@ -13,12 +13,14 @@ and do not depend on the batch size the episodes were flown in. Columns a backen
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Optional
 
 import numpy as np
 
 from harness.dynamics import TELEMETRY_COLUMNS
+from harness.errors import InputError
 from harness.rollout.runner import EpisodeHook
 from harness.world.rules import CAUSE, CAUSES, N_UAVS, StepResult, VecWorld
 from harness.world.scenario import AGENT_NAMES
@@ -70,7 +72,7 @@ COLUMN_NAMES = tuple(c[0] for c in COLUMNS)
 _FLOATS = [c[0] for c in COLUMNS if c[1] == "float64"]
 
 
-class RecordError(ValueError):
+class RecordError(InputError):
     """A file that is not a run record this harness can read (one-line message naming the file)."""
 
 
@@ -236,6 +238,21 @@ class StepRecorder(EpisodeHook):
         write_table(self.table(), path)
 
 
+def record_schema():
+    """The run record's Arrow schema (without metadata): what :class:`StepRecorder` tables have."""
+    import pyarrow as pa
+
+    types = {"int64": pa.int64(), "int32": pa.int32(), "bool": pa.bool_(), "float64": pa.float64(),
+             "string": pa.string()}
+    fields = []
+    for name, kind, _, _ in COLUMNS:
+        if name in ("vehicle", "event"):
+            fields.append(pa.field(name, pa.dictionary(pa.int8(), pa.string())))
+        else:
+            fields.append(pa.field(name, types.get(kind, pa.string())))
+    return pa.schema(fields)
+
+
 def merge_tables(tables: list):
     """One run record from the records of disjoint sets of episodes (shards, a run's journal parts):
     rows sorted by episode (then step and vehicle, as each part is), the obstacles of every episode
@@ -273,30 +290,113 @@ def write_table(table, path: Path, policy: Optional[str] = None) -> None:
         pq.write_table(table, tmp, use_dictionary=["vehicle", "event"], write_statistics=False)
 
 
-def read_record(path: Path):
+MAX_STEP = 1_000_000  # decision steps in one episode a reader accepts (a paper episode has at most 160)
+
+
+def _check_types(schema, path: Path) -> None:
+    """Each column of the kind the record declares: integers where integers belong, numbers where
+    numbers, text (or labels) where text."""
+    import pyarrow as pa
+
+    for name, kind, _, _ in COLUMNS:
+        t = schema.field(name).type
+        if pa.types.is_null(t):
+            continue  # null throughout (a backend without that quantity)
+        if pa.types.is_dictionary(t):
+            t = t.value_type
+        ok = {"int64": pa.types.is_integer(t), "int32": pa.types.is_integer(t), "bool": pa.types.is_boolean(t),
+              "float64": pa.types.is_floating(t) or pa.types.is_integer(t),
+              "string": pa.types.is_string(t) or pa.types.is_large_string(t)}[kind]
+        if not ok:
+            raise RecordError(f"{path}: column {name!r} holds {t}, expected {kind}")
+
+
+def _check_metadata(metadata: dict, path: Path) -> None:
+    """What the sinks read from the metadata: a positive finite dt, the home position, the arena."""
+    dt = metadata.get("dt")
+    if not isinstance(dt, (int, float)) or isinstance(dt, bool) or not math.isfinite(dt) or dt <= 0:
+        raise RecordError(f"{path}: metadata field 'dt' is {dt!r}, expected a positive number of seconds")
+    home = metadata.get("home")
+    if not isinstance(home, dict) or not all(
+            isinstance(home.get(k), (int, float)) and not isinstance(home.get(k), bool) and math.isfinite(home[k])
+            for k in ("lat_deg", "lon_deg", "altitude_m")):
+        raise RecordError(f"{path}: metadata field 'home' missing or not lat_deg, lon_deg, altitude_m numbers")
+    if not (-90.0 <= home["lat_deg"] <= 90.0 and -180.0 <= home["lon_deg"] <= 180.0):
+        raise RecordError(f"{path}: metadata field 'home' is not a position on Earth ({home})")
+    arena = metadata.get("arena")
+    if not (isinstance(arena, list) and len(arena) == 2 and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0 for v in arena)):
+        raise RecordError(f"{path}: metadata field 'arena' is {arena!r}, expected [width, height] in metres")
+
+
+def _check_values(table, path: Path) -> None:
+    """Rows the sinks can draw: known vehicles, episode and step indices in range, finite positions
+    and velocities, time = step x dt."""
+    import pyarrow.compute as pc
+
+    if table.num_rows == 0:
+        return
+    vehicles = set(pc.unique(table["vehicle"].cast("string")).to_pylist()) if table.num_rows else set()
+    unknown = sorted(str(v) for v in vehicles - set(VEHICLES))
+    if unknown:
+        raise RecordError(f"{path}: column 'vehicle' holds {unknown[0]!r}; expected {', '.join(VEHICLES)}")
+    for name, low, high in (("episode", 0, 2**53), ("step", 0, MAX_STEP)):
+        column = table[name]
+        if column.null_count:
+            raise RecordError(f"{path}: column {name!r} has empty entries")
+        lo, hi = pc.min(column).as_py(), pc.max(column).as_py()
+        if lo < low or hi > high:
+            raise RecordError(f"{path}: column {name!r} holds {lo if lo < low else hi}, expected {low} to {high}")
+    for name in ("x", "y", "vx", "vy", "time_s"):
+        column = table[name].cast("double")
+        if column.null_count or not pc.all(pc.is_finite(column)).as_py():
+            raise RecordError(f"{path}: column {name!r} holds empty, NaN or infinite values")
+
+
+def read_record(path: Path, first: Optional[int] = None):
     """A run record written by :class:`StepRecorder`: (``pyarrow.Table``, metadata dict).
+
+    ``first``: only the rows of the record's first ``first`` episodes (by index) are read, for the
+    sinks that show a few (a viewer), whatever the record's size.
 
     Raises
     ------
     RecordError
-        One line naming the file: unreadable, not Parquet, or another schema.
+        One line naming the file and field: unreadable, not Parquet, another schema, a column of the
+        wrong kind, metadata without dt, home or arena, or rows that cannot be drawn (an unknown
+        vehicle, NaN or infinite positions, indices out of range).
     """
     import pyarrow as pa
+    import pyarrow.compute as pc
     import pyarrow.parquet as pq
 
     path = Path(path)
     try:
-        table = pq.read_table(path)
+        schema = pq.read_schema(path)
     except (OSError, pa.ArrowException) as error:
         raise RecordError(f"{path}: not a readable Parquet run record ({error.__class__.__name__})") from None
-    raw = (table.schema.metadata or {}).get(b"harness")
+    raw = (schema.metadata or {}).get(b"harness")
     try:
         metadata = json.loads(raw) if raw is not None else {}
     except ValueError:
         metadata = {}
-    if metadata.get("schema") != SCHEMA:
-        raise RecordError(f"{path}: schema {metadata.get('schema')!r} is not {SCHEMA!r} (written by another harness?)")
-    missing = [name for name in COLUMN_NAMES if name not in table.column_names]
+    if not isinstance(metadata, dict) or metadata.get("schema") != SCHEMA:
+        schema_name = metadata.get("schema") if isinstance(metadata, dict) else None
+        raise RecordError(f"{path}: schema {schema_name!r} is not {SCHEMA!r} (written by another harness?)")
+    missing = [name for name in COLUMN_NAMES if name not in schema.names]
     if missing:
         raise RecordError(f"{path}: column {missing[0]!r} missing")
+    _check_types(schema, path)
+    _check_metadata(metadata, path)
+    try:
+        if first is None:
+            table = pq.read_table(path)
+        else:
+            ids = pc.unique(pq.read_table(path, columns=["episode"])["episode"]).to_numpy()
+            wanted = np.sort(ids)[:first]
+            table = pq.read_table(path, filters=[("episode", "in", wanted.tolist())]) if len(wanted) else \
+                pq.read_table(path).slice(0, 0)
+    except (OSError, pa.ArrowException) as error:
+        raise RecordError(f"{path}: not a readable Parquet run record ({error.__class__.__name__})") from None
+    _check_values(table, path)
     return table, metadata

@@ -15,68 +15,17 @@ target (23) are zero-padded to the pursuers' size (26) so that the actors stack.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from typing import Optional
 
 import numpy as np
 import torch
 
 from harness.policies.features import feature_count, with_features
+from harness.train.config import MADDPGConfig, check_target_actor_hidden  # noqa: F401  (their home was here)
 
 N_AGENTS = 4  # uav_0, uav_1, uav_2, target
 N_PURSUERS = 3
-
-
-@dataclass
-class MADDPGConfig:
-    """Hyperparameters (Table 2 where the paper gives them)."""
-
-    hidden: tuple[int, int] = (128, 128)
-    # Actor hidden layers when they differ from the critics' (None: ``hidden``, as in Table 2).
-    actor_hidden: Optional[tuple[int, ...]] = None
-    # The target's actor layers when they differ from the pursuers' (None: the same). Each no wider
-    # than the pursuers' layer: the target's net lives in the same stacked weights, its extra units
-    # held at zero (their weights start at zero and their gradients are masked).
-    target_actor_hidden: Optional[tuple[int, ...]] = None
-    batch_size: int = 256
-    buffer_size: int = 1_000_000
-    gamma: float = 0.99
-    tau: float = 0.01
-    actor_lr: float = 1e-4
-    critic_lr: float = 4e-4
-    noise_start: float = 0.75
-    noise_end: float = 0.01
-    shared_pursuer_actor: bool = True
-    reward_scale: float = 0.1  # rewards times this in the critic's targets (the +80 / -60 terms dominate otherwise)
-    grad_clip: float = 1.0
-    # Anchor to the scripted teacher (TD3+BC style, a departure from the paper; 0 turns it off):
-    # actor loss = -Q / mean|Q| + w_i * |mu_i(s) - teacher_i(s)|^2 on the sampled states, where the
-    # teacher's action at each stored state is kept in the replay buffer ("expert"). Sampled states
-    # are those the learning actors visit, so this goes on doing what DAgger does for the whole run.
-    # anchor_weight is w for the pursuers, target_anchor_weight for the target (0: the target is
-    # trained by its own reward alone after the warm start, as in the paper).
-    anchor_weight: float = 0.0
-    target_anchor_weight: float = 0.0
-    # Fixed input features appended to the pursuers' observation (harness.policies.features; None: the
-    # paper's observation alone). A departure from the paper's actor, named in the card.
-    actor_features: Optional[str] = None
-    actor_feature_length: float = 50.0  # m: the features' length scale L
-
-    def to_dict(self) -> dict:
-        data = asdict(self)
-        data["hidden"] = list(self.hidden)
-        data["actor_hidden"] = None if self.actor_hidden is None else list(self.actor_hidden)
-        data["target_actor_hidden"] = None if self.target_actor_hidden is None else list(self.target_actor_hidden)
-        return data
-
-
-def check_target_actor_hidden(target_hidden, pursuer_hidden) -> None:
-    """Raise ``ValueError`` unless the target's actor layers fit inside the pursuers' (as many layers,
-    each from 1 to the pursuers' width): the target's net lives in the same stacked weights."""
-    target_hidden, pursuer_hidden = list(target_hidden), list(pursuer_hidden)
-    if len(target_hidden) != len(pursuer_hidden) or any(not 1 <= t <= a for t, a in zip(target_hidden, pursuer_hidden)):
-        raise ValueError(f"target_actor_hidden {target_hidden}: needs {len(pursuer_hidden)} layers, each from 1 "
-                         f"to the pursuers' {pursuer_hidden}")
 
 
 class StackedMLP(torch.nn.Module):

@@ -22,7 +22,6 @@ import platform
 import shutil
 import sys
 import time
-from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Callable, Optional, Sequence
 
@@ -31,9 +30,10 @@ import torch
 
 from harness.analysis.metrics import PAPER_SUCCESS, SUCCESS_KS
 from harness.atomic import current_folder, staged_folder, write_json, write_text
-from harness.policies.actors import ScriptedEvader, ScriptedPursuers, scripted_pursuer_settings
-from harness.train.curriculum import Curriculum, CurriculumConfig
-from harness.train.maddpg import MADDPG, N_AGENTS, MADDPGConfig, ReplayBuffer
+from harness.policies.actors import ScriptedEvader, ScriptedPursuers
+from harness.train.config import FIELDS_ABSENT_DEFAULTS, TrainConfig  # noqa: F401  (their home was here)
+from harness.train.curriculum import Curriculum
+from harness.train.maddpg import MADDPG, N_AGENTS, ReplayBuffer
 from harness.world.rules import CAUSES, VecWorld, target_observation_layout, uav_observation_layout
 from harness.world.scenario import Scenario, resolve_params
 
@@ -41,106 +41,18 @@ TRAIN_SEED_BASE = 100_000_000  # training episodes use seeds >= this; evaluation
 EVAL_SEED_BASE = 50_000_000  # periodic evaluations during training (never used by training episodes)
 
 
-@dataclass
-class TrainConfig:
-    """Everything a run needs; saved as config.json and in each policy card."""
-
-    preset: str = "paper-data"
-    capture_steps: int = 10
-    seed: int = 0
-    n_envs: int = 64
-    updates_per_env_step: float = 0.125
-    warmup_env_steps: int = 20_000
-    max_env_steps: int = 50_000_000
-    max_minutes: float = 100.0
-    noise_decay_env_steps: int = 4_000_000  # exploration decays geometrically to noise_end over this many
-    imitation_episodes: int = 1000  # scripted demonstrations per level and round for the warm start (0: none)
-    imitation_epochs: int = 16
-    imitation_rounds: int = 3  # DAgger rounds (1: plain behaviour cloning)
-    critic_warmup_updates: int = 4000  # critic-only updates after the warm start
-    # The warm start also clones the scripted evader into the target's actor. False: the target's
-    # actor starts from its random initialisation, as in the paper, and learns from its own reward
-    # alone (the DAgger rounds still fly the evader, so the pursuers learn on a fleeing target).
-    target_imitation: bool = True
-    # The target's penalty for a UAV within r_safe in the training levels' rewards (None: the paper's
-    # single collision term, target_mu_c = 5). A departure named in the card: at 5 a collision costs
-    # the target less than a capture held to success (5 to 10), so a learned target learns to ram.
-    target_contact_cost: Optional[float] = None
-    # The world's rules the run trains under: the paper's reward forms and target kinematics (section
-    # 3.3, eq. 4), or the project's earlier ones ("shaped", "norm-clip"; the shipped policies'), so a
-    # run's rewards stay what they were when the defaults change.
-    reward_forms: str = "paper"
-    target_kinematics: str = "paper"
-    # The run's episode count after which the target's actor stops learning (None: it learns
-    # throughout, as in the paper's Algorithm 1). A departure named in the card: from there the
-    # pursuers train against one fixed target, a best response to it (cross-play against other
-    # targets shows what that is worth). It may be set on --resume, to end a run with that phase.
-    target_frozen_after_episodes: Optional[int] = None
-    eval_every_episodes: int = 2000
-    # The evaluation interval once in the last level, where maddpg-cl is chosen (None: eval_every_episodes).
-    # The last level's figure moves quickly between evaluations, so a finer schedule there looks at
-    # more snapshots; evaluations never change the training.
-    last_level_eval_every_episodes: Optional[int] = None
-    eval_episodes: int = 200
-    checkpoint_minutes: float = 5.0
-    final_eval_episodes: int = 1000
-    threads: int = 2
-    # The scripted pursuers' settings (the teacher of the warm start and the anchor), recorded in full
-    # so that a run's config.json still describes its teacher after the defaults change.
-    teacher: dict = field(default_factory=scripted_pursuer_settings)
-    maddpg: MADDPGConfig = field(default_factory=MADDPGConfig)
-    curriculum: CurriculumConfig = field(default_factory=CurriculumConfig)
-
-    def to_dict(self) -> dict:
-        data = asdict(self)
-        data["maddpg"] = self.maddpg.to_dict()
-        data["curriculum"] = self.curriculum.to_dict()
-        return data
-
-    @classmethod
-    def from_dict(cls, data: dict) -> "TrainConfig":
-        """The inverse of ``to_dict``. Raises ``ValueError`` naming the first missing or unknown field."""
-        data = dict(data)
-        for name, value in FIELDS_ABSENT_DEFAULTS.items():
-            data.setdefault(name, value)
-        missing = sorted(f.name for f in fields(cls) if f.name not in data)
-        unknown = sorted(set(data) - {f.name for f in fields(cls)})
-        if missing:
-            # A run written before a field was recorded (e.g. `teacher`) would resume with today's
-            # defaults, not the settings it trained with.
-            raise ValueError(f"config field {missing[0]!r} missing (written by an older harness?)")
-        if unknown:
-            raise ValueError(f"config field {unknown[0]!r} unknown")
-        maddpg = dict(data.pop("maddpg"))
-        maddpg["hidden"] = tuple(maddpg["hidden"])
-        for key in ("actor_hidden", "target_actor_hidden"):  # absent from older runs: None, the same layers
-            if maddpg.get(key) is not None:
-                maddpg[key] = tuple(maddpg[key])
-        curriculum = dict(data.pop("curriculum"))
-        curriculum["levels"] = tuple(curriculum["levels"])
-        return cls(**data, maddpg=MADDPGConfig(**maddpg), curriculum=CurriculumConfig(**curriculum))
-
-    def noise(self, env_steps: int) -> float:
-        cfg = self.maddpg
-        if self.noise_decay_env_steps <= 0:
-            return cfg.noise_end
-        frac = min(env_steps / self.noise_decay_env_steps, 1.0)
-        return float(cfg.noise_start * (cfg.noise_end / cfg.noise_start) ** frac)
-
-
-# Fields added after runs were recorded, with the value that means what an older run did, so it resumes
-# exactly as it trained; any other missing field is refused (see TrainConfig.from_dict).
-FIELDS_ABSENT_DEFAULTS = {"target_frozen_after_episodes": None, "last_level_eval_every_episodes": None,
-                          "reward_forms": "shaped", "target_kinematics": "norm-clip"}
-
 EPISODE_FIELDS = ["episode", "level", "env_steps", "updates", "wall_s", "steps", "reward_pursuers",
                   "reward_target", "success", "cause", "noise"]
 EVAL_FIELDS = ["episode", "level", "env_steps", "wall_s"] + [f"L{lv}_success@{k}" for lv in range(4) for k in (1, 10)]
 
 
 def level_scenario(config: TrainConfig, level: int) -> Scenario:
-    """The scenario a run trains and evaluates on at ``level``: the preset's, under the run's rules."""
-    rewards: dict = {"forms": config.reward_forms}
+    """The scenario a run trains and evaluates on at ``level``: the preset's, under the run's rules.
+
+    The terminal reward's discount is the learner's (``MADDPGConfig.gamma``): R_final discounts the
+    steps left to the horizon with the critics' gamma, one value for both.
+    """
+    rewards: dict = {"forms": config.reward_forms, "gamma": config.maddpg.gamma}
     if config.target_contact_cost is not None:
         rewards["target_mu_contact"] = config.target_contact_cost
     return Scenario(preset=config.preset, level=level, capture_steps=config.capture_steps,
@@ -391,18 +303,13 @@ class Trainer:
     # ---- evaluation and export ------------------------------------------------------------------
 
     def evaluate_levels(self, episodes: int, seed: int) -> dict[int, dict]:
-        """Greedy evaluation of the current actors on every level (learned target)."""
-        from harness.analysis.metrics import summarise
-        from harness.rollout.runs import RunRequest, RunSpec, fly_runs
-
+        """Greedy evaluation of the current actors on every level (learned target), seeds from ``seed``."""
         tmp = self.run_dir / "policies" / ".eval"
         self.export(tmp, evaluation=None)
-        levels = self.config.curriculum.levels
-        outcomes = fly_runs([RunRequest(RunSpec(level_scenario(self.config, level), str(tmp), "pointmass", seed),
-                                        episodes) for level in levels], workers=self.workers)
-        out = {level: summarise(_complete(outcome, level), 1.0) for level, outcome in zip(levels, outcomes)}
+        summaries, _ = fly_levels(tmp, self.config, episodes, {level: seed for level in self.config.curriculum.levels},
+                                  self.workers)
         shutil.rmtree(tmp, ignore_errors=True)
-        return out
+        return summaries
 
     def periodic_evaluation(self) -> None:
         cfg = self.config
@@ -516,33 +423,39 @@ class Trainer:
 FINAL_EVAL_SEED = 0  # evaluation seeds 0 .. 4 * 10^6: never used by training (>= 10^8) or periodic evals
 
 
-def _complete(outcome, level: int) -> list[dict]:
-    """A run's episodes; episodes that failed twice are an error here (an evaluation must be whole)."""
-    if outcome.errors:
-        raise RuntimeError(f"evaluation of level {level}: {len(outcome.errors[0]['episodes'])} episodes failed twice "
-                           f"({outcome.errors[0]['error']})")
-    return outcome.results
+def fly_levels(folder: Path, config: TrainConfig, episodes: int, seeds: dict[int, int], workers: int = 1,
+               ) -> tuple[dict[int, dict], float]:
+    """The policy folder flown on each level of ``seeds`` (level -> base seed) under the run's rules,
+    learned target, on the point mass: ({level: summary}, wall seconds). The levels' episodes share
+    ``workers`` processes (the figures do not depend on it); an evaluation must be whole, so episodes
+    that failed twice are an error."""
+    from harness.analysis.metrics import summarise
+    from harness.rollout.runs import RunRequest, RunSpec, fly_runs
+
+    start = time.perf_counter()
+    outcomes = fly_runs([RunRequest(RunSpec(level_scenario(config, level), str(folder), "pointmass", seed), episodes)
+                         for level, seed in seeds.items()], workers=workers)
+    wall = time.perf_counter() - start
+    summaries = {}
+    for level, outcome in zip(seeds, outcomes):
+        if outcome.errors:
+            raise RuntimeError(f"evaluation of level {level}: {len(outcome.errors[0]['episodes'])} episodes failed "
+                               f"twice ({outcome.errors[0]['error']})")
+        summaries[level] = summarise(outcome.results, 1.0)
+    return summaries, wall
 
 
 def evaluate_policy_folder(folder: Path, config: TrainConfig, episodes: int, seed: int = FINAL_EVAL_SEED,
                            workers: int = 1) -> dict:
-    """success@1/5/10 on every level (learned target), beside the paper's figures; the levels' episodes
-    on ``workers`` processes (the figures do not depend on it)."""
-    from harness.analysis.metrics import summarise
-    from harness.rollout.runs import RunRequest, RunSpec, fly_runs
-
+    """success@1/5/10 on every level (learned target), beside the paper's figures; level L from seed
+    ``seed + 10^6 L``, the levels' episodes on ``workers`` processes (the figures do not depend on it)."""
     out = {"episodes_per_level": episodes, "seed": seed, "backend": "pointmass",
            "target_kinematics": config.target_kinematics, "levels": {}}
-    levels = config.curriculum.levels
-    start = time.perf_counter()
-    outcomes = fly_runs([RunRequest(RunSpec(level_scenario(config, level), str(folder), "pointmass",
-                                            seed + 1_000_000 * level), episodes) for level in levels], workers=workers)
-    wall = time.perf_counter() - start
-    for level, outcome in zip(levels, outcomes):
-        level_seed = seed + 1_000_000 * level
-        summary = summarise(_complete(outcome, level), wall)
+    seeds = {level: seed + 1_000_000 * level for level in config.curriculum.levels}
+    summaries, _ = fly_levels(folder, config, episodes, seeds, workers)
+    for level, summary in summaries.items():
         out["levels"][f"level{level}"] = {
-            "seed": level_seed,
+            "seed": seeds[level],
             **{f"success@{k}": {key: round(float(v), 4) for key, v in summary[f"success@{k}"].items()}
                for k in SUCCESS_KS},
             "paper": {f"success@{k}": PAPER_SUCCESS[level][i] for i, k in enumerate(SUCCESS_KS)},

@@ -18,6 +18,8 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from harness.world.observation import pursuer_layout, target_layout
+from harness.world.proximity import near_walls_or_obstacles, pairs_within
 from harness.world.scenario import AGENT_NAMES, Scenario, ScenarioError, WorldParams, resolve_params
 
 N_UAVS = 3
@@ -35,29 +37,18 @@ FAILURE_CAUSES = CAUSES[2:]
 # --------------------------------------------------------------------------------------------------
 
 def uav_observation_layout(params: WorldParams) -> list[tuple[str, int]]:
-    """Fixed-wing observation (26 with 16 lasers), in order."""
-    return [("own_position", 2), ("own_velocity", 2), ("teammate_positions", 4), ("goal_distance_bearing", 2),
-            ("lasers", params.laser_count)]
+    """Fixed-wing observation (26 with 16 lasers), in order (``harness.world.observation``)."""
+    return pursuer_layout(params).as_list()
 
 
 def target_observation_layout(params: WorldParams) -> list[tuple[str, int]]:
-    """Target observation (23 with 16 lasers), in order."""
-    return [("own_position", 2), ("own_velocity", 2), ("lasers", params.laser_count), ("uav_distances", 3)]
-
-
-def _bounds(layout: list[tuple[str, int]]) -> tuple[np.ndarray, np.ndarray]:
-    # Normalised quantities; positions may stray slightly past the arena before a wall collision ends
-    # the episode, so position bounds are loose.
-    ranges = {"own_position": (-0.5, 1.5), "teammate_positions": (-0.5, 1.5), "own_velocity": (-1.0, 1.0),
-              "goal_distance_bearing": (-1.0, 1.5), "lasers": (0.0, 1.0), "uav_distances": (0.0, 1.5)}
-    low = np.concatenate([np.full(size, ranges[name][0]) for name, size in layout]).astype(np.float32)
-    high = np.concatenate([np.full(size, ranges[name][1]) for name, size in layout]).astype(np.float32)
-    return low, high
+    """Target observation (23 with 16 lasers), in order (``harness.world.observation``)."""
+    return target_layout(params).as_list()
 
 
 def observation_bounds(params: WorldParams) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    uav = _bounds(uav_observation_layout(params))
-    target = _bounds(target_observation_layout(params))
+    uav = pursuer_layout(params).bounds()
+    target = target_layout(params).bounds()
     return {name: (target if name == "target" else uav) for name in AGENT_NAMES}
 
 
@@ -170,22 +161,6 @@ def clip_norm(vectors: np.ndarray, limit: float) -> np.ndarray:
     norm = np.sqrt(vectors[..., 0] ** 2 + vectors[..., 1] ** 2)
     scale = np.where(norm > limit, limit / np.maximum(norm, 1e-12), 1.0)
     return vectors * scale[..., None]
-
-
-def near_walls_or_obstacles(pos: np.ndarray, obstacles: np.ndarray, params: WorldParams
-                            ) -> tuple[np.ndarray, np.ndarray]:
-    """Which points lie within r_safe of a wall, and which within r_safe of an obstacle surface.
-
-    ``pos`` (N, A, 2) for A vehicles per environment, ``obstacles`` (N, M, 3); returns two (N, A) bool
-    arrays. The one proximity rule of the world: UAV collisions and the target's refused moves.
-    """
-    r_safe = params.safe_radius
-    hit_wall = ((pos[..., 0] < r_safe) | (pos[..., 0] > params.arena_width - r_safe)
-                | (pos[..., 1] < r_safe) | (pos[..., 1] > params.arena_height - r_safe))
-    if obstacles.shape[1] == 0:
-        return hit_wall, np.zeros_like(hit_wall)
-    gap = (np.sqrt(((pos[:, :, None, :] - obstacles[:, None, :, :2]) ** 2).sum(-1)) - obstacles[:, None, :, 2])
-    return hit_wall, (gap < r_safe).any(axis=2)
 
 
 def target_acceleration(action: np.ndarray, params: WorldParams) -> np.ndarray:
@@ -422,6 +397,7 @@ class VecWorld:
 
         self.backend = make_backend(backend, self.params, self.n_envs, scenario)
         self.directions = laser_directions(self.params.laser_count)
+        self._uav_layout, self._target_layout = pursuer_layout(self.params), target_layout(self.params)
         self.sampler = GeometrySampler(scenario, self.params)
         n = self.n_envs
         m = self.sampler.obstacle_count
@@ -511,7 +487,6 @@ class VecWorld:
         sel = slice(None) if index is None else index
         uav_pos, uav_vel = self.uav_pos[sel], self.uav_vel[sel]
         target_pos, target_vel = self.target_pos[sel], self.target_vel[sel]
-        scale_pos = np.array([p.arena_width, p.arena_height])
         all_pos = np.concatenate((uav_pos, target_pos[:, None]), axis=1)  # (n, 4, 2)
         lasers = laser_ranges(all_pos, self.obstacles[sel], p, self.directions)
         if p.laser_noise_m > 0.0:
@@ -519,18 +494,16 @@ class VecWorld:
             envs = np.arange(self.n_envs)[sel]
             noise = np.stack([self._noise_rngs[e].normal(0.0, p.laser_noise_m, lasers.shape[1:]) for e in envs])
             lasers = np.clip(lasers + noise, 0.0, p.laser_range)
-        lasers = lasers * (1.0 / p.laser_range)
-        own_pos = uav_pos / scale_pos
-        teammates = own_pos[:, _TEAMMATES].reshape(-1, N_UAVS, 4)  # the other two, in index order
         delta = target_pos[:, None, :] - uav_pos
         distance = np.sqrt(delta[..., 0] ** 2 + delta[..., 1] ** 2)
         bearing = np.arctan2(delta[..., 1], delta[..., 0])
-        obs_uav = np.concatenate((own_pos, uav_vel * (1.0 / p.v_max), teammates,
-                                  (distance * (1.0 / p.diagonal))[..., None], (bearing * (1.0 / np.pi))[..., None],
-                                  lasers[:, :N_UAVS]), axis=-1)
-        obs_target = np.concatenate((target_pos / scale_pos, target_vel * (1.0 / p.v_max), lasers[:, N_UAVS],
-                                     distance * (1.0 / p.diagonal)), axis=-1)
-        return obs_uav.astype(np.float32), obs_target.astype(np.float32)
+        obs_uav = self._uav_layout.encode(
+            p, own_position=uav_pos, own_velocity=uav_vel,
+            teammate_positions=uav_pos[:, _TEAMMATES].reshape(-1, N_UAVS, 4),  # the other two, in index order
+            goal_distance_bearing=np.stack((distance, bearing), axis=-1), lasers=lasers[:, :N_UAVS])
+        obs_target = self._target_layout.encode(p, own_position=target_pos, own_velocity=target_vel,
+                                                lasers=lasers[:, N_UAVS], uav_distances=distance)
+        return obs_uav, obs_target
 
     # ---- rules ----------------------------------------------------------------------------------
 
@@ -541,9 +514,7 @@ class VecWorld:
         pos = self.uav_pos
         codes = np.zeros(pos.shape[:2], dtype=np.int64)
         hit_target = self.target_contact(self._target_distances())
-        delta = pos[:, :, None, :] - pos[:, None, :, :]
-        pair = np.sqrt((delta ** 2).sum(-1)) + np.eye(N_UAVS) * 1e9
-        hit_teammate = (pair < r_safe).any(axis=2)
+        hit_teammate = pairs_within(pos, r_safe).any(axis=2)
         hit_wall, hit_obstacle = near_walls_or_obstacles(pos, self.obstacles, p)
         # Highest priority last so it wins.
         codes[hit_target] = CAUSE["target"]

@@ -14,9 +14,11 @@ import math
 from pathlib import Path
 from typing import Any, Literal, Optional, Union
 
+import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, model_validator
 
+from harness.errors import InputError
 from harness.paths import data_dir
 
 PresetName = Literal["paper-data", "paper-table"]
@@ -25,7 +27,7 @@ TARGET_NAME = "target"
 AGENT_NAMES = UAV_NAMES + (TARGET_NAME,)
 
 
-class ScenarioError(ValueError):
+class ScenarioError(InputError):
     """A scenario file that cannot be used; the message is one line naming file and field."""
 
 
@@ -38,7 +40,7 @@ class RewardParams(BaseModel):
     functional forms they multiply: ``paper`` (section 3.3 as written) or ``shaped`` (the project's
     earlier forms, with which the shipped policies were trained). ``harness.world.rules`` states both."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True, strict=True)
 
     forms: RewardForms = Field("paper", description="paper: section 3.3's forms; shaped: the project's earlier ones")
     mu_c: float = Field(60.0, description="pursuer collision penalty")
@@ -63,7 +65,7 @@ class RewardParams(BaseModel):
 class WorldParams(BaseModel):
     """Every number the world uses, resolved from preset, level and overrides. Units: m, s, rad."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True, strict=True)
 
     # Table 1: arena and time
     arena_width: float = Field(1000.0, ge=100, le=100_000)
@@ -149,7 +151,8 @@ def _optional_model(model: type[BaseModel], name: str) -> type[BaseModel]:
             annotation = RewardOverrides  # nested overrides are partial too
         fields[field_name] = (Optional[annotation], Field(None, description=info.description))
     # Built under the module name it is bound to here, so that pickle (worker processes) finds it.
-    return create_model(name, __config__=ConfigDict(extra="forbid", allow_inf_nan=False), __module__=__name__,
+    config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
+    return create_model(name, __config__=config, __module__=__name__,
                         **fields)
 
 
@@ -160,7 +163,7 @@ ParamOverrides = _optional_model(WorldParams, "ParamOverrides")
 class VehicleState(BaseModel):
     """Initial state of one vehicle: arena-frame metres, heading counter-clockwise from +x."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
     x: float
     y: float
@@ -169,7 +172,7 @@ class VehicleState(BaseModel):
 
 
 class InitialState(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
     uav_0: VehicleState
     uav_1: VehicleState
@@ -178,7 +181,7 @@ class InitialState(BaseModel):
 
 
 class Obstacle(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
     x: float
     y: float
@@ -188,7 +191,7 @@ class Obstacle(BaseModel):
 class TargetSpec(BaseModel):
     """Who flies the target: the policy's learned actor, a scripted evader, or nobody."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
     behaviour: Literal["learned", "evader", "stationary"] = Field(
         "learned",
@@ -200,7 +203,7 @@ class TargetSpec(BaseModel):
 class HomePosition(BaseModel):
     """Where the arena sits on the earth: its origin (x = 0, y = 0) and the flight altitude."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
     lat_deg: float = Field(40.0, ge=-85, le=85)
     lon_deg: float = Field(-105.0, ge=-180, le=180)
@@ -211,7 +214,7 @@ class HomePosition(BaseModel):
 class Wind(BaseModel):
     """Steady wind and turbulence, applied after trim (JSBSim wipes wind written before it)."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
     north_mps: float = Field(0.0, ge=-20, le=20, description="wind blowing towards the north")
     east_mps: float = Field(0.0, ge=-20, le=20, description="wind blowing towards the east")
@@ -224,7 +227,7 @@ class Wind(BaseModel):
 class UpsetLimits(BaseModel):
     """States that end a JSBSim episode with the cause 'upset'."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
     bank_deg: float = Field(75.0, gt=0, le=180)
     pitch_deg: float = Field(40.0, gt=0, le=90)
@@ -235,7 +238,7 @@ class UpsetLimits(BaseModel):
 class JSBSimSettings(BaseModel):
     """The JSBSim backend: airframe, rates, frame, wind and upset limits (ignored by the point mass)."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
     aircraft: str = Field("aerosonde-uav", description="folder name under aircraft/")
     rate_hz: int = Field(60, ge=60, le=120, description="JSBSim and autopilot rate inside each decision step")
@@ -264,7 +267,7 @@ def frames_per_step(rate_hz: int, dt: float) -> int:
 class Scenario(BaseModel):
     """One scenario file."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
     name: Optional[str] = None
     description: Optional[str] = None
@@ -320,23 +323,14 @@ class Scenario(BaseModel):
 def _check_no_collision_at_start(scenario: "Scenario", params: WorldParams) -> None:
     """An explicit start must not be a collision (every episode would fail at its first step): each
     vehicle r_safe from the walls, from every obstacle surface (given ones) and from the others."""
-    r_safe = params.safe_radius
-    states = {name: getattr(scenario.initial_state, name) for name in AGENT_NAMES}
-    for name, state in states.items():
-        wall = min(state.x, params.arena_width - state.x, state.y, params.arena_height - state.y)
-        if wall < r_safe:
-            raise ValueError(f"initial_state.{name}: starts {wall:g} m from a wall, inside r_safe ({r_safe:g} m)")
-        for k, obstacle in enumerate(scenario.obstacles or []):
-            gap = math.hypot(state.x - obstacle.x, state.y - obstacle.y) - obstacle.radius
-            if gap < r_safe:
-                raise ValueError(f"initial_state.{name}: starts {gap:g} m from the surface of obstacles.{k}, "
-                                 f"inside r_safe ({r_safe:g} m)")
-    names = list(states)
-    for i, a in enumerate(names):
-        for b in names[i + 1:]:
-            gap = math.hypot(states[a].x - states[b].x, states[a].y - states[b].y)
-            if gap < r_safe:
-                raise ValueError(f"initial_state.{b}: starts {gap:g} m from {a}, inside r_safe ({r_safe:g} m)")
+    from harness.world.proximity import start_collisions
+
+    states = [getattr(scenario.initial_state, name) for name in AGENT_NAMES]
+    pos = np.array([[state.x, state.y] for state in states], dtype=float)
+    obstacles = np.array([[o.x, o.y, o.radius] for o in scenario.obstacles or []], dtype=float).reshape(-1, 3)
+    found = start_collisions(pos, list(AGENT_NAMES), obstacles, params)
+    if found:
+        raise ValueError(found[0])
 
 
 def resolve_params(scenario: Scenario) -> WorldParams:

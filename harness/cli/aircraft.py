@@ -1,0 +1,139 @@
+"""``harness autopilot design``, ``harness calibrate`` and ``harness airframe envelope``."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from harness.cli.common import (
+    _floats,
+    airframe_app,
+    app,
+    autopilot_app,
+    fail,
+)
+
+
+@autopilot_app.command("design")
+def autopilot_design(
+    aircraft: str = typer.Option("aerosonde-uav", "--aircraft", help="Folder name under aircraft/."),
+    speeds: str = typer.Option("20,24,28,32", "--speeds", help="Design grid, m/s (at least two)."),
+    as_json: bool = typer.Option(False, "--json", help="Print design.json to stdout as well."),
+) -> None:
+    """Design every autopilot loop from JSBSim's linearisation; write gains, design.json and a report."""
+    from harness.airframe.design import design_aircraft, fly_design
+    from harness.airframe.design_report import all_margins_met, design_json, flown_agrees, write_design
+    from harness.airframe.model import AircraftError, TrimError
+    from harness.paths import data_dir
+
+    grid = _floats(speeds, "--speeds", 5.0, 100.0)
+    if len(grid) < 2 or sorted(grid) != grid or len(set(grid)) != len(grid):
+        fail("--speeds: give at least two increasing airspeeds")
+    folder = data_dir("aircraft") / aircraft
+    try:
+        design = design_aircraft(aircraft, grid)
+    except (AircraftError, TrimError) as error:
+        fail(f"--aircraft {aircraft}: {error}")
+    command = f"harness autopilot design --aircraft {aircraft} --speeds {','.join(f'{v:g}' for v in grid)}"
+    design["flown"] = fly_design(design, command)  # the gains as JSBSim flies them, beside the prediction
+    written = write_design(design, folder, command)
+    if as_json:
+        typer.echo(json.dumps(design_json(design), indent=2))
+        return
+    typer.echo(f"{'loop':14s} {'speed':>5s} {'GM dB':>6s} {'PM deg':>6s} {'bw rad/s':>8s}")
+    for loop in design["loops"]:
+        typer.echo(f"{loop.loop:14s} {loop.speed:5.0f} {loop.gain_margin_db:6.1f} {loop.phase_margin_deg:6.1f} "
+                   f"{loop.bandwidth_rad_s:8.2f}")
+    for path in written.values():
+        typer.echo(f"wrote {path}")
+    if not all_margins_met(design):
+        fail("some loop misses GM >= 6 dB or PM >= 45 deg (see the report)", code=1)
+    if not flown_agrees(design):
+        bad = [f"{c['loop']} at {c['speed']:g} m/s" for c in design["flown"]["checks"] if not c["agrees"]]
+        fail(f"the flown responses disagree with the design: {', '.join(bad)} (see the report)", code=1)
+
+
+@app.command()
+def calibrate(
+    aircraft: str = typer.Option("aerosonde-uav", "--aircraft", help="Folder name under aircraft/."),
+    record: Optional[str] = typer.Option(None, "--record", metavar="STEPS.PARQUET",
+                                         help="A JSBSim run record to report the model's prediction errors on."),
+    as_json: bool = typer.Option(False, "--json", help="Print the model file's content to stdout."),
+) -> None:
+    """Fit the reduced-order backend to JSBSim flights; write aircraft/NAME/design/reduced-order.json."""
+    from harness.airframe.calibrate import calibrate as fit
+    from harness.airframe.calibrate import prediction_errors, write_model
+    from harness.airframe.model import AircraftError
+    from harness.dynamics.reduced import ReducedOrderModel
+    from harness.sinks.record import RecordError, read_record
+
+    if record is not None:
+        try:
+            _, metadata = read_record(Path(record), first=1)  # refuse a bad record before the flights
+        except RecordError as error:
+            fail(f"--record: {error}")
+        if metadata.get("backend") != "jsbsim":
+            fail(f"--record: {record}: a {metadata.get('backend')!r} record; the model's prediction errors are "
+                 "measured on a JSBSim run record (evaluate --backend jsbsim --record)")
+    try:
+        data = fit(aircraft)
+    except AircraftError as error:
+        fail(f"--aircraft {aircraft}: {error}")
+    data["command"] = f"harness calibrate --aircraft {aircraft}"
+    if record is not None:
+        from harness.world.scenario import Scenario, resolve_params
+
+        model = ReducedOrderModel(**data["model"])
+        try:
+            data["prediction"] = {"record": Path(record).name,
+                                  **prediction_errors(Path(record), model, resolve_params(Scenario()))}
+        except RecordError as error:
+            fail(f"--record: {error}")
+    path = write_model(data, aircraft)
+    if as_json:
+        typer.echo(json.dumps(data, indent=2))
+        return
+    model = data["model"]
+    typer.echo(f"{'speed':>6} {'ay omega':>9} {'zeta':>6} {'delay':>6} {'rms':>6}   {'V omega':>8} {'zeta':>6} "
+               f"{'delay':>6} {'rms':>6}")
+    for k, speed in enumerate(model["speeds"]):
+        ay, sp, fit_row = model["ay"], model["speed"], data["fit"][k]
+        typer.echo(f"{speed:6.1f} {ay['omega'][k]:9.3f} {ay['zeta'][k]:6.3f} {ay['delay_s'][k]:6.3f} "
+                   f"{fit_row['ay_rms']:6.3f}   {sp['omega'][k]:8.3f} {sp['zeta'][k]:6.3f} {sp['delay_s'][k]:6.3f} "
+                   f"{fit_row['speed_rms']:6.3f}")
+    if "prediction" in data:
+        for name in ("reduced", "pointmass"):
+            errors = data["prediction"][name]
+            typer.echo(f"{name:>9}: position error one step median {errors['one_step']['median_m']:.2f} m "
+                       f"(p90 {errors['one_step']['p90_m']:.2f}), 2 s median {errors['2_s']['median_m']:.2f} m "
+                       f"(p90 {errors['2_s']['p90_m']:.2f})")
+    typer.echo(f"wrote {path}")
+
+
+@airframe_app.command("envelope")
+def airframe_envelope(
+    aircraft: str = typer.Option("aerosonde-uav", "--aircraft"),
+    speeds: str = typer.Option("18,20,24,28,32,35", "--speeds"),
+    as_json: bool = typer.Option(False, "--json"),
+) -> None:
+    """Largest steady level-turn bank, load factor and R_min that trim at each speed."""
+    from harness.airframe.model import AircraftError, turn_envelope
+
+    try:
+        rows = turn_envelope(aircraft, _floats(speeds, "--speeds", low=1.0, high=200.0))
+    except AircraftError as error:
+        fail(str(error))
+    for row in rows:  # strict JSON: no bank trims at that speed -> no minimum radius
+        if not math.isfinite(row["radius_min"]):
+            row["radius_min"] = None
+    if as_json:
+        typer.echo(json.dumps(rows, indent=2))
+        return
+    typer.echo(f"{'speed':>6} {'max bank':>9} {'n':>6} {'R_min':>8} {'alpha':>7} {'stall margin':>13}")
+    for r in rows:
+        typer.echo(f"{r['speed']:6.1f} {r['max_bank_deg']:8.0f}° {r['load_factor']:6.2f} {r['radius_min']:7.1f}m "
+                   f"{r['alpha_deg']:6.1f}° {r['stall_margin_deg']:12.1f}°")
