@@ -388,3 +388,9 @@ def test_bad_paper_data_is_refused_before_flying_and_leaves_the_run_alone(tmp_pa
 
 def test_calibrate_refuses_a_point_mass_record_before_flying(good_record):
     one_line_error(run("calibrate", "--record", good_record), "--record", "JSBSim run record")
+
+
+def test_stream_refuses_record_on_a_record_source(tmp_path, good_record):
+    one_line_error(run("stream", good_record, "--tlog", tmp_path / "s.tlog", "--record", "--out", tmp_path / "o"),
+                   "--record", "a record already")
+    assert not (tmp_path / "o").exists() and not (tmp_path / "s.tlog").exists()

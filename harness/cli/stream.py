@@ -75,6 +75,8 @@ def stream(
         fail("--mavlink: give where to send (e.g. udpout:127.0.0.1:14550), or --tlog FILE to only write the log")
     if record and out is None:
         fail("--record: writes DIR/steps.parquet; give --out DIR")
+    if record and source.endswith(".parquet"):
+        fail("--record: records what a scenario's episodes fly; the source is a record already")
     try:
         key = read_signing_key(signing_key) if signing_key is not None else None
         if mavlink is not None:
