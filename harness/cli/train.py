@@ -19,9 +19,9 @@ from harness.cli.common import (
     policy_app,
     tqdm_write,
 )
-from harness.train.config import TrainConfig as _TrainConfig
+from harness.train.config import MADDPGConfig, TrainConfig, check_target_actor_hidden
 
-_RUN = _TrainConfig()  # the options' defaults: one source, the run's configuration
+_RUN = TrainConfig()  # the options' defaults: one source, the run's configuration
 
 
 @app.command()
@@ -109,8 +109,7 @@ def train(
     import shlex
 
     from harness.train.curriculum import CurriculumConfig
-    from harness.train.maddpg import MADDPGConfig, check_target_actor_hidden
-    from harness.train.trainer import TrainConfig, Trainer, finish_run
+    from harness.train.trainer import Trainer, finish_run
 
     if preset not in ("paper-data", "paper-table"):
         fail(f"--preset: unknown preset {preset!r}")

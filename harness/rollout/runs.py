@@ -297,27 +297,20 @@ def _source_rows(path: Path, mine: set[int]):
 
 
 def _merged_metadata(sources: list[tuple[set[int], Path, dict]]) -> dict:
-    """The record's metadata: the last source's, with every episode's obstacles in episode order."""
-    metadata: dict = dict(sources[-1][2]) if sources else {}
-    obstacles: dict = {}
-    for mine, _, meta in sources:
-        every = meta.get("obstacles", {})
-        obstacles.update({str(e): every[str(e)] for e in mine})
-    metadata["obstacles"] = {key: obstacles[key] for key in sorted(obstacles, key=int)}
-    return metadata
+    """The record's metadata from its sources', each limited to the episodes it gives."""
+    from harness.sinks.record import merge_metadata
+
+    return merge_metadata([{**meta, "obstacles": {str(e): meta["obstacles"][str(e)] for e in mine}}
+                           for mine, _, meta in sources])
 
 
 def read_parts(folder: Path, episodes: set[int]):
     """The run record of ``episodes`` from the folder's parts, in memory: each episode once, rows in
     order (for a few episodes; :func:`merge_parts` writes a whole run at flat memory)."""
-    import pyarrow as pa
-    import pyarrow.compute as pc
+    from harness.sinks.record import in_episode_order
 
     sources = _part_sources(folder, episodes)
-    merged = pa.concat_tables([_source_rows(path, mine) for mine, path, _ in sources])
-    if len(sources) > 1:
-        merged = merged.take(pc.sort_indices(merged["episode"]))  # stable: steps stay in order
-    merged = merged.combine_chunks()
+    merged = in_episode_order([_source_rows(path, mine) for mine, path, _ in sources]).combine_chunks()
     return merged.replace_schema_metadata({b"harness": json.dumps(_merged_metadata(sources), allow_nan=False).encode()})
 
 
@@ -328,12 +321,10 @@ def merge_parts(folder: Path, episodes: set[int], path: Path, policy: Optional[s
     """Write the run record of ``episodes`` from the folder's parts to ``path`` (Parquet, atomically),
     one row group per ``MERGE_EPISODES`` episodes in episode order, holding one row group at a time:
     the file a single recorder's table would give, at a memory independent of the run's size."""
-    import pyarrow as pa
-    import pyarrow.compute as pc
     import pyarrow.parquet as pq
 
     from harness.atomic import atomic_path
-    from harness.sinks.record import record_schema
+    from harness.sinks.record import in_episode_order, record_schema
 
     sources = _part_sources(folder, episodes)
     metadata = _merged_metadata(sources)
@@ -346,10 +337,8 @@ def merge_parts(folder: Path, episodes: set[int], path: Path, policy: Optional[s
         with pq.ParquetWriter(tmp, schema, use_dictionary=["vehicle", "event"], write_statistics=False) as writer:
             for start in range(0, len(order), MERGE_EPISODES):
                 block = set(order[start:start + MERGE_EPISODES])
-                pieces = [_source_rows(source, mine & block) for mine, source, _ in sources if mine & block]
-                rows = pa.concat_tables(pieces)
-                if len(pieces) > 1:
-                    rows = rows.take(pc.sort_indices(rows["episode"]))  # stable: steps stay in order
+                rows = in_episode_order([_source_rows(source, mine & block) for mine, source, _ in sources
+                                         if mine & block])
                 writer.write_table(rows.cast(schema.remove_metadata()).replace_schema_metadata(schema.metadata))
 
 

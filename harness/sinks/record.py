@@ -215,22 +215,20 @@ class StepRecorder(EpisodeHook):
 
         columns = self._columns(steps, metadata["dt"], metadata["base_seed"])
         rows = len(columns["episode"])
-        types = {"int64": pa.int64(), "int32": pa.int32(), "bool": pa.bool_(), "float64": pa.float64()}
+        schema = record_schema()
         arrays = []
-        for name, kind, _, _ in COLUMNS:
+        for (name, kind, _, _), column in zip(COLUMNS, schema):
             values = columns[name]
             if name in ("vehicle", "event"):
                 labels = VEHICLES if name == "vehicle" else EVENTS
                 arrays.append(pa.DictionaryArray.from_arrays(pa.array(values, pa.int8()), pa.array(labels)))
             elif values is None:
-                arrays.append(pa.nulls(rows, types.get(kind, pa.string())))
+                arrays.append(pa.nulls(rows, column.type))
             elif kind == "string":
-                arrays.append(pa.array(values.tolist(), pa.string()))
-            elif kind == "float64":
-                arrays.append(pa.array(values, pa.float64(), from_pandas=True))  # NaN -> null
-            else:
-                arrays.append(pa.array(values, types[kind]))
-        table = pa.Table.from_arrays(arrays, names=list(COLUMN_NAMES))
+                arrays.append(pa.array(values.tolist(), column.type))
+            else:  # float64: NaN -> null
+                arrays.append(pa.array(values, column.type, from_pandas=kind == "float64"))
+        table = pa.Table.from_arrays(arrays, schema=schema)
         return table.replace_schema_metadata({b"harness": json.dumps(metadata, allow_nan=False).encode()})
 
     def write(self, path: Path) -> None:
@@ -257,23 +255,33 @@ def merge_tables(tables: list):
     """One run record from the records of disjoint sets of episodes (shards, a run's journal parts):
     rows sorted by episode (then step and vehicle, as each part is), the obstacles of every episode
     in the metadata in episode order; the same table a single recorder would have given."""
-    import pyarrow as pa
-    import pyarrow.compute as pc
 
     if not tables:
         raise ValueError("no records to merge")
-    metadata: dict = {}
-    obstacles: dict = {}
-    for table in tables:
-        meta = json.loads(table.schema.metadata[b"harness"])
-        obstacles.update(meta.get("obstacles", {}))
-        metadata = meta
-    metadata["obstacles"] = {key: obstacles[key] for key in sorted(obstacles, key=int)}
-    merged = pa.concat_tables([t.replace_schema_metadata(None) for t in tables])
-    if len(tables) > 1:
-        merged = merged.take(pc.sort_indices(merged["episode"]))  # stable: steps stay in order
-    merged = merged.combine_chunks()
+    metadata = merge_metadata([json.loads(table.schema.metadata[b"harness"]) for table in tables])
+    merged = in_episode_order([t.replace_schema_metadata(None) for t in tables]).combine_chunks()
     return merged.replace_schema_metadata({b"harness": json.dumps(metadata, allow_nan=False).encode()})
+
+
+def merge_metadata(metadatas: list[dict]) -> dict:
+    """The metadata of a record merged from parts: the last part's, with every part's obstacles
+    (each part's own episodes) in episode order."""
+    obstacles: dict = {}
+    for meta in metadatas:
+        obstacles.update(meta.get("obstacles", {}))
+    metadata = dict(metadatas[-1]) if metadatas else {}
+    metadata["obstacles"] = {key: obstacles[key] for key in sorted(obstacles, key=int)}
+    return metadata
+
+
+def in_episode_order(tables: list):
+    """Tables of disjoint episodes (each in episode, step, vehicle order) as one, sorted by episode;
+    the sort is stable, so each episode's rows keep their order."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    merged = pa.concat_tables(tables)
+    return merged.take(pc.sort_indices(merged["episode"])) if len(tables) > 1 else merged
 
 
 def write_table(table, path: Path, policy: Optional[str] = None) -> None:
@@ -330,13 +338,13 @@ def _check_metadata(metadata: dict, path: Path) -> None:
 
 
 def _check_values(table, path: Path) -> None:
-    """Rows the sinks can draw: known vehicles, episode and step indices in range, finite positions
-    and velocities, time = step x dt."""
+    """Rows the sinks can draw: known vehicles, episode and step indices in range, finite positions,
+    velocities and times."""
     import pyarrow.compute as pc
 
     if table.num_rows == 0:
         return
-    vehicles = set(pc.unique(table["vehicle"].cast("string")).to_pylist()) if table.num_rows else set()
+    vehicles = set(pc.unique(table["vehicle"].cast("string")).to_pylist())
     unknown = sorted(str(v) for v in vehicles - set(VEHICLES))
     if unknown:
         raise RecordError(f"{path}: column 'vehicle' holds {unknown[0]!r}; expected {', '.join(VEHICLES)}")
@@ -395,7 +403,7 @@ def read_record(path: Path, first: Optional[int] = None):
             ids = pc.unique(pq.read_table(path, columns=["episode"])["episode"]).to_numpy()
             wanted = np.sort(ids)[:first]
             table = pq.read_table(path, filters=[("episode", "in", wanted.tolist())]) if len(wanted) else \
-                pq.read_table(path).slice(0, 0)
+                schema.empty_table()
     except (OSError, pa.ArrowException) as error:
         raise RecordError(f"{path}: not a readable Parquet run record ({error.__class__.__name__})") from None
     _check_values(table, path)

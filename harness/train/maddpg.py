@@ -22,7 +22,7 @@ import numpy as np
 import torch
 
 from harness.policies.features import feature_count, with_features
-from harness.train.config import MADDPGConfig, check_target_actor_hidden  # noqa: F401  (their home was here)
+from harness.train.config import MADDPGConfig, check_target_actor_hidden
 
 N_AGENTS = 4  # uav_0, uav_1, uav_2, target
 N_PURSUERS = 3

@@ -31,7 +31,7 @@ import torch
 from harness.analysis.metrics import PAPER_SUCCESS, SUCCESS_KS
 from harness.atomic import current_folder, staged_folder, write_json, write_text
 from harness.policies.actors import ScriptedEvader, ScriptedPursuers
-from harness.train.config import FIELDS_ABSENT_DEFAULTS, TrainConfig  # noqa: F401  (their home was here)
+from harness.train.config import TrainConfig
 from harness.train.curriculum import Curriculum
 from harness.train.maddpg import MADDPG, N_AGENTS, ReplayBuffer
 from harness.world.rules import CAUSES, VecWorld, target_observation_layout, uav_observation_layout
