@@ -16,7 +16,21 @@ def test_shards_cover_the_run_in_order_and_small_runs_stay_in_one_process():
     assert sum(n for _, n in parts) == 10_000 and [s for s, _ in parts] == sorted(s for s, _ in parts)
 
 
-def test_validate_with_two_workers_writes_what_one_writes(tmp_path):
+def test_validate_with_two_workers_writes_what_one_writes(tmp_path, monkeypatch):
+    import harness.rollout.parallel
+
+    # Shards small enough that every backend's 8 episodes really spread over the two workers.
+    for backend in ("pointmass", "reduced"):
+        monkeypatch.setitem(harness.rollout.parallel.MIN_SHARD, backend, 4)
+    sharded = {}
+    original = harness.rollout.parallel.shards
+
+    def counting(episodes, workers, backend, cluster=False):
+        parts = original(episodes, workers, backend, cluster)
+        sharded.setdefault((workers, backend), []).append(len(parts))
+        return parts
+
+    monkeypatch.setattr(harness.rollout.parallel, "shards", counting)
     outs = {}
     for workers in (1, 2):
         out = tmp_path / f"v{workers}"
@@ -30,6 +44,7 @@ def test_validate_with_two_workers_writes_what_one_writes(tmp_path):
         for name in ("episodes.jsonl", "steps.parquet"):
             assert (one / name).read_bytes() == (two / name).read_bytes(), (backend, name)
             before[backend, name] = (two / name).read_bytes()
+    assert all(max(sharded[2, b]) >= 2 for b in ("pointmass", "jsbsim")), sharded  # flown on two workers
     summaries = [json.loads((outs[w] / "summary.json").read_text()) for w in (1, 2)]
     assert summaries[0]["scenarios"][0]["paired"] == summaries[1]["scenarios"][0]["paired"]
     # A finished validation resumed: nothing left to fly, the same files.

@@ -75,6 +75,14 @@ def test_collision_causes(cause, uavs, target, obstacles):
     assert collided.any()
     # The colliding UAVs pay mu_c = 60 on top of a dense reward that stays within a few units.
     assert (r.reward_uav[0][collided] < -59.0).all() and (r.reward_uav[0][~collided] > -2.0).all()
+    # The paper's sum: dense - mu_c, not -mu_c instead of the dense reward. The same step without the
+    # penalty gives each collider its dense reward (not zero), and mu_c is exactly the difference.
+    free = VecWorld(fixed_scenario(uavs, target, obstacles, level=1, params={"rewards": {"mu_c": 0.0}}), 1)
+    free.reset()
+    dense = free.step(HOLD, STILL).reward_uav[0]
+    assert (dense[collided] != 0.0).all()
+    assert r.reward_uav[0][collided] == pytest.approx(dense[collided] - 60.0)
+    assert r.reward_uav[0][~collided] == pytest.approx(dense[~collided])
 
 
 def test_obstacle_wins_when_two_causes_coincide():
