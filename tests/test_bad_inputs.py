@@ -394,3 +394,52 @@ def test_stream_refuses_record_on_a_record_source(tmp_path, good_record):
     one_line_error(run("stream", good_record, "--tlog", tmp_path / "s.tlog", "--record", "--out", tmp_path / "o"),
                    "--record", "a record already")
     assert not (tmp_path / "o").exists() and not (tmp_path / "s.tlog").exists()
+
+
+def test_sigterm_during_to_tlog_says_nothing_was_written(tmp_path):
+    import signal
+    import subprocess
+    import time
+
+    from conftest import HARNESS
+
+    if HARNESS is None:
+        pytest.skip("the installed harness script is not on PATH")
+    record = tmp_path / "rec"
+    assert run("evaluate", "level3", "--episodes", 40, "--record", "--out", record).exit_code == 0
+    out = tmp_path / "run.tlog"
+    out.write_bytes(b"an older log")
+    proc = subprocess.Popen([HARNESS, "record", "to-tlog", str(record / "steps.parquet"), "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while not any(p.name.startswith(".") for p in tmp_path.iterdir()) and time.monotonic() < deadline:
+        time.sleep(0.05)  # the temporary log appears once the record is read
+    proc.send_signal(signal.SIGTERM)
+    try:
+        _, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 130, stderr
+    last = stderr.strip().splitlines()[-1]
+    assert last.startswith("harness: error: interrupted; nothing written"), last
+    assert out.read_bytes() == b"an older log"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rec", "run.tlog"]  # no temporary file left
+
+
+def test_signing_keys_that_are_not_key_files_are_refused(tmp_path, good_record):
+    big = tmp_path / "big.key"
+    big.write_bytes(b"x" * 10_000_000)
+    for key, needle in ((big, "bytes; a key file holds at most"), ("/dev/zero", "not a regular file"),
+                        (tmp_path, "not a regular file")):
+        one_line_error(run("record", "to-tlog", good_record, "--out", tmp_path / "x.tlog", "--signing-key", key),
+                       "--signing-key", needle)
+    assert not (tmp_path / "x.tlog").exists()
+
+
+def test_a_stream_host_that_does_not_resolve_is_refused_up_front(tmp_path):
+    tlog = tmp_path / "s.tlog"
+    one_line_error(run("stream", "level0", "--mavlink", "udpout:no-such-host.invalid:14550", "--speed", "max",
+                       "--tlog", tlog), "--mavlink", "does not resolve")
+    assert not tlog.exists()  # refused before anything flew or was sent

@@ -83,6 +83,8 @@ def calibrate(
         data = fit(aircraft)
     except AircraftError as error:
         fail(f"--aircraft {aircraft}: {error}")
+    except KeyboardInterrupt:
+        fail("interrupted during the calibration flights; nothing written (the model file is as it was)", code=130)
     data["command"] = f"harness calibrate --aircraft {aircraft}"
     if record is not None:
         from harness.world.scenario import Scenario, resolve_params
@@ -93,6 +95,8 @@ def calibrate(
                                   **prediction_errors(Path(record), model, resolve_params(Scenario()))}
         except RecordError as error:
             fail(f"--record: {error}")
+        except KeyboardInterrupt:
+            fail("interrupted during the prediction errors; nothing written (the model file is as it was)", code=130)
     path = write_model(data, aircraft)
     if as_json:
         typer.echo(json.dumps(data, indent=2))

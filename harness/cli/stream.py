@@ -171,8 +171,11 @@ def record_to_tlog(
     except (RecordError, StreamError) as error:
         fail(str(error))
     start = time.time() - record_duration_s(table, rate_hz)  # real wall clock, never in the future
-    with atomic_path(out) as tmp:
-        counts = stream_record(table, metadata, None, rate_hz, None, tmp, key, wall_start_s=start)
+    try:
+        with atomic_path(out) as tmp:
+            counts = stream_record(table, metadata, None, rate_hz, None, tmp, key, wall_start_s=start)
+    except KeyboardInterrupt:
+        fail(f"interrupted; nothing written ({out} is as it was: the log is written whole or not at all)", code=130)
     typer.echo(f"wrote {out}: {counts['episodes']} episodes, {counts['messages']} messages")
 
 

@@ -58,11 +58,21 @@ def _mavlink():
     return common
 
 
+MAX_KEY_FILE = 4096  # bytes: a passphrase file, not a device or a large file read whole
+
+
 def read_signing_key(path: Path) -> bytes:
     """A 32-byte MAVLink 2 signing key: a file of 32 raw bytes, of 64 hex digits, or of a passphrase
     (its SHA-256, as MAVProxy's ``signing setup PASSPHRASE``)."""
+    path = Path(path)
     try:
-        data = Path(path).read_bytes()
+        if not path.is_file():
+            raise StreamError(f"--signing-key: {path}: not a regular file (a key is 32 bytes, 64 hex digits or a "
+                              "passphrase)")
+        if path.stat().st_size > MAX_KEY_FILE:
+            raise StreamError(f"--signing-key: {path}: {path.stat().st_size} bytes; a key file holds at most "
+                              f"{MAX_KEY_FILE} (32 bytes, 64 hex digits or a passphrase)")
+        data = path.read_bytes()
     except OSError as error:
         raise StreamError(f"--signing-key: {path}: cannot be read ({error.strerror or error})") from None
     if len(data) == 32:
@@ -433,6 +443,12 @@ def open_connection(url: str, system: int):
     host, _, port = url.split(":", 1)[1].rpartition(":")
     if not host or not port.isdigit() or not 0 < int(port) < 65536:
         raise StreamError(f"--mavlink: {url!r}: expected HOST:PORT with a port from 1 to 65535")
+    import socket
+
+    try:  # a name that does not resolve is refused here, not found out by every send
+        socket.getaddrinfo(host, int(port), proto=socket.IPPROTO_UDP if url.startswith("udp") else socket.IPPROTO_TCP)
+    except (socket.gaierror, UnicodeError) as error:
+        raise StreamError(f"--mavlink: {url!r}: host {host!r} does not resolve ({error})") from None
     try:
         return mavutil.mavlink_connection(url, source_system=system, source_component=COMPONENT_ID)
     except Exception as error:  # noqa: BLE001 - socket errors, name resolution
