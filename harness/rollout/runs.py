@@ -144,19 +144,29 @@ def read_journal(folder: Path) -> dict[int, dict]:
     """The finished episodes in ``folder``'s episodes.jsonl, by index (a torn last line is ignored)."""
     done: dict[int, dict] = {}
     try:
-        text = (Path(folder) / "episodes.jsonl").read_text(encoding="utf-8")
+        handle = open(Path(folder) / "episodes.jsonl", encoding="utf-8", newline="\n")
     except FileNotFoundError:
         return done
-    for line in text.splitlines(keepends=True):
-        if not line.endswith("\n"):
-            break  # the run was killed while writing this line
-        try:
-            entry = json.loads(line)
-        except ValueError:
-            continue
-        if isinstance(entry, dict) and isinstance(entry.get("episode"), int):
-            done.setdefault(entry["episode"], entry)
+    with handle:
+        for line in handle:  # line by line: a large run's journal is never held whole
+            if not line.endswith("\n"):
+                break  # the run was killed while writing this line
+            try:
+                entry = json.loads(line)
+            except ValueError:
+                continue
+            if isinstance(entry, dict) and isinstance(entry.get("episode"), int):
+                done.setdefault(entry["episode"], entry)
     return done
+
+
+def write_journal(folder: Path, results: Sequence[dict]) -> None:
+    """episodes.jsonl with ``results`` in this order, written atomically one line at a time."""
+    from harness.atomic import atomic_path
+
+    with atomic_path(Path(folder) / "episodes.jsonl") as tmp, open(tmp, "w", encoding="utf-8", newline="\n") as out:
+        for result in results:
+            out.write(json.dumps(result, allow_nan=False) + "\n")
 
 
 # The keys every journal line has (harness.rollout.runner's episode result); a line without them is a stub.
@@ -177,7 +187,7 @@ def _read_part(path: Path):
 
             table = pq.read_table(path)
         else:
-            with pa.memory_map(str(path)) as source:
+            with pa.OSFile(str(path), "rb") as source:  # read, not mapped: the pages leave with the table
                 table = pa.ipc.open_file(source).read_all()
         metadata = json.loads((table.schema.metadata or {}).get(b"harness", b"{}"))
     except (OSError, ValueError, pa.ArrowException):
@@ -194,7 +204,6 @@ def repair_for_resume(folder: Path, spec: "RunSpec", episodes: int) -> dict[int,
     kept. Whatever is dropped flies again, so the resumed folder ends as an uninterrupted run's:
     a torn last line (a crash mid-write) is never glued to the next one, a stub line or a deleted,
     corrupt or foreign part never blocks the run. Returns the kept episodes by index."""
-    from harness.atomic import write_text
 
     folder = Path(folder)
     kept: dict[int, dict] = {}
@@ -213,7 +222,7 @@ def repair_for_resume(folder: Path, spec: "RunSpec", episodes: int) -> dict[int,
                 recorded |= set(table["episode"].to_pylist())
         kept = {e: r for e, r in kept.items() if e in recorded}
     if (folder / "episodes.jsonl").exists():
-        write_text(folder / "episodes.jsonl", jsonl([kept[e] for e in sorted(kept)]))
+        write_journal(folder, [kept[e] for e in sorted(kept)])
     return kept
 
 
@@ -249,13 +258,14 @@ class Journal:
             os.close(fd)
 
 
-def _part_sources(folder: Path, episodes: set[int]) -> list[tuple[set[int], Path, dict]]:
-    """Where each of ``episodes`` is recorded: (the episodes a source holds for this run, its path,
-    its metadata), each episode claimed by the first source that has it (a finished run's
-    steps.parquet first, then the parts in name order). Reads the sources' schemas only."""
+def _part_sources(folder: Path, episodes: set[int]) -> tuple[list[tuple[set[int], Path]], dict, dict[int, str]]:
+    """Where each of ``episodes`` is recorded: [(the episodes a source holds for this run, its path)],
+    each episode claimed by the first source that has it (a finished run's steps.parquet first, then
+    the parts in name order); the last claiming source's metadata; and each episode's obstacles as
+    JSON text (a large run's obstacles are held as text, not as Python lists). Reads schemas only."""
     import pyarrow as pa
 
-    sources, claimed = [], set()
+    sources, claimed, last, fragments = [], set(), {}, {}
     finished = Path(folder) / "steps.parquet"  # a finished run's record, resumed (nothing or little to fly)
     for path in [finished] * finished.is_file() + sorted((Path(folder) / PARTS).glob("*.arrow")):
         try:
@@ -273,11 +283,29 @@ def _part_sources(folder: Path, episodes: set[int]) -> list[tuple[set[int], Path
         mine = (present & episodes) - claimed
         if mine:
             claimed |= mine
-            sources.append((mine, path, metadata))
+            sources.append((mine, path))
+            every = metadata["obstacles"]
+            fragments.update({e: json.dumps(every[str(e)], allow_nan=False) for e in mine})
+            metadata["obstacles"] = None  # the key keeps its place in the merged metadata
+            last = metadata
     missing = episodes - claimed
     if missing:
         raise RunError(f"{folder}: record rows of episode {min(missing)} missing from {PARTS}/")
-    return sources
+    return sources, last, fragments
+
+
+_OBSTACLES = "\u0000obstacles\u0000"  # stands for the obstacles while the metadata is dumped
+
+
+def _metadata_json(last: dict, fragments: dict[int, str], policy: Optional[str] = None) -> bytes:
+    """The merged record's metadata as JSON: ``json.dumps`` of ``harness.sinks.record.merge_metadata``
+    (with ``policy`` set), written from the obstacles' text without rebuilding them as lists."""
+    metadata = dict(last)
+    if policy is not None:
+        metadata["policy"] = policy
+    metadata["obstacles"] = _OBSTACLES
+    obstacles = "{" + ", ".join(f'"{e}": {fragments[e]}' for e in sorted(fragments)) + "}"
+    return json.dumps(metadata, allow_nan=False).replace(json.dumps(_OBSTACLES), obstacles, 1).encode()
 
 
 def _source_rows(path: Path, mine: set[int]):
@@ -296,22 +324,14 @@ def _source_rows(path: Path, mine: set[int]):
     return table.replace_schema_metadata(None)
 
 
-def _merged_metadata(sources: list[tuple[set[int], Path, dict]]) -> dict:
-    """The record's metadata from its sources', each limited to the episodes it gives."""
-    from harness.sinks.record import merge_metadata
-
-    return merge_metadata([{**meta, "obstacles": {str(e): meta["obstacles"][str(e)] for e in mine}}
-                           for mine, _, meta in sources])
-
-
 def read_parts(folder: Path, episodes: set[int]):
     """The run record of ``episodes`` from the folder's parts, in memory: each episode once, rows in
     order (for a few episodes; :func:`merge_parts` writes a whole run at flat memory)."""
     from harness.sinks.record import in_episode_order
 
-    sources = _part_sources(folder, episodes)
-    merged = in_episode_order([_source_rows(path, mine) for mine, path, _ in sources]).combine_chunks()
-    return merged.replace_schema_metadata({b"harness": json.dumps(_merged_metadata(sources), allow_nan=False).encode()})
+    sources, last, fragments = _part_sources(folder, episodes)
+    merged = in_episode_order([_source_rows(path, mine) for mine, path in sources]).combine_chunks()
+    return merged.replace_schema_metadata({b"harness": _metadata_json(last, fragments)})
 
 
 MERGE_EPISODES = 256  # episodes per row group of a merged record: its memory, whatever the run's size
@@ -326,20 +346,17 @@ def merge_parts(folder: Path, episodes: set[int], path: Path, policy: Optional[s
     from harness.atomic import atomic_path
     from harness.sinks.record import in_episode_order, record_schema
 
-    sources = _part_sources(folder, episodes)
-    metadata = _merged_metadata(sources)
-    if policy is not None:
-        metadata["policy"] = policy
-    schema = record_schema().with_metadata({b"harness": json.dumps(metadata, allow_nan=False).encode()})
-    order = sorted(episodes)
+    sources, last, fragments = _part_sources(folder, episodes)
+    schema = record_schema().with_metadata({b"harness": _metadata_json(last, fragments, policy)})
+    order, columns = sorted(episodes), schema.remove_metadata()
     with atomic_path(Path(path)) as tmp:
         # Dictionary pages only for the two label columns: for floats they cost 3x the write time.
         with pq.ParquetWriter(tmp, schema, use_dictionary=["vehicle", "event"], write_statistics=False) as writer:
             for start in range(0, len(order), MERGE_EPISODES):
                 block = set(order[start:start + MERGE_EPISODES])
-                rows = in_episode_order([_source_rows(source, mine & block) for mine, source, _ in sources
+                rows = in_episode_order([_source_rows(source, mine & block) for mine, source in sources
                                          if mine & block])
-                writer.write_table(rows.cast(schema.remove_metadata()).replace_schema_metadata(schema.metadata))
+                writer.write_table(rows.cast(columns))  # the writer keeps the schema's metadata
 
 
 # ---- a shard, wherever it flies -----------------------------------------------------------------
@@ -503,10 +520,9 @@ def _gather(request: RunRequest, state: dict) -> RunOutcome:
 
         table = merge_tables(state["tables"])
     if folder is not None:
-        from harness.atomic import write_text
 
         # Episode order, whatever order they ended in; the journal stays valid for --resume.
-        write_text(folder / "episodes.jsonl", jsonl(results))
+        write_journal(folder, results)
     return RunOutcome(results, table, state["errors"], folder=folder, recorded=request.spec.record)
 
 
