@@ -166,7 +166,7 @@ def write_journal(folder: Path, results: Sequence[dict]) -> None:
 
     with atomic_path(Path(folder) / "episodes.jsonl") as tmp, open(tmp, "w", encoding="utf-8", newline="\n") as out:
         for result in results:
-            out.write(json.dumps(result, allow_nan=False) + "\n")
+            out.write(jsonl([result]))
 
 
 # The keys every journal line has (harness.rollout.runner's episode result); a line without them is a stub.

@@ -35,8 +35,8 @@ def pairs_within(pos: np.ndarray, radius: float) -> np.ndarray:
 
 def start_collisions(pos: np.ndarray, names: list[str], obstacles: np.ndarray, params: Any) -> list[str]:
     """The collisions of one start (``pos`` (A, 2) for the vehicles ``names``, ``obstacles`` (M, 3)),
-    as the world would find them at its first step: one message per colliding vehicle, naming what
-    it is within r_safe of (a wall, ``obstacles.k`` or an earlier vehicle)."""
+    by the world's rule: one message per collision, naming the vehicle and what it is within r_safe of
+    (a wall, ``obstacles.k``, or another vehicle), walls and obstacles first, then pairs."""
     r_safe = params.safe_radius
     hit_wall, hit_obstacle = near_walls_or_obstacles(pos[None], obstacles[None], params)
     close = pairs_within(pos[None], r_safe)[0]
