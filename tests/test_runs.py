@@ -240,3 +240,20 @@ def test_a_damaged_folder_resumes_to_the_uninterrupted_files(reference, tmp_path
     result = evaluate(out, "--workers", "1", "--resume")
     assert result.exit_code == 0, result.output
     same_files(reference, out)
+
+
+def test_a_journaled_run_returns_the_journal_values_as_compact_lines(tmp_path):
+    """A folder run's results are held as journal lines (not dicts) and read back as exactly the
+    results an in-memory run returns, in episode order, with a journal rewritten from them."""
+    from harness.rollout.runs import JournalResults, RunSpec, fly_run
+    from harness.world.scenario import load_scenario
+
+    spec = RunSpec(load_scenario("level1"), "scripted", "pointmass", 7)
+    in_memory = fly_run(spec, 6)
+    journaled = fly_run(spec, 6, folder=tmp_path / "run", identity=spec.identity("evaluate", 6, "scripted"))
+    assert isinstance(journaled.results, JournalResults)
+    assert all(isinstance(line, str) for line in journaled.results.lines)
+    assert list(journaled.results) == list(in_memory.results)
+    assert journaled.results[2] == in_memory.results[2] and journaled.results[1:3] == in_memory.results[1:3]
+    lines = (tmp_path / "run" / "episodes.jsonl").read_text().splitlines(keepends=True)
+    assert lines == journaled.results.lines and [json.loads(x)["episode"] for x in lines] == list(range(6))

@@ -30,9 +30,10 @@ import hashlib
 import json
 import os
 import time
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Optional, Sequence
+from typing import Callable, Optional
 
 from harness.errors import InputError
 
@@ -81,7 +82,7 @@ class RunSpec:
 
 @dataclass
 class RunOutcome:
-    results: list[dict]  # one per finished episode, in episode order
+    results: Sequence[dict]  # one per finished episode, in episode order (a journaled run: JournalResults)
     table: object = None  # the merged run record (pyarrow.Table) when recorded without a folder
     errors: list[dict] = field(default_factory=list)  # shards that failed twice: their missing episodes, error
     wall_s: float = 0.0  # set by the caller: the run's wall time
@@ -140,13 +141,12 @@ def start_folder(folder: Path, identity: dict) -> None:
     write_json(folder / "run.json", identity)
 
 
-def read_journal(folder: Path) -> dict[int, dict]:
-    """The finished episodes in ``folder``'s episodes.jsonl, by index (a torn last line is ignored)."""
-    done: dict[int, dict] = {}
+def _journal_lines(folder: Path) -> Iterator[tuple[str, dict]]:
+    """Each whole, valid line of ``folder``'s episodes.jsonl with its result (a torn last line ends it)."""
     try:
         handle = open(Path(folder) / "episodes.jsonl", encoding="utf-8", newline="\n")
     except FileNotFoundError:
-        return done
+        return
     with handle:
         for line in handle:  # line by line: a large run's journal is never held whole
             if not line.endswith("\n"):
@@ -156,8 +156,36 @@ def read_journal(folder: Path) -> dict[int, dict]:
             except ValueError:
                 continue
             if isinstance(entry, dict) and isinstance(entry.get("episode"), int):
-                done.setdefault(entry["episode"], entry)
+                yield line, entry
+
+
+def read_journal(folder: Path) -> dict[int, dict]:
+    """The finished episodes in ``folder``'s episodes.jsonl, by index (a torn last line is ignored)."""
+    done: dict[int, dict] = {}
+    for _, entry in _journal_lines(folder):
+        done.setdefault(entry["episode"], entry)
     return done
+
+
+class JournalResults(Sequence):
+    """A journaled run's episode results (a sequence of the runner's result dicts, in episode order)
+    held as their episodes.jsonl lines and decoded when read: about a fifth of the dicts' memory,
+    so a run's own process stays small whatever its number of episodes. The values are the
+    journal's, exactly (JSON keeps every float)."""
+
+    def __init__(self, lines: Sequence[str]) -> None:
+        self.lines = list(lines)
+
+    def __len__(self) -> int:
+        return len(self.lines)
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            return [json.loads(line) for line in self.lines[index]]
+        return json.loads(self.lines[index])
+
+    def __iter__(self) -> Iterator[dict]:
+        return map(json.loads, self.lines)
 
 
 def write_journal(folder: Path, results: Sequence[dict]) -> None:
@@ -165,6 +193,9 @@ def write_journal(folder: Path, results: Sequence[dict]) -> None:
     from harness.atomic import atomic_path
 
     with atomic_path(Path(folder) / "episodes.jsonl") as tmp, open(tmp, "w", encoding="utf-8", newline="\n") as out:
+        if isinstance(results, JournalResults):
+            out.writelines(results.lines)  # already journal lines
+            return
         for result in results:
             out.write(jsonl([result]))
 
@@ -510,10 +541,15 @@ def _gather(request: RunRequest, state: dict) -> RunOutcome:
     """A run's finished episodes in order and its merged record; its journal rewritten in order."""
     folder = state["folder"]
     if folder is not None:
-        done = {e: r for e, r in read_journal(folder).items() if 0 <= e < request.episodes}
+        lines: dict[int, str] = {}
+        for line, entry in _journal_lines(folder):
+            if 0 <= entry["episode"] < request.episodes:
+                lines.setdefault(entry["episode"], line)
+        results = JournalResults([lines[e] for e in sorted(lines)])
+        del lines
     else:
         done = state["returned"]
-    results = [done[e] for e in sorted(done)]
+        results = [done[e] for e in sorted(done)]
     table = None
     if request.spec.record and results and folder is None:
         from harness.sinks.record import merge_tables
