@@ -125,7 +125,8 @@ def test_replay_buffer_wraps_around():
 
 
 def test_curriculum_dual_condition():
-    cur = Curriculum(CurriculumConfig(window=10, threshold=0.8, min_episodes=20, min_steps=1000, max_episodes=100))
+    cur = Curriculum(CurriculumConfig(rule="project", window=10, threshold=0.8, min_episodes=20, min_steps=1000,
+                                      max_episodes=100))
     assert not cur.record([True] * 15, 5000)  # window full and rate 1.0, but only 15 episodes
     assert cur.record([True] * 5, 10)  # 20 episodes, enough steps
     assert cur.level == 1 and cur.history == [(0, 20, 5010, False)]

@@ -34,6 +34,21 @@ def test_claims_are_computed_from_the_files():
 
 
 @needs_data
+def test_the_logged_target_follows_the_fitted_update_and_not_the_papers():
+    from harness.analysis.paper_check import fit_logged_target, read_paper_data
+
+    _, logs = read_paper_data(PAPER_DATA)
+    fitted = fit_logged_target(logs)
+    c0, c1 = fitted["coefficients"]
+    assert abs(c0 - 1.0) < 0.1 and abs(c1 - 2.0) < 0.1  # least squares lands on the rounded rule
+    rule, paper = fitted["rule_residual"], fitted["paper_residual"]
+    assert rule["median_m"] < 1e-3 and rule["steps_over_0.1_m"] <= 0.05 * rule["steps"]
+    assert paper["rms_m"] > 10 * rule["rms_m"]  # the paper's own update does not describe the log
+    claim = next(c for c in check(PAPER_DATA)["claims"] if c["claim"].startswith("the logged target's position"))
+    assert claim["verdict"].endswith("p(t+1) = p(t) + (v(t) + 2 v(t+1)) dt")
+
+
+@needs_data
 def test_paper_check_cli_measures_the_shipped_policy_beside_the_paper():
     result = CliRunner().invoke(app, ["paper-check", str(PAPER_DATA), "--episodes", "4", "--jsbsim-episodes", "1",
                                       "--json"])
@@ -44,6 +59,9 @@ def test_paper_check_cli_measures_the_shipped_policy_beside_the_paper():
     assert "L 150 m" in laser["harness"] and "L 200 m" in laser["harness"]
     success = next(c for c in claims if c["claim"].startswith("level 2 success"))
     assert "pointmass" in success["harness"] and "jsbsim" in success["harness"]
+    logged = next(c for c in claims if c["claim"].startswith("the logged target's position"))
+    assert "target_kinematics: logged" in logged["harness"]
+    assert "level 2: " in logged["harness"] and "level 3: " in logged["harness"]
 
 
 def test_paper_check_refuses_a_folder_that_is_not_the_data(tmp_path):

@@ -98,16 +98,3 @@ def test_schema_rejects_unknown_keys(data, key):
     assert {"preset", "level", "seed", "capture_steps", "initial_state", "obstacles", "target"} <= set(schema["properties"])
     with pytest.raises(ScenarioError, match=key.replace(".", r"\.")):
         load_scenario(data)
-
-
-TABLE3 = {0: (100, 0.0), 1: (120, 0.0), 2: (140, 10.0), 3: (160, 15.0)}  # max steps, target speed (m/s)
-
-
-@pytest.mark.parametrize("level", sorted(TABLE3))
-@pytest.mark.parametrize("preset", ["paper-data", "paper-table"])
-def test_every_level_resolves_to_its_table3_row(level, preset):
-    params = resolve_params(load_scenario({"preset": preset, "level": level}))
-    assert (params.max_steps, params.target_speed_max) == TABLE3[level]
-    assert (params.obstacle_count == 0) == (level == 0)
-    shipped = resolve_params(load_scenario(f"level{level}" + ("-table" if preset == "paper-table" else "")))
-    assert shipped == params

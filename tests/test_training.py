@@ -22,7 +22,8 @@ def tiny_config(**overrides) -> TrainConfig:
                 imitation_epochs=2, critic_warmup_updates=5, eval_every_episodes=0, checkpoint_minutes=100.0,
                 final_eval_episodes=0, threads=1, updates_per_env_step=0.125,
                 maddpg=MADDPGConfig(hidden=(16, 16), batch_size=32, buffer_size=4000, anchor_weight=1.0),
-                curriculum=CurriculumConfig(window=10, threshold=0.5, min_episodes=10, min_steps=100))
+                curriculum=CurriculumConfig(rule="project", window=10, threshold=0.5, min_episodes=10,
+                                            min_steps=100))
     base.update(overrides)
     return TrainConfig(**base)
 
@@ -65,7 +66,7 @@ def test_periodic_evaluations_choose_snapshots_without_changing_the_training(tmp
 
 def test_the_last_level_has_its_own_evaluation_interval(tmp_path):
     curriculum = CurriculumConfig(levels=(0, 1), window=10, threshold=0.0, min_episodes=10, min_steps=50,
-                                  max_episodes=10)
+                                  max_episodes=10, rule="project")
     trainer = Trainer(tiny_config(curriculum=curriculum, max_env_steps=2000, eval_every_episodes=1000,
                                   last_level_eval_every_episodes=4,
                                   eval_episodes=2), tmp_path / "run")
@@ -357,21 +358,47 @@ def test_target_actor_hidden_trains_ships_and_loads_a_narrower_target(tmp_path):
         assert result.exit_code == 2 and "--target-actor-hidden" in result.stderr, bad
 
 
-def test_the_papers_promotion_rule_waits_for_two_windows_and_two_buffers():
-    from harness.train.curriculum import Curriculum, CurriculumConfig
+def test_the_papers_promotion_rule_is_algorithm_1_and_never_forced():
+    """The curriculum `harness train` builds (its own function, used here): by default the paper's
+    rule, no forced promotion at any episode count; the step threshold as printed only on request."""
+    import dataclasses
 
-    paper = Curriculum(CurriculumConfig(rule="paper", window=10, threshold=0.8, buffer_size=1000, max_episodes=0))
+    from harness.train.config import TrainConfig
+    from harness.train.curriculum import Curriculum, curriculum_config
+
+    built = curriculum_config()
+    assert (built.rule, built.max_episodes, built.run_steps_min) == ("paper", 0, 0)
+    assert TrainConfig().curriculum == built  # the dataclass default is what the CLI builds
+    paper = Curriculum(dataclasses.replace(built, window=10, threshold=0.8))
     assert not paper.record([True] * 19, 1900)  # 19 episodes < 2 x window
-    assert not paper.record([True], 99)  # 20 episodes, but 1999 run steps < 2 x buffer_size
-    assert paper.level == 0
-    assert paper.record([True], 1)  # 21 episodes, 2000 steps, all successes
-    assert paper.level == 1
-    # The steps condition counts the whole run: level 1 needs only its 20 episodes.
-    assert paper.record([True] * 20, 20) and paper.level == 2
-    project = Curriculum(CurriculumConfig(window=10, threshold=0.8, min_episodes=30, min_steps=10, max_episodes=0))
+    assert paper.record([True], 100) and paper.level == 1  # 20 episodes, the window at 100 %
+    assert not paper.record([False] * 100_000, 10**7) and paper.level == 1  # never forced
+    assert paper.history == [(0, 20, 2000, False)]
+
+    printed = Curriculum(dataclasses.replace(curriculum_config(buffer_size=1000, paper_step_threshold=True),
+                                             window=10, threshold=0.8))
+    assert printed.config.run_steps_min == 2000
+    assert not printed.record([True] * 20, 1999)  # 20 episodes, but 1999 run steps < 2 x buffer_size
+    assert printed.record([True], 1) and printed.level == 1  # 2000 steps
+    assert printed.record([True] * 20, 20) and printed.level == 2  # the steps count the whole run
+
+    forced = Curriculum(dataclasses.replace(curriculum_config(max_level_episodes=30), window=10))
+    assert not forced.record([False] * 29, 29) and forced.record([False], 1) and forced.history[-1][3]
+    project = Curriculum(dataclasses.replace(curriculum_config("project"), window=10, threshold=0.8,
+                                             min_episodes=30, min_steps=10))
     assert not project.record([True] * 29, 29 * 100) and project.record([True], 100)
     with pytest.raises(ValueError, match="curriculum rule"):
-        Curriculum(CurriculumConfig(rule="steps"))
+        Curriculum(dataclasses.replace(built, rule="steps"))
+
+
+def test_a_config_recorded_before_the_step_threshold_was_a_setting_resumes_as_it_ran():
+    from harness.train.config import TrainConfig
+
+    data = TrainConfig().to_dict()
+    for rule, expected in (("paper", 2 * data["curriculum"]["buffer_size"]), ("project", 0)):
+        old = {**data, "curriculum": {k: v for k, v in data["curriculum"].items() if k != "run_steps_min"}}
+        old["curriculum"]["rule"] = rule
+        assert TrainConfig.from_dict(old).curriculum.run_steps_min == expected
 
 
 def test_final_evaluation_sharded_over_two_worker_processes_gives_the_one_process_figures(tmp_path, monkeypatch):

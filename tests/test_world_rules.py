@@ -166,7 +166,7 @@ def test_paper_target_reward_terms_by_hand():
 
 
 def test_target_kinematics_paper_clips_each_axis():
-    """Eq. 4: each axis of the multirotor's acceleration limited alike; norm-clip limits the length."""
+    """Eq. 5: each axis of the multirotor's acceleration limited alike; norm-clip limits the length."""
     from harness.world.rules import target_acceleration
 
     action = np.array([[1.0, 1.0], [2.0, -0.5]])
@@ -174,6 +174,22 @@ def test_target_kinematics_paper_clips_each_axis():
     np.testing.assert_allclose(paper, [[3.0, 3.0], [3.0, -1.5]])
     norm = target_acceleration(action, VecWorld(Scenario(level=3, params={"target_kinematics": "norm-clip"}), 1).params)
     np.testing.assert_allclose(norm, [[3.0 / np.sqrt(2), 3.0 / np.sqrt(2)], [3.0 * 2 / np.sqrt(5), -3.0 / np.sqrt(5)]])
+
+
+def test_target_kinematics_logged_moves_as_the_papers_log():
+    """``logged``: the paper's per-axis acceleration and speed limit, and the position update its
+    logged target follows, p(t+1) = p(t) + (v(t) + 2 v(t+1)) dt; ``paper`` moves by v(t+1) dt."""
+    from harness.world.rules import target_step
+
+    pos, vel = np.array([[500.0, 500.0]]), np.array([[4.0, -2.0]])
+    action, obstacles = np.array([[1.0, 1.0]]), np.zeros((1, 0, 3))
+    for kinematics, weights in (("paper", (0.0, 1.0)), ("logged", (1.0, 2.0))):
+        params = VecWorld(Scenario(level=3, params={"target_kinematics": kinematics}), 1).params
+        new_pos, new_vel, blocked, accel = target_step(pos, vel, action, obstacles, params)
+        np.testing.assert_allclose(accel, [[3.0, 3.0]])
+        np.testing.assert_allclose(new_vel, [[5.5, -0.5]])
+        np.testing.assert_allclose(new_pos, pos + (weights[0] * vel + weights[1] * new_vel) * params.dt)
+        assert not blocked.any()
 
 
 def test_dense_reward_terms_by_hand():

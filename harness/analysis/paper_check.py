@@ -100,6 +100,37 @@ def _reachable(v: np.ndarray, v_next: np.ndarray, ay_max: float, ax_max: float =
     return lo <= hi * (1 + 1e-9) + tol
 
 
+def fit_logged_target(logs: dict, levels: tuple[int, ...] = (2, 3), dt: float = 0.5) -> dict:
+    """The position update the logged target follows, fitted on the levels where it moves.
+
+    Least squares of each step's displacement p(t+1) - p(t) on the logged velocities before and after
+    the step: p(t+1) - p(t) = (c_0 v(t) + c_1 v(t+1)) dt. Returns the coefficients, the residuals of
+    the fit and of the rounded rule (1, 2) (rms, median and largest, m, over all steps, and the
+    number of steps the rounded rule misses by more than 0.1 m), and those of the paper's update
+    (0, 1) for comparison.
+    """
+    from harness.world.rules import LOGGED_NEW_VELOCITY_WEIGHT
+
+    rows, targets, steps = [], [], []
+    for level in levels:
+        pos, vel = logs[level]["target"], logs[level]["target_vel"]
+        step = pos[1:] - pos[:-1]
+        rows.append(np.stack([vel[:-1], vel[1:]], axis=-1).reshape(-1, 2) * dt)  # per axis: (v(t), v(t+1)) dt
+        targets.append(step.reshape(-1))
+        steps.append((vel[:-1], vel[1:], step))
+    a, b = np.concatenate(rows), np.concatenate(targets)
+    coef, *_ = np.linalg.lstsq(a, b, rcond=None)
+
+    def residuals(c0: float, c1: float) -> dict:
+        errors = np.concatenate([np.linalg.norm(d - (c0 * v0 + c1 * v1) * dt, axis=-1) for v0, v1, d in steps])
+        return {"rms_m": float(np.sqrt((errors ** 2).mean())), "median_m": float(np.median(errors)),
+                "max_m": float(errors.max()), "steps_over_0.1_m": int((errors > 0.1).sum()), "steps": int(errors.size)}
+
+    return {"levels": list(levels), "coefficients": [float(c) for c in coef], "fit": residuals(*coef),
+            "rule": [1.0, LOGGED_NEW_VELOCITY_WEIGHT], "rule_residual": residuals(1.0, LOGGED_NEW_VELOCITY_WEIGHT),
+            "paper_residual": residuals(0.0, 1.0)}
+
+
 def read_paper_data(folder: Path) -> tuple[dict, dict]:
     """The published figures :func:`check` reads: (success rates of ``evaluate/``, the logged
     trajectories of ``result.xlsx``), read whole so that a bad folder is refused before any work.
@@ -211,7 +242,7 @@ def check(folder: Path, measure: Optional[Callable[[str, dict], dict]] = None,
         for preset, ay_limit in (("paper-table", 2.5), ("paper-data", 10.0)):
             infeasible[preset] += int((~_reachable(implied[:-1], implied[1:], ay_limit)).sum())
     claims.append({"claim": "pursuers follow the point-mass update p(t+1) = p(t) + v(t+1) dt within the limits",
-                   "paper": "eqs. 1-3, a_x 2.4, a_y 2.5 m/s^2, 20-32 m/s",
+                   "paper": "eqs. 5-8, a_x 2.4, a_y 2.5 m/s^2, 20-32 m/s",
                    "data": f"largest position residual {residual:.2e} m; steps no command within the limits "
                            f"reaches (from positions): {infeasible['paper-table']} of {steps} with a_y_max 2.5, "
                            f"{infeasible['paper-data']} with a_y_max 10",
@@ -235,6 +266,30 @@ def check(folder: Path, measure: Optional[Callable[[str, dict], dict]] = None,
                        "harness": "the world enforces both (the paper's per-axis rule by default)",
                        "verdict": "consistent" if sp.max() <= limit + 0.05 and accel.max() <= 3.05 else
                                   "the logged target exceeds its limits"})
+    # The update the logged target positions follow, and what the shipped pursuers score against it.
+    fitted = fit_logged_target(logs)
+    rule, paper_rule = fitted["rule_residual"], fitted["paper_residual"]
+    against = "not measured"
+    if measure is not None:
+        cells = []
+        for level in (2, 3):
+            m = measure("success", {"level": level, "backend": "pointmass", "target_kinematics": "logged"})
+            cells.append(f"level {level}: {m['success@1']:.1f} / {m['success@5']:.1f} / {m['success@10']:.1f}")
+        against = ("shipped policy against a target moved that way (params.target_kinematics: logged), "
+                   "success@1 / @5 / @10 (%): " + "; ".join(cells) + f" ({m['episodes']} episodes a level; "
+                   "the paper's table: level 2 84.0 / 82.1 / 75.2, level 3 80.5 / 75.4 / 69.2)")
+    c0, c1 = fitted["coefficients"]
+    claims.append({"claim": "the logged target's position update (levels 2-3)",
+                   "paper": "p(t+1) = p(t) + v(t+1) dt (as the UAVs')",
+                   "data": f"least squares p(t+1) - p(t) = ({c0:.3f} v(t) + {c1:.3f} v(t+1)) dt, rms residual "
+                           f"{fitted['fit']['rms_m']:.3f} m; the rule (v(t) + 2 v(t+1)) dt: median "
+                           f"{rule['median_m']:.3f} m, rms {rule['rms_m']:.3f} m, {rule['steps_over_0.1_m']} of "
+                           f"{rule['steps']} steps off by more than 0.1 m (largest {rule['max_m']:.2f} m); the paper's "
+                           f"update: rms {paper_rule['rms_m']:.2f} m, largest {paper_rule['max_m']:.2f} m",
+                   "harness": against,
+                   "verdict": ("the logged target moves about three times as far as its velocity: "
+                               "p(t+1) = p(t) + (v(t) + 2 v(t+1)) dt")
+                   if rule["median_m"] < 0.01 and paper_rule["rms_m"] > 10 * rule["rms_m"] else "see the fit"})
     # Success rates.
     for level in range(4):
         data = " / ".join(f"{rates.get((level, k), math.nan):.1f}" for k in (1, 5, 10))
@@ -279,6 +334,10 @@ def harness_measurements(policy: str, episodes: int, jsbsim_episodes: int) -> Ca
         else:
             level, backend = options["level"], options["backend"]
             scenario = load_scenario(f"level{level}")
+            if "target_kinematics" in options:  # the same level with another target update
+                scenario = load_scenario({**scenario.model_dump(exclude_none=True),
+                                          "params": {**scenario.params.model_dump(exclude_none=True),
+                                                     "target_kinematics": options["target_kinematics"]}})
             n = episodes if backend == "pointmass" else jsbsim_episodes
         summary = summarise(run_episodes(scenario, load_policy(policy, scenario), n, seed=1_000_000 * level,
                                          backend=backend), 1.0)

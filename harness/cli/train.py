@@ -50,12 +50,21 @@ def train(
                                      help="paper: section 3.3's reward forms; shaped: the project's earlier ones "
                                           "(the shipped policies'); default paper."),
     target_kinematics: Optional[str] = typer.Option(None, "--target-kinematics",
-                                          help="paper: eq. 4's per-axis acceleration limit for the target; "
+                                          help="paper: eq. 5's per-axis acceleration limit for the target; "
                                                "norm-clip: the vector's length (the shipped policies'); "
                                                "default paper."),
     promotion: Optional[str] = typer.Option(
-        None, "--promotion", help="Curriculum promotion rule: project (min episodes and steps per level; default) "
-                                  "or paper (Algorithm 1: 2 x window episodes, 2 x buffer run steps)."),
+        None, "--promotion", help="Curriculum promotion rule: paper (Algorithm 1: 300-episode window at 80 % "
+                                  "success after 2 x window episodes in the level; default) or project "
+                                  "(1000 episodes and 50 000 steps in the level)."),
+    max_level_episodes: Optional[int] = typer.Option(
+        None, "--max-level-episodes", min=0, metavar="EPISODES",
+        help="Leave a level that is not mastered after this many episodes (a forced promotion, recorded; "
+             "default 0: never, as in Algorithm 1)."),
+    paper_step_threshold: Optional[bool] = typer.Option(
+        None, "--paper-step-threshold/--no-paper-step-threshold",
+        help="With --promotion paper: also require Algorithm 1's 2 x 10^6 env steps over the run, as "
+             "printed (off by default: the paper's own run left level 0 within 415 000 steps)."),
     target_contact_cost: Optional[float] = typer.Option(
         None, "--target-contact-cost", min=0.0, metavar="COST",
         help="The target's penalty for a UAV within r_safe while training (the paper's single collision "
@@ -108,7 +117,7 @@ def train(
     """Train MADDPG with the curriculum; checkpoints every few minutes, --resume after an interrupt."""
     import shlex
 
-    from harness.train.curriculum import CurriculumConfig
+    from harness.train.curriculum import curriculum_config
     from harness.train.trainer import Trainer, finish_run
 
     if preset not in ("paper-data", "paper-table"):
@@ -161,6 +170,9 @@ def train(
         if reward_forms is not None or target_kinematics is not None or promotion is not None:
             fail("--reward-forms/--target-kinematics/--promotion: a resumed run keeps the rules recorded in its "
                  "config.json")
+        if max_level_episodes is not None or paper_step_threshold is not None:
+            fail("--max-level-episodes/--paper-step-threshold: a resumed run keeps the curriculum recorded in its "
+                 "config.json")
         config_path = out / "config.json"
         if not config_path.is_file():
             fail(f"{out}: no run to resume (config.json missing)")
@@ -195,8 +207,8 @@ def train(
                                                  shared_pursuer_actor=shared_actor,
                                                  actor_hidden=actor_sizes, target_actor_hidden=target_sizes,
                                                  actor_features=actor_features))
-        if promotion is not None:
-            config.curriculum = CurriculumConfig(rule=promotion, buffer_size=config.maddpg.buffer_size)
+        config.curriculum = curriculum_config(promotion or "paper", max_level_episodes or 0,
+                                              config.maddpg.buffer_size, bool(paper_step_threshold))
     # Periodic evaluations fly fresh seeds on exported copies of the actors and draw nothing from the
     # training RNGs, so their schedule changes which snapshot is kept, never the training itself.
     if eval_every is not None:

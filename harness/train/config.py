@@ -91,7 +91,7 @@ class TrainConfig:
     # the target less than a capture held to success (5 to 10), so a learned target learns to ram.
     target_contact_cost: Optional[float] = None
     # The world's rules the run trains under: the paper's reward forms and target kinematics (section
-    # 3.3, eq. 4), or the project's earlier ones ("shaped", "norm-clip"; the shipped policies'), so a
+    # 3.3, eq. 5), or the project's earlier ones ("shaped", "norm-clip"; the shipped policies'), so a
     # run's rewards stay what they were when the defaults change.
     reward_forms: str = "paper"
     target_kinematics: str = "paper"
@@ -146,6 +146,9 @@ class TrainConfig:
                 maddpg[key] = tuple(maddpg[key])
         curriculum = dict(data.pop("curriculum"))
         curriculum["levels"] = tuple(curriculum["levels"])
+        if "run_steps_min" not in curriculum:  # recorded before it was a setting: the rule as it ran then
+            paper = curriculum.get("rule") == "paper"
+            curriculum["run_steps_min"] = 2 * curriculum.get("buffer_size", 1_000_000) if paper else 0
         return cls(**data, maddpg=MADDPGConfig(**maddpg), curriculum=CurriculumConfig(**curriculum))
 
     def noise(self, env_steps: int) -> float:

@@ -3,14 +3,17 @@
 Two promotion rules (``CurriculumConfig.rule``), both requiring the success rate over the last
 ``window`` episodes to reach ``threshold`` (the paper gives neither; they are configuration):
 
-- ``project`` (the trainer's default): at least ``min_episodes`` episodes and ``min_steps`` env
-  steps in the level;
-- ``paper`` (Algorithm 1's dual condition as written): at least 2 x ``window`` episodes in the
-  level, and at least 2 x ``buffer_size`` env steps in the run so far (the replay buffer filled
-  twice over).
+- ``paper`` (the default; Algorithm 1's dual condition): at least 2 x ``window`` episodes in the
+  level and, when ``run_steps_min`` is set, at least that many env steps in the run so far. The
+  paper's step threshold (2 x the replay buffer's 10^6) is not applied by default: the paper's own
+  run left level 0 after 4,150 episodes of at most 100 steps (merged_history.xlsx), at most 415,000
+  steps, so no reading of it (steps in the level or cumulative) was binding there
+  (docs/training.md, "Departures"); ``run_steps_min = 2_000_000`` applies it as printed;
+- ``project`` (the earlier rule): at least ``min_episodes`` episodes and ``min_steps`` env steps in
+  the level.
 
-A level that is not mastered after ``max_episodes`` is left anyway (0: never), so that a run with a
-fixed time budget reaches the last level; the history records which promotions were forced.
+A level that is not mastered after ``max_episodes`` is left anyway only when ``max_episodes`` > 0
+(0, the default: never, as in Algorithm 1); the history records which promotions were forced.
 """
 
 from __future__ import annotations
@@ -26,9 +29,10 @@ class CurriculumConfig:
     threshold: float = 0.8
     min_episodes: int = 1000
     min_steps: int = 50_000
-    max_episodes: int = 6000
-    rule: str = "project"  # or "paper": Algorithm 1's 2 x window episodes and 2 x buffer_size run steps
-    buffer_size: int = 1_000_000  # the replay buffer's capacity (Table 2), for the paper's rule
+    max_episodes: int = 0  # forced promotion after this many episodes in a level (0: never, Algorithm 1)
+    rule: str = "paper"  # Algorithm 1's 2 x window episodes in the level (and run_steps_min), or "project"
+    buffer_size: int = 1_000_000  # the replay buffer's capacity (Table 2); Algorithm 1's step threshold is twice it
+    run_steps_min: int = 0  # the paper rule's env steps over the run (0: not applied; 2 x buffer_size: as printed)
 
     def to_dict(self) -> dict:
         data = asdict(self)
@@ -76,7 +80,7 @@ class Curriculum:
                 self.recent.popleft()
         cfg = self.config
         if cfg.rule == "paper":
-            enough = self.episodes_in_level >= 2 * cfg.window and self.run_steps >= 2 * cfg.buffer_size
+            enough = self.episodes_in_level >= 2 * cfg.window and self.run_steps >= cfg.run_steps_min
         else:
             enough = self.episodes_in_level >= cfg.min_episodes and self.steps_in_level >= cfg.min_steps
         mastered = enough and len(self.recent) >= cfg.window and self.success_rate >= cfg.threshold
@@ -100,3 +104,14 @@ class Curriculum:
         self.steps_in_level = state["steps_in_level"]
         self.recent = deque(bool(x) for x in state["recent"])
         self.history = [tuple(h) for h in state["history"]]
+
+
+def curriculum_config(promotion: str = "paper", max_level_episodes: int = 0, buffer_size: int = 1_000_000,
+                      paper_step_threshold: bool = False) -> CurriculumConfig:
+    """The curriculum ``harness train`` builds from its options: ``promotion`` (``paper`` or
+    ``project``), ``max_level_episodes`` (forced promotion after that many episodes in a level; 0:
+    never), and, for the paper rule, Algorithm 1's step threshold as printed (2 x ``buffer_size``
+    env steps over the run) when ``paper_step_threshold``."""
+    run_steps = 2 * buffer_size if paper_step_threshold else 0
+    return CurriculumConfig(rule=promotion, max_episodes=max_level_episodes, buffer_size=buffer_size,
+                            run_steps_min=run_steps)

@@ -166,13 +166,17 @@ def clip_norm(vectors: np.ndarray, limit: float) -> np.ndarray:
 def target_acceleration(action: np.ndarray, params: WorldParams) -> np.ndarray:
     """The target's world-frame acceleration (N, 2) from actions in [-1, 1].
 
-    ``paper`` kinematics (eq. 4): each axis limited to a_tar_max, as for the fixed wing's two axes;
-    ``norm-clip``: the vector's length limited to a_tar_max (the project's earlier rule).
+    ``paper`` and ``logged`` kinematics (eq. 5): each axis limited to a_tar_max, as for the fixed
+    wing's two axes; ``norm-clip``: the vector's length limited to a_tar_max (the project's earlier
+    rule). ``logged`` differs from ``paper`` in the position update (:func:`target_step`).
     """
     accel = np.clip(action, -1.0, 1.0) * params.target_accel_max
     if params.target_kinematics == "norm-clip":
         accel = clip_norm(accel, params.target_accel_max)
     return accel
+
+
+LOGGED_NEW_VELOCITY_WEIGHT = 2.0  # the logged target's weight of v(t+1) against v(t)'s 1 (see target_step)
 
 
 def target_step(pos: np.ndarray, vel: np.ndarray, action: np.ndarray, obstacles: np.ndarray,
@@ -185,7 +189,13 @@ def target_step(pos: np.ndarray, vel: np.ndarray, action: np.ndarray, obstacles:
     """
     accel = target_acceleration(action, params)
     new_vel = clip_norm(vel + accel * params.dt, params.target_speed_max)
-    new_pos = pos + new_vel * params.dt
+    if params.target_kinematics == "logged":
+        # The update the paper's logged target positions follow (result.xlsx, levels 2-3; fitted by
+        # harness.analysis.paper_check.fit_logged_target): p(t+1) = p(t) + (v(t) + 2 v(t+1)) dt, about
+        # three times the distance its velocity covers.
+        new_pos = pos + (vel + LOGGED_NEW_VELOCITY_WEIGHT * new_vel) * params.dt
+    else:
+        new_pos = pos + new_vel * params.dt
     hit_wall, hit_obstacle = near_walls_or_obstacles(new_pos[:, None, :], obstacles, params)
     blocked = (hit_wall | hit_obstacle)[:, 0]
     moving = ~blocked[:, None]

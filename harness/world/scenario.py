@@ -32,7 +32,7 @@ class ScenarioError(InputError):
 
 
 RewardForms = Literal["paper", "shaped"]
-TargetKinematics = Literal["paper", "norm-clip"]
+TargetKinematics = Literal["paper", "norm-clip", "logged"]
 
 
 class RewardParams(BaseModel):
@@ -80,8 +80,9 @@ class WorldParams(BaseModel):
     target_accel_max: float = Field(3.0, ge=0, le=100)
     target_speed_max: float = Field(0.0, ge=0, le=200)
     target_kinematics: TargetKinematics = Field(
-        "paper", description="paper: eq. 4, each acceleration axis limited to target_accel_max; norm-clip: the "
-                             "vector's length (the shipped policies' training rule)")
+        "paper", description="paper: eq. 5, each acceleration axis limited to target_accel_max; norm-clip: the "
+                             "vector's length (the earlier policies' training rule); logged: as paper, with the "
+                             "position update the paper's logged target follows, p += (v(t) + 2 v(t+1)) dt")
     # Table 1: sensing and safety
     laser_count: int = Field(16, ge=1, le=360)
     laser_range: float = Field(200.0, gt=0, le=100_000)
@@ -129,16 +130,27 @@ PRESETS: dict[str, dict[str, Any]] = {
     "paper-data": {"ay_max": 10.0, "laser_range": 200.0, "obstacle_radius_min": 40.0, "obstacle_radius_max": 80.0},
 }
 
-# Table 3: max steps / target max speed / obstacles / target initial range / UAV initial range / capture radius
+# Table 3: max steps / target max speed / obstacles / target initial range / UAV initial range / capture radius.
+# The initial ranges are the sides of squares centred in the arena: 40 / 320 / 640 / 920 m for the target
+# (the logged trajectories of result.xlsx start their target inside each: 12 m, 125 m, 305 m and 203 m
+# off centre along the larger axis, levels 0-3).
 LEVELS: dict[int, dict[str, Any]] = {
-    0: {"max_steps": 100, "target_speed_max": 0.0, "obstacle_count": 0, "target_init_range": 640.0,
+    0: {"max_steps": 100, "target_speed_max": 0.0, "obstacle_count": 0, "target_init_range": 40.0,
         "uav_init_range": 640.0, "capture_radius": 120.0},
-    1: {"max_steps": 120, "target_speed_max": 0.0, "obstacle_count": 4, "target_init_range": 640.0,
+    1: {"max_steps": 120, "target_speed_max": 0.0, "obstacle_count": 4, "target_init_range": 320.0,
         "uav_init_range": 800.0, "capture_radius": 112.0},
     2: {"max_steps": 140, "target_speed_max": 10.0, "obstacle_count": 4, "target_init_range": 640.0,
         "uav_init_range": 800.0, "capture_radius": 104.0},
     3: {"max_steps": 160, "target_speed_max": 15.0, "obstacle_count": 4, "target_init_range": 920.0,
         "uav_init_range": 920.0, "capture_radius": 100.0},
+}
+
+# Where a preset's level departs from the row above. Table 3 prints 0 obstacles at level 1, while the
+# text says level 1 introduces them and the level-1 trajectory of result.xlsx has 4: ``paper-table``
+# follows the table as printed, ``paper-data`` the text and the data (docs/rules.md, "Departures").
+LEVEL_PRESET_OVERRIDES: dict[str, dict[int, dict[str, Any]]] = {
+    "paper-table": {1: {"obstacle_count": 0}},
+    "paper-data": {},
 }
 
 
@@ -338,6 +350,7 @@ def resolve_params(scenario: Scenario) -> WorldParams:
     values: dict[str, Any] = {}
     values.update(PRESETS[scenario.preset])
     values.update(LEVELS[scenario.level])
+    values.update(LEVEL_PRESET_OVERRIDES[scenario.preset].get(scenario.level, {}))
     overrides = scenario.params.model_dump(exclude_none=True)
     reward_overrides = overrides.pop("rewards", None) or {}
     values.update(overrides)
