@@ -1,9 +1,10 @@
 """The paper's fixed-wing point mass: trajectory-frame acceleration with speed saturation.
 
-v(t+1) = sat[V_min, V_max](v(t) + (a_x t_hat + a_y n_hat) dt)   (magnitude saturated, direction kept)
-p(t+1) = p(t) + v(t+1) dt
+v(t+1) = sat[V_min, V_max](v(t) + (a_x t_hat + a_y n_hat) dt)   (eq. 7: magnitude saturated, direction kept)
+p(t+1) = p(t) + v(t+1) dt                                          (eq. 8)
 
-t_hat is the unit velocity, n_hat = t_hat rotated +90 deg: a positive a_y turns left (counter-clockwise).
+t_hat is the unit velocity, n_hat = t_hat rotated +90 deg: a positive a_y turns left (counter-clockwise;
+the paper's section 2.1 turns right, a departure listed in docs/rules.md).
 """
 
 from __future__ import annotations

@@ -7,6 +7,11 @@ Pursuer (26 with 16 lasers): own position / arena, own velocity / V_max, the two
 positions / arena (in index order), distance to the target / diagonal and its bearing / pi, the
 lasers / L_sensor. Target (23): own position / arena, own velocity / V_max, its lasers / L_sensor,
 the three UAVs' distances / diagonal.
+
+Two departures from the paper's text (docs/rules.md, "Departures from the paper"): the paper lists
+the target's observation as own, enemy (the UAV distances), lasers, and normalises positions by L;
+here the lasers come before the distances, and positions are divided by (W, H), the same numbers on
+its square arena.
 """
 
 from __future__ import annotations
