@@ -58,7 +58,8 @@ SECTION_3_3 = {"mu_c": 60.0, "mu_d": 0.1, "mu_dd": 0.1, "mu_enc": 0.1, "mu_t": 0
 TABLE2 = {"hidden": (128, 128), "batch_size": 256, "buffer_size": 1_000_000, "gamma": 0.99, "tau": 0.01,
           "actor_lr": 1e-4, "critic_lr": 4e-4, "noise_start": 0.75, "noise_end": 0.01}
 # The trainer's documented departures from Table 2 (docs/training.md, "Departures"): its recipe.
-TRAINER_DEPARTURES = {"noise_start": 0.2, "anchor_weight": 0.5}
+TRAINER_DEPARTURES = {"noise_start": 0.2, "anchor_weight": 0.5, "actor_hidden": (256, 256),
+                      "target_actor_hidden": (128, 128), "actor_features": "teammates-heading-frame"}
 
 
 @pytest.mark.parametrize("preset", PRESETS)

@@ -265,12 +265,13 @@ def _layer_sizes(text: str) -> tuple[int, ...]:
         return ()
 
 
-def parse_teacher_settings(assignments: list[str], option: str = "--teacher") -> dict:
-    """The scripted pursuers' settings with each ``KEY=VALUE`` applied (one-line errors naming ``option``)."""
+def parse_teacher_settings(assignments: list[str], option: str = "--teacher", base: Optional[dict] = None) -> dict:
+    """The scripted pursuers' settings (``base``, default theirs) with each ``KEY=VALUE`` applied
+    (one-line errors naming ``option``)."""
     from harness.rollout.matchup import MatchupError, parse_scripted_settings
 
     try:
-        return parse_scripted_settings(assignments, option)
+        return parse_scripted_settings(assignments, option, base)
     except MatchupError as error:
         fail(str(error))
 

@@ -67,8 +67,9 @@ def train(
              "printed (off by default: the paper's own run left level 0 within 415 000 steps)."),
     target_contact_cost: Optional[float] = typer.Option(
         None, "--target-contact-cost", min=0.0, metavar="COST",
-        help="The target's penalty for a UAV within r_safe while training (the paper's single collision "
-             "term: target_mu_c = 5, cheaper than a held capture; a departure named in the card)."),
+        help=f"The target's penalty for a UAV within r_safe while training (default {_RUN.target_contact_cost:g}, "
+             "a departure named in the card; 5 is the paper's single collision term, target_mu_c, cheaper than "
+             "a held capture)."),
     freeze_target_after: Optional[int] = typer.Option(
         None, "--freeze-target-after", min=0, metavar="EPISODES",
         help="Stop training the target's actor once the run has this many episodes: the pursuers end with "
@@ -81,17 +82,21 @@ def train(
     noise_start: float = typer.Option(_RUN.maddpg.noise_start, "--noise-start", min=0.0,
                                      help="Exploration noise at the start, decayed to noise_end."),
     shared_actor: bool = typer.Option(_RUN.maddpg.shared_pursuer_actor, "--shared-actor/--independent-actors"),
-    actor_hidden: str = typer.Option(",".join(map(str, _RUN.maddpg.hidden)), "--actor-hidden",
-                                     help="Actor hidden layer sizes, comma-separated (Table 2: 128,128; "
-                                          "the critics keep 128,128)."),
+    actor_hidden: Optional[str] = typer.Option(
+        None, "--actor-hidden", metavar="SIZES",
+        help="Actor hidden layer sizes, comma-separated (default "
+             f"{','.join(map(str, _RUN.maddpg.actor_hidden or _RUN.maddpg.hidden))}; Table 2: 128,128; the critics "
+             "keep 128,128)."),
     target_actor_hidden: Optional[str] = typer.Option(
         None, "--target-actor-hidden", metavar="SIZES",
-        help="The target's actor hidden layers when narrower than --actor-hidden, e.g. 128,128 (Table 2) "
-             "beside pursuers of 256,256 (default: the same as the pursuers')."),
+        help="The target's actor hidden layers when narrower than --actor-hidden (default "
+             f"{','.join(map(str, _RUN.maddpg.target_actor_hidden or ()))} with the default --actor-hidden, Table "
+             "2's; with another --actor-hidden: the same as the pursuers')."),
     actor_features: Optional[str] = typer.Option(
         None, "--actor-features", metavar="NAME",
         help="Fixed input features appended to the pursuers' observation (a departure from the paper's "
-             "actor, named in the card): teammates-heading-frame."),
+             f"actor, named in the card): teammates-heading-frame (default {_RUN.maddpg.actor_features}) or "
+             "none."),
     teacher: list[str] = typer.Option([], "--teacher", metavar="KEY=VALUE",
                                       help="A scripted teacher setting (repeatable), e.g. chase_speed=29; the "
                                            "keys are ScriptedPursuers' tunables, 'none' switches an optional one off."),
@@ -134,24 +139,35 @@ def train(
     if target_kinematics not in (None, *get_args(TargetKinematics)):
         fail(f"--target-kinematics: unknown kinematics {target_kinematics!r}; available: "
              f"{', '.join(get_args(TargetKinematics))}")
+    recipe = _RUN.maddpg
+    if actor_hidden is None:  # the recipe's actors: its widths and its target's
+        actor_hidden = ",".join(map(str, recipe.actor_hidden or recipe.hidden))
+        if target_actor_hidden is None and recipe.target_actor_hidden is not None:
+            default_target = ",".join(map(str, recipe.target_actor_hidden))
+        else:
+            default_target = None
+    else:
+        default_target = None
     actor_layers = _layer_sizes(actor_hidden)
     if not actor_layers or min(actor_layers) < 1:
         fail(f"--actor-hidden: expected positive layer sizes separated by commas, got {actor_hidden!r}")
     actor_sizes = None if actor_layers == MADDPGConfig.hidden else actor_layers  # None: same as the critics'
     target_sizes = None
-    if target_actor_hidden is not None:
-        target_sizes = _layer_sizes(target_actor_hidden)
+    if target_actor_hidden is not None or default_target is not None:
+        target_sizes = _layer_sizes(target_actor_hidden or default_target)
         try:
             check_target_actor_hidden(target_sizes, actor_layers)
         except ValueError as error:
             fail(f"--target-actor-hidden {target_actor_hidden!r} (with --actor-hidden {actor_hidden}): {error}")
         if target_sizes == actor_layers:
             target_sizes = None  # the same layers: the default arithmetic
-    teacher_settings = parse_teacher_settings(teacher)
+    teacher_settings = parse_teacher_settings(teacher, base=_RUN.teacher)
     from harness.policies.features import feature_count
 
+    features = _RUN.maddpg.actor_features if actor_features is None else (
+        None if actor_features.lower() == "none" else actor_features)
     try:
-        feature_count(actor_features)
+        feature_count(features)
     except ValueError as error:
         fail(f"--actor-features: {error}")
     command = "harness " + " ".join(shlex.quote(a) for a in sys.argv[1:])
@@ -198,7 +214,9 @@ def train(
         config = TrainConfig(preset=preset, seed=seed, n_envs=n_envs, max_minutes=minutes,
                              max_env_steps=_RUN.max_env_steps if max_env_steps is None else max_env_steps,
                              updates_per_env_step=updates_per_env_step, imitation_episodes=imitation_episodes,
-                             target_imitation=target_imitation, target_contact_cost=target_contact_cost,
+                             target_imitation=target_imitation,
+                             target_contact_cost=_RUN.target_contact_cost if target_contact_cost is None
+                             else target_contact_cost,
                              reward_forms=reward_forms or "paper", target_kinematics=target_kinematics or "paper",
                              target_frozen_after_episodes=freeze_target_after,
                              final_eval_episodes=final_eval_episodes, teacher=teacher_settings,
@@ -206,7 +224,7 @@ def train(
                                                  target_anchor_weight=target_anchor_weight,
                                                  shared_pursuer_actor=shared_actor,
                                                  actor_hidden=actor_sizes, target_actor_hidden=target_sizes,
-                                                 actor_features=actor_features))
+                                                 actor_features=features))
         config.curriculum = curriculum_config(promotion or "paper", max_level_episodes or 0,
                                               config.maddpg.buffer_size, bool(paper_step_threshold))
     # Periodic evaluations fly fresh seeds on exported copies of the actors and draw nothing from the

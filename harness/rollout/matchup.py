@@ -35,10 +35,11 @@ class Matchup:
     target_policy: Optional[str] = None  # the card name of the folder whose learned target flies
 
 
-def parse_scripted_settings(assignments: Sequence[str], option: str = "--teacher") -> dict:
-    """The scripted pursuers' settings: the defaults, with each ``KEY=VALUE`` applied."""
-    settings = scripted_pursuer_settings()
-    defaults = dict(settings)
+def parse_scripted_settings(assignments: Sequence[str], option: str = "--teacher",
+                            base: Optional[dict] = None) -> dict:
+    """The scripted pursuers' settings: ``base`` (default: their defaults), with each ``KEY=VALUE`` applied."""
+    settings = dict(base) if base is not None else scripted_pursuer_settings()
+    defaults = scripted_pursuer_settings()
     for assignment in assignments:
         key, sep, text = assignment.partition("=")
         if not sep or key not in settings:

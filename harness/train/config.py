@@ -65,6 +65,11 @@ def check_target_actor_hidden(target_hidden, pursuer_hidden) -> None:
                          f"to the pursuers' {pursuer_hidden}")
 
 
+# The teacher of the shipped run: the scripted pursuers with a steeper orbit field beyond 70 m of the
+# orbit centre (docs/scripted.md).
+RECIPE_TEACHER = {"orbit_exponent": 5.0, "orbit_steep_from": 70.0}
+
+
 @dataclass
 class TrainConfig:
     """Everything a run needs; saved as config.json and in each policy card."""
@@ -75,8 +80,8 @@ class TrainConfig:
     n_envs: int = 64
     updates_per_env_step: float = 0.125
     warmup_env_steps: int = 20_000
-    max_env_steps: int = 50_000_000
-    max_minutes: float = 95.0
+    max_env_steps: int = 700_000
+    max_minutes: float = 75.0
     noise_decay_env_steps: int = 4_000_000  # exploration decays geometrically to noise_end over this many
     imitation_episodes: int = 1000  # scripted demonstrations per level and round for the warm start (0: none)
     imitation_epochs: int = 16
@@ -89,7 +94,7 @@ class TrainConfig:
     # The target's penalty for a UAV within r_safe in the training levels' rewards (None: the paper's
     # single collision term, target_mu_c = 5). A departure named in the card: at 5 a collision costs
     # the target less than a capture held to success (5 to 10), so a learned target learns to ram.
-    target_contact_cost: Optional[float] = None
+    target_contact_cost: Optional[float] = 20.0
     # The world's rules the run trains under: the paper's reward forms and target kinematics (section
     # 3.3, eq. 5), or the project's earlier ones ("shaped", "norm-clip"; the shipped policies'), so a
     # run's rewards stay what they were when the defaults change.
@@ -100,23 +105,26 @@ class TrainConfig:
     # pursuers train against one fixed target, a best response to it (cross-play against other
     # targets shows what that is worth). It may be set on --resume, to end a run with that phase.
     target_frozen_after_episodes: Optional[int] = None
-    eval_every_episodes: int = 2000
+    eval_every_episodes: int = 500
     # The evaluation interval once in the last level, where maddpg-cl is chosen (None: eval_every_episodes).
     # The last level's figure moves quickly between evaluations, so a finer schedule there looks at
     # more snapshots; evaluations never change the training.
-    last_level_eval_every_episodes: Optional[int] = None
-    eval_episodes: int = 200
+    last_level_eval_every_episodes: Optional[int] = 20
+    eval_episodes: int = 1000
     checkpoint_minutes: float = 5.0
     final_eval_episodes: int = 1000
     threads: int = 2
     # The scripted pursuers' settings (the teacher of the warm start and the anchor), recorded in full
     # so that a run's config.json still describes its teacher after the defaults change.
-    teacher: dict = field(default_factory=scripted_pursuer_settings)
+    teacher: dict = field(default_factory=lambda: {**scripted_pursuer_settings(), **RECIPE_TEACHER})
     # The trainer's recipe on top of the learner's Table 1/2 values (the shipped policies'): Gaussian
     # exploration from 0.2 rather than Table 1's epsilon 0.75 (after the warm start a policy flies
-    # well and large noise ends its episodes in collisions) and the pursuers' pull towards the
-    # scripted teacher. `harness train`'s defaults are these.
-    maddpg: MADDPGConfig = field(default_factory=lambda: MADDPGConfig(noise_start=0.2, anchor_weight=0.5))
+    # well and large noise ends its episodes in collisions), the pursuers' pull towards the scripted
+    # teacher, a 256x256 pursuer actor with the teammate features (the target's actor 128x128, Table
+    # 2's). `harness train`'s defaults are these (docs/training.md, "Departures from the paper").
+    maddpg: MADDPGConfig = field(default_factory=lambda: MADDPGConfig(
+        noise_start=0.2, anchor_weight=0.5, actor_hidden=(256, 256), target_actor_hidden=(128, 128),
+        actor_features="teammates-heading-frame"))
     curriculum: CurriculumConfig = field(default_factory=CurriculumConfig)
 
     def to_dict(self) -> dict:

@@ -60,24 +60,22 @@ networks:
     hidden_activation: relu
     output_activation: tanh
 training:
-  command: harness train --out runs/maddpg-cl-narrow-s1 --seed 1 --minutes 600 --max-env-steps 500000
-    --actor-hidden 256,256 --target-actor-hidden 128,128 --actor-features teammates-heading-frame --teacher
-    orbit_exponent=5 --teacher orbit_steep_from=70 --target-contact-cost 20 --eval-every 500 --last-level-eval-every
-    20 --eval-episodes 1000
-  reproduce: the command above with --reward-forms shaped --target-kinematics norm-clip (the rules it
-    trained under, config.reward_forms and config.target_kinematics; the defaults became the paper's)
+  command: harness train --out runs/maddpg-cl-paper-s1 --seed 1 --minutes 75 --max-env-steps 700000 --actor-hidden
+    256,256 --target-actor-hidden 128,128 --actor-features teammates-heading-frame --teacher orbit_exponent=5
+    --teacher orbit_steep_from=70 --target-contact-cost 20 --eval-every 500 --last-level-eval-every 20
+    --eval-episodes 1000
   resumes: []
   seed: 1
-  wall_time_s: 1292.2
-  machine: Intel(R) Xeon(R) Processor @ 2.00GHz, 2 cores, Linux, torch 2.13.0+cpu
+  wall_time_s: 783.6
+  machine: AMD EPYC, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 1175
-  env_steps: 50048
-  updates: 7760
+  episodes: 600
+  env_steps: 20608
+  updates: 4080
   episodes_per_level:
   - level: 0
-    episodes: 1175
-    env_steps: 50048
+    episodes: 600
+    env_steps: 20608
     forced: false
   - level: 1
     episodes: 0
@@ -90,8 +88,8 @@ training:
     n_envs: 64
     updates_per_env_step: 0.125
     warmup_env_steps: 20000
-    max_env_steps: 500000
-    max_minutes: 600.0
+    max_env_steps: 700000
+    max_minutes: 75.0
     noise_decay_env_steps: 4000000
     imitation_episodes: 1000
     imitation_epochs: 16
@@ -99,8 +97,8 @@ training:
     critic_warmup_updates: 4000
     target_imitation: true
     target_contact_cost: 20.0
-    reward_forms: shaped
-    target_kinematics: norm-clip
+    reward_forms: paper
+    target_kinematics: paper
     target_frozen_after_episodes: null
     eval_every_episodes: 500
     last_level_eval_every_episodes: 20
@@ -163,29 +161,32 @@ training:
       threshold: 0.8
       min_episodes: 1000
       min_steps: 50000
-      max_episodes: 6000
+      max_episodes: 0
+      rule: paper
+      buffer_size: 1000000
+      run_steps_min: 0
 evaluation:
   episodes_per_level: 1000
   seed: 0
   backend: pointmass
-  target_kinematics: norm-clip
+  target_kinematics: paper
   levels:
     level0:
       seed: 0
       success@1:
-        rate: 0.979
-        ci_low: 0.9681
-        ci_high: 0.9862
+        rate: 0.973
+        ci_low: 0.961
+        ci_high: 0.9814
         n: 1000.0
       success@5:
-        rate: 0.979
-        ci_low: 0.9681
-        ci_high: 0.9862
+        rate: 0.972
+        ci_low: 0.9598
+        ci_high: 0.9806
         n: 1000.0
       success@10:
-        rate: 0.979
-        ci_low: 0.9681
-        ci_high: 0.9862
+        rate: 0.972
+        ci_low: 0.9598
+        ci_high: 0.9806
         n: 1000.0
       paper:
         success@1: 0.986
@@ -194,91 +195,91 @@ evaluation:
       failure_causes:
         obstacle: 0
         wall: 0
-        teammate: 10
-        target: 11
+        teammate: 16
+        target: 12
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
-        rate: 0.89
-        ci_low: 0.8691
-        ci_high: 0.9079
+        rate: 0.896
+        ci_low: 0.8755
+        ci_high: 0.9134
         n: 1000.0
       success@5:
-        rate: 0.879
-        ci_low: 0.8573
-        ci_high: 0.8978
+        rate: 0.882
+        ci_low: 0.8605
+        ci_high: 0.9005
         n: 1000.0
       success@10:
-        rate: 0.858
-        ci_low: 0.835
-        ci_high: 0.8783
+        rate: 0.861
+        ci_low: 0.8382
+        ci_high: 0.8811
         n: 1000.0
       paper:
         success@1: 0.86
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 87
+        obstacle: 95
         wall: 1
-        teammate: 25
-        target: 13
-        timeout: 16
+        teammate: 23
+        target: 15
+        timeout: 5
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.849
-        ci_low: 0.8255
-        ci_high: 0.8699
+        rate: 0.854
+        ci_low: 0.8308
+        ci_high: 0.8745
         n: 1000.0
       success@5:
-        rate: 0.826
-        ci_low: 0.8013
-        ci_high: 0.8482
+        rate: 0.831
+        ci_low: 0.8065
+        ci_high: 0.853
         n: 1000.0
       success@10:
-        rate: 0.798
-        ci_low: 0.772
-        ci_high: 0.8217
+        rate: 0.815
+        ci_low: 0.7897
+        ci_high: 0.8378
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 105
-        wall: 8
-        teammate: 40
-        target: 41
-        timeout: 8
+        obstacle: 115
+        wall: 9
+        teammate: 30
+        target: 24
+        timeout: 7
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.739
-        ci_low: 0.7109
-        ci_high: 0.7653
+        rate: 0.761
+        ci_low: 0.7336
+        ci_high: 0.7864
         n: 1000.0
       success@5:
-        rate: 0.709
-        ci_low: 0.6801
-        ci_high: 0.7363
+        rate: 0.743
+        ci_low: 0.715
+        ci_high: 0.7691
         n: 1000.0
       success@10:
-        rate: 0.69
-        ci_low: 0.6607
-        ci_high: 0.7179
+        rate: 0.718
+        ci_low: 0.6893
+        ci_high: 0.745
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 108
-        wall: 87
-        teammate: 54
-        target: 53
-        timeout: 8
+        obstacle: 140
+        wall: 68
+        teammate: 38
+        target: 29
+        timeout: 7
         upset: 0

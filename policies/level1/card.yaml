@@ -60,28 +60,26 @@ networks:
     hidden_activation: relu
     output_activation: tanh
 training:
-  command: harness train --out runs/maddpg-cl-narrow-s1 --seed 1 --minutes 600 --max-env-steps 500000
-    --actor-hidden 256,256 --target-actor-hidden 128,128 --actor-features teammates-heading-frame --teacher
-    orbit_exponent=5 --teacher orbit_steep_from=70 --target-contact-cost 20 --eval-every 500 --last-level-eval-every
-    20 --eval-episodes 1000
-  reproduce: the command above with --reward-forms shaped --target-kinematics norm-clip (the rules it
-    trained under, config.reward_forms and config.target_kinematics; the defaults became the paper's)
+  command: harness train --out runs/maddpg-cl-paper-s1 --seed 1 --minutes 75 --max-env-steps 700000 --actor-hidden
+    256,256 --target-actor-hidden 128,128 --actor-features teammates-heading-frame --teacher orbit_exponent=5
+    --teacher orbit_steep_from=70 --target-contact-cost 20 --eval-every 500 --last-level-eval-every 20
+    --eval-episodes 1000
   resumes: []
   seed: 1
-  wall_time_s: 1481.9
-  machine: Intel(R) Xeon(R) Processor @ 2.00GHz, 2 cores, Linux, torch 2.13.0+cpu
+  wall_time_s: 844.0
+  machine: AMD EPYC, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 2185
-  env_steps: 100992
-  updates: 14128
+  episodes: 1201
+  env_steps: 47552
+  updates: 7448
   episodes_per_level:
   - level: 0
-    episodes: 1175
-    env_steps: 50048
+    episodes: 600
+    env_steps: 20608
     forced: false
   - level: 1
-    episodes: 1010
-    env_steps: 50944
+    episodes: 601
+    env_steps: 26944
     forced: false
   - level: 2
     episodes: 0
@@ -94,8 +92,8 @@ training:
     n_envs: 64
     updates_per_env_step: 0.125
     warmup_env_steps: 20000
-    max_env_steps: 500000
-    max_minutes: 600.0
+    max_env_steps: 700000
+    max_minutes: 75.0
     noise_decay_env_steps: 4000000
     imitation_episodes: 1000
     imitation_epochs: 16
@@ -103,8 +101,8 @@ training:
     critic_warmup_updates: 4000
     target_imitation: true
     target_contact_cost: 20.0
-    reward_forms: shaped
-    target_kinematics: norm-clip
+    reward_forms: paper
+    target_kinematics: paper
     target_frozen_after_episodes: null
     eval_every_episodes: 500
     last_level_eval_every_episodes: 20
@@ -167,29 +165,32 @@ training:
       threshold: 0.8
       min_episodes: 1000
       min_steps: 50000
-      max_episodes: 6000
+      max_episodes: 0
+      rule: paper
+      buffer_size: 1000000
+      run_steps_min: 0
 evaluation:
   episodes_per_level: 1000
   seed: 0
   backend: pointmass
-  target_kinematics: norm-clip
+  target_kinematics: paper
   levels:
     level0:
       seed: 0
       success@1:
-        rate: 0.98
-        ci_low: 0.9693
-        ci_high: 0.987
+        rate: 0.975
+        ci_low: 0.9634
+        ci_high: 0.983
         n: 1000.0
       success@5:
-        rate: 0.98
-        ci_low: 0.9693
-        ci_high: 0.987
+        rate: 0.975
+        ci_low: 0.9634
+        ci_high: 0.983
         n: 1000.0
       success@10:
-        rate: 0.98
-        ci_low: 0.9693
-        ci_high: 0.987
+        rate: 0.975
+        ci_low: 0.9634
+        ci_high: 0.983
         n: 1000.0
       paper:
         success@1: 0.986
@@ -198,16 +199,16 @@ evaluation:
       failure_causes:
         obstacle: 0
         wall: 0
-        teammate: 8
-        target: 12
+        teammate: 17
+        target: 8
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
-        rate: 0.897
-        ci_low: 0.8766
-        ci_high: 0.9143
+        rate: 0.901
+        ci_low: 0.8809
+        ci_high: 0.918
         n: 1000.0
       success@5:
         rate: 0.886
@@ -215,74 +216,74 @@ evaluation:
         ci_high: 0.9042
         n: 1000.0
       success@10:
-        rate: 0.869
-        ci_low: 0.8467
-        ci_high: 0.8885
+        rate: 0.86
+        ci_low: 0.8371
+        ci_high: 0.8801
         n: 1000.0
       paper:
         success@1: 0.86
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 84
-        wall: 1
-        teammate: 20
-        target: 14
-        timeout: 12
+        obstacle: 93
+        wall: 0
+        teammate: 22
+        target: 19
+        timeout: 6
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.854
-        ci_low: 0.8308
-        ci_high: 0.8745
+        rate: 0.849
+        ci_low: 0.8255
+        ci_high: 0.8699
         n: 1000.0
       success@5:
-        rate: 0.826
-        ci_low: 0.8013
-        ci_high: 0.8482
+        rate: 0.83
+        ci_low: 0.8055
+        ci_high: 0.852
         n: 1000.0
       success@10:
-        rate: 0.798
-        ci_low: 0.772
-        ci_high: 0.8217
+        rate: 0.812
+        ci_low: 0.7866
+        ci_high: 0.835
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 102
-        wall: 7
-        teammate: 43
-        target: 43
-        timeout: 7
+        obstacle: 118
+        wall: 9
+        teammate: 38
+        target: 18
+        timeout: 5
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.726
-        ci_low: 0.6975
-        ci_high: 0.7527
+        rate: 0.765
+        ci_low: 0.7377
+        ci_high: 0.7902
         n: 1000.0
       success@5:
-        rate: 0.694
-        ci_low: 0.6647
-        ci_high: 0.7218
+        rate: 0.74
+        ci_low: 0.7119
+        ci_high: 0.7662
         n: 1000.0
       success@10:
-        rate: 0.675
-        ci_low: 0.6453
-        ci_high: 0.7033
+        rate: 0.716
+        ci_low: 0.6873
+        ci_high: 0.7431
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 115
-        wall: 71
-        teammate: 59
-        target: 74
-        timeout: 6
+        obstacle: 123
+        wall: 75
+        teammate: 53
+        target: 28
+        timeout: 5
         upset: 0

@@ -60,32 +60,30 @@ networks:
     hidden_activation: relu
     output_activation: tanh
 training:
-  command: harness train --out runs/maddpg-cl-narrow-s1 --seed 1 --minutes 600 --max-env-steps 500000
-    --actor-hidden 256,256 --target-actor-hidden 128,128 --actor-features teammates-heading-frame --teacher
-    orbit_exponent=5 --teacher orbit_steep_from=70 --target-contact-cost 20 --eval-every 500 --last-level-eval-every
-    20 --eval-episodes 1000
-  reproduce: the command above with --reward-forms shaped --target-kinematics norm-clip (the rules it
-    trained under, config.reward_forms and config.target_kinematics; the defaults became the paper's)
+  command: harness train --out runs/maddpg-cl-paper-s1 --seed 1 --minutes 75 --max-env-steps 700000 --actor-hidden
+    256,256 --target-actor-hidden 128,128 --actor-features teammates-heading-frame --teacher orbit_exponent=5
+    --teacher orbit_steep_from=70 --target-contact-cost 20 --eval-every 500 --last-level-eval-every 20
+    --eval-episodes 1000
   resumes: []
   seed: 1
-  wall_time_s: 2138.1
-  machine: Intel(R) Xeon(R) Processor @ 2.00GHz, 2 cores, Linux, torch 2.13.0+cpu
+  wall_time_s: 990.3
+  machine: AMD EPYC, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 5035
-  env_steps: 282496
-  updates: 36816
+  episodes: 2337
+  env_steps: 106304
+  updates: 14792
   episodes_per_level:
   - level: 0
-    episodes: 1175
-    env_steps: 50048
+    episodes: 600
+    env_steps: 20608
     forced: false
   - level: 1
-    episodes: 1010
-    env_steps: 50944
+    episodes: 601
+    env_steps: 26944
     forced: false
   - level: 2
-    episodes: 2850
-    env_steps: 181504
+    episodes: 1136
+    env_steps: 58752
     forced: false
   - level: 3
     episodes: 0
@@ -98,8 +96,8 @@ training:
     n_envs: 64
     updates_per_env_step: 0.125
     warmup_env_steps: 20000
-    max_env_steps: 500000
-    max_minutes: 600.0
+    max_env_steps: 700000
+    max_minutes: 75.0
     noise_decay_env_steps: 4000000
     imitation_episodes: 1000
     imitation_epochs: 16
@@ -107,8 +105,8 @@ training:
     critic_warmup_updates: 4000
     target_imitation: true
     target_contact_cost: 20.0
-    reward_forms: shaped
-    target_kinematics: norm-clip
+    reward_forms: paper
+    target_kinematics: paper
     target_frozen_after_episodes: null
     eval_every_episodes: 500
     last_level_eval_every_episodes: 20
@@ -171,29 +169,32 @@ training:
       threshold: 0.8
       min_episodes: 1000
       min_steps: 50000
-      max_episodes: 6000
+      max_episodes: 0
+      rule: paper
+      buffer_size: 1000000
+      run_steps_min: 0
 evaluation:
   episodes_per_level: 1000
   seed: 0
   backend: pointmass
-  target_kinematics: norm-clip
+  target_kinematics: paper
   levels:
     level0:
       seed: 0
       success@1:
-        rate: 0.98
-        ci_low: 0.9693
-        ci_high: 0.987
+        rate: 0.974
+        ci_low: 0.9622
+        ci_high: 0.9822
         n: 1000.0
       success@5:
-        rate: 0.98
-        ci_low: 0.9693
-        ci_high: 0.987
+        rate: 0.974
+        ci_low: 0.9622
+        ci_high: 0.9822
         n: 1000.0
       success@10:
-        rate: 0.98
-        ci_low: 0.9693
-        ci_high: 0.987
+        rate: 0.974
+        ci_low: 0.9622
+        ci_high: 0.9822
         n: 1000.0
       paper:
         success@1: 0.986
@@ -201,9 +202,9 @@ evaluation:
         success@10: 0.951
       failure_causes:
         obstacle: 0
-        wall: 1
-        teammate: 10
-        target: 9
+        wall: 0
+        teammate: 18
+        target: 8
         timeout: 0
         upset: 0
     level1:
@@ -214,79 +215,79 @@ evaluation:
         ci_high: 0.9125
         n: 1000.0
       success@5:
-        rate: 0.884
-        ci_low: 0.8627
-        ci_high: 0.9024
+        rate: 0.883
+        ci_low: 0.8616
+        ci_high: 0.9015
         n: 1000.0
       success@10:
-        rate: 0.865
-        ci_low: 0.8424
-        ci_high: 0.8848
+        rate: 0.859
+        ci_low: 0.8361
+        ci_high: 0.8792
         n: 1000.0
       paper:
         success@1: 0.86
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 86
-        wall: 1
-        teammate: 18
+        obstacle: 96
+        wall: 0
+        teammate: 19
         target: 18
-        timeout: 12
+        timeout: 8
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.858
-        ci_low: 0.835
-        ci_high: 0.8783
+        rate: 0.879
+        ci_low: 0.8573
+        ci_high: 0.8978
         n: 1000.0
       success@5:
-        rate: 0.829
-        ci_low: 0.8044
-        ci_high: 0.8511
+        rate: 0.868
+        ci_low: 0.8456
+        ci_high: 0.8876
         n: 1000.0
       success@10:
-        rate: 0.777
-        ci_low: 0.7502
-        ci_high: 0.8017
+        rate: 0.854
+        ci_low: 0.8308
+        ci_high: 0.8745
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 83
-        wall: 2
-        teammate: 43
-        target: 80
-        timeout: 15
+        obstacle: 85
+        wall: 0
+        teammate: 46
+        target: 14
+        timeout: 1
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.698
-        ci_low: 0.6688
-        ci_high: 0.7257
+        rate: 0.825
+        ci_low: 0.8002
+        ci_high: 0.8473
         n: 1000.0
       success@5:
-        rate: 0.645
-        ci_low: 0.6148
-        ci_high: 0.6741
+        rate: 0.791
+        ci_low: 0.7647
+        ci_high: 0.8151
         n: 1000.0
       success@10:
-        rate: 0.571
-        ci_low: 0.5401
-        ci_high: 0.6013
+        rate: 0.745
+        ci_low: 0.7171
+        ci_high: 0.771
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 122
-        wall: 64
+        obstacle: 118
+        wall: 16
         teammate: 70
-        target: 134
-        timeout: 39
+        target: 33
+        timeout: 18
         upset: 0

@@ -60,36 +60,34 @@ networks:
     hidden_activation: relu
     output_activation: tanh
 training:
-  command: harness train --out runs/maddpg-cl-narrow-s1 --seed 1 --minutes 600 --max-env-steps 500000
-    --actor-hidden 256,256 --target-actor-hidden 128,128 --actor-features teammates-heading-frame --teacher
-    orbit_exponent=5 --teacher orbit_steep_from=70 --target-contact-cost 20 --eval-every 500 --last-level-eval-every
-    20 --eval-episodes 1000
-  reproduce: the command above with --reward-forms shaped --target-kinematics norm-clip (the rules it
-    trained under, config.reward_forms and config.target_kinematics; the defaults became the paper's)
+  command: harness train --out runs/maddpg-cl-paper-s1 --seed 1 --minutes 75 --max-env-steps 700000 --actor-hidden
+    256,256 --target-actor-hidden 128,128 --actor-features teammates-heading-frame --teacher orbit_exponent=5
+    --teacher orbit_steep_from=70 --target-contact-cost 20 --eval-every 500 --last-level-eval-every 20
+    --eval-episodes 1000
   resumes: []
   seed: 1
-  wall_time_s: 2487.4
-  machine: Intel(R) Xeon(R) Processor @ 2.00GHz, 2 cores, Linux, torch 2.13.0+cpu
+  wall_time_s: 1054.2
+  machine: AMD EPYC, 2 cores, Linux, torch 2.13.0+cpu
   threads: 2
-  episodes: 5422
-  env_steps: 313600
-  updates: 40704
+  episodes: 2441
+  env_steps: 115072
+  updates: 15888
   episodes_per_level:
   - level: 0
-    episodes: 1175
-    env_steps: 50048
+    episodes: 600
+    env_steps: 20608
     forced: false
   - level: 1
-    episodes: 1010
-    env_steps: 50944
+    episodes: 601
+    env_steps: 26944
     forced: false
   - level: 2
-    episodes: 2850
-    env_steps: 181504
+    episodes: 1136
+    env_steps: 58752
     forced: false
   - level: 3
-    episodes: 387
-    env_steps: 31104
+    episodes: 104
+    env_steps: 8768
     current: true
   config:
     preset: paper-data
@@ -98,8 +96,8 @@ training:
     n_envs: 64
     updates_per_env_step: 0.125
     warmup_env_steps: 20000
-    max_env_steps: 500000
-    max_minutes: 600.0
+    max_env_steps: 700000
+    max_minutes: 75.0
     noise_decay_env_steps: 4000000
     imitation_episodes: 1000
     imitation_epochs: 16
@@ -107,8 +105,8 @@ training:
     critic_warmup_updates: 4000
     target_imitation: true
     target_contact_cost: 20.0
-    reward_forms: shaped
-    target_kinematics: norm-clip
+    reward_forms: paper
+    target_kinematics: paper
     target_frozen_after_episodes: null
     eval_every_episodes: 500
     last_level_eval_every_episodes: 20
@@ -171,29 +169,32 @@ training:
       threshold: 0.8
       min_episodes: 1000
       min_steps: 50000
-      max_episodes: 6000
+      max_episodes: 0
+      rule: paper
+      buffer_size: 1000000
+      run_steps_min: 0
 evaluation:
   episodes_per_level: 1000
   seed: 0
   backend: pointmass
-  target_kinematics: norm-clip
+  target_kinematics: paper
   levels:
     level0:
       seed: 0
       success@1:
-        rate: 0.98
-        ci_low: 0.9693
-        ci_high: 0.987
+        rate: 0.974
+        ci_low: 0.9622
+        ci_high: 0.9822
         n: 1000.0
       success@5:
-        rate: 0.98
-        ci_low: 0.9693
-        ci_high: 0.987
+        rate: 0.974
+        ci_low: 0.9622
+        ci_high: 0.9822
         n: 1000.0
       success@10:
-        rate: 0.98
-        ci_low: 0.9693
-        ci_high: 0.987
+        rate: 0.974
+        ci_low: 0.9622
+        ci_high: 0.9822
         n: 1000.0
       paper:
         success@1: 0.986
@@ -202,91 +203,91 @@ evaluation:
       failure_causes:
         obstacle: 0
         wall: 0
-        teammate: 12
+        teammate: 18
         target: 8
         timeout: 0
         upset: 0
     level1:
       seed: 1000000
       success@1:
-        rate: 0.883
-        ci_low: 0.8616
-        ci_high: 0.9015
+        rate: 0.899
+        ci_low: 0.8788
+        ci_high: 0.9162
         n: 1000.0
       success@5:
-        rate: 0.873
-        ci_low: 0.8509
-        ci_high: 0.8922
+        rate: 0.886
+        ci_low: 0.8648
+        ci_high: 0.9042
         n: 1000.0
       success@10:
-        rate: 0.855
-        ci_low: 0.8318
-        ci_high: 0.8755
+        rate: 0.863
+        ci_low: 0.8403
+        ci_high: 0.8829
         n: 1000.0
       paper:
         success@1: 0.86
         success@5: 0.839
         success@10: 0.794
       failure_causes:
-        obstacle: 96
-        wall: 2
-        teammate: 18
-        target: 18
-        timeout: 11
+        obstacle: 94
+        wall: 0
+        teammate: 20
+        target: 15
+        timeout: 8
         upset: 0
     level2:
       seed: 2000000
       success@1:
-        rate: 0.906
-        ci_low: 0.8863
-        ci_high: 0.9226
+        rate: 0.878
+        ci_low: 0.8563
+        ci_high: 0.8969
         n: 1000.0
       success@5:
-        rate: 0.894
-        ci_low: 0.8734
-        ci_high: 0.9116
+        rate: 0.855
+        ci_low: 0.8318
+        ci_high: 0.8755
         n: 1000.0
       success@10:
-        rate: 0.883
-        ci_low: 0.8616
-        ci_high: 0.9015
+        rate: 0.83
+        ci_low: 0.8055
+        ci_high: 0.852
         n: 1000.0
       paper:
         success@1: 0.84
         success@5: 0.821
         success@10: 0.752
       failure_causes:
-        obstacle: 68
+        obstacle: 92
         wall: 0
-        teammate: 33
-        target: 11
-        timeout: 5
+        teammate: 53
+        target: 17
+        timeout: 8
         upset: 0
     level3:
       seed: 3000000
       success@1:
-        rate: 0.755
-        ci_low: 0.7274
-        ci_high: 0.7806
+        rate: 0.821
+        ci_low: 0.796
+        ci_high: 0.8435
         n: 1000.0
       success@5:
-        rate: 0.709
-        ci_low: 0.6801
-        ci_high: 0.7363
+        rate: 0.789
+        ci_low: 0.7626
+        ci_high: 0.8132
         n: 1000.0
       success@10:
-        rate: 0.648
-        ci_low: 0.6179
-        ci_high: 0.677
+        rate: 0.754
+        ci_low: 0.7264
+        ci_high: 0.7797
         n: 1000.0
       paper:
         success@1: 0.805
         success@5: 0.754
         success@10: 0.692
       failure_causes:
-        obstacle: 125
-        wall: 68
-        teammate: 61
-        target: 66
-        timeout: 32
+        obstacle: 120
+        wall: 17
+        teammate: 73
+        target: 24
+        timeout: 12
         upset: 0
