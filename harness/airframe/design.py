@@ -404,15 +404,12 @@ def design_copy(aircraft: str):
     JSBSim must load the model: a copy keeps the design independent of the file it is about to
     replace (which may be missing or stale), and leaves that file untouched until the end.
     """
-    from harness.airframe.model import AircraftError
-    from harness.paths import data_dir
+    from harness.airframe.folder import aircraft_folder
 
-    source = data_dir("aircraft") / aircraft
-    if "/" in aircraft or aircraft in ("", ".", "..") or not (source / f"{aircraft}.xml").is_file():
-        raise AircraftError(f"aircraft {aircraft!r}: no {aircraft}.xml in {source}")
+    source = aircraft_folder(aircraft)
     with tempfile.TemporaryDirectory(prefix="harness-design-") as tmp:
-        shutil.copytree(source, Path(tmp) / aircraft)
-        (Path(tmp) / aircraft / "Systems" / "autopilot-gains.xml").write_text(neutral_gains_xml())
+        shutil.copytree(source, Path(tmp) / source.name)
+        (Path(tmp) / source.name / "Systems" / "autopilot-gains.xml").write_text(neutral_gains_xml())
         yield Path(tmp)
 
 
@@ -574,14 +571,15 @@ def fly_design(design: dict, command: str, settings=None) -> dict:
     lowest and highest design speeds, flown beside the linear prediction, ``agrees``), ``lateral``
     (the a_y figures of merit at every design speed) and ``all_agree``."""
     from harness.airframe.flight_tests import flown_checks, lateral_figures
-    from harness.paths import data_dir
+    from harness.airframe.folder import aircraft_folder
     from harness.world.scenario import JSBSimSettings
 
     aircraft = design["aircraft"]
     settings = settings or JSBSimSettings(aircraft=aircraft)
+    source = aircraft_folder(aircraft)
     with tempfile.TemporaryDirectory(prefix="harness-fly-") as tmp:
-        shutil.copytree(data_dir("aircraft") / aircraft, Path(tmp) / aircraft)
-        (Path(tmp) / aircraft / "Systems" / "autopilot-gains.xml").write_text(gains_xml(design, command))
+        shutil.copytree(source, Path(tmp) / source.name)
+        (Path(tmp) / source.name / "Systems" / "autopilot-gains.xml").write_text(gains_xml(design, command))
         speeds = design["speeds"]
         checks = flown_checks(settings, design["loops"], (speeds[0], speeds[-1]), root=Path(tmp))
         lateral = lateral_figures(settings, speeds, root=Path(tmp))

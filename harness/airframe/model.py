@@ -18,12 +18,12 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from harness.airframe.facts import stall_alpha_deg
+from harness.airframe.folder import AircraftError, AircraftRef, aircraft_folder, folder_name, jsbsim_paths
 from harness.errors import InputError
-from harness.paths import data_dir
 
 FT = 0.3048
 G = 9.80665
-STALL_ALPHA_DEG = {"aerosonde-uav": 12.0}  # from the airframe's lift table (SOURCES.md)
 
 
 def coordinated_roll_deg(ay):
@@ -100,10 +100,6 @@ class TrimError(InputError, RuntimeError):
     """JSBSim could not trim the aircraft at the requested condition."""
 
 
-class AircraftError(InputError):
-    """An airframe folder that JSBSim cannot load (one-line message naming the folder or file)."""
-
-
 @dataclass
 class TrimPoint:
     speed: float  # true airspeed, m/s
@@ -123,37 +119,53 @@ class TrimPoint:
         return asdict(self)
 
 
-def load_aircraft(name: str = "aerosonde-uav", dt: float = 1.0 / 120.0, root=None):
-    """A fresh ``jsbsim.FGFDMExec`` with the airframe ``name`` loaded (quiet), from the project's
-    ``aircraft/`` folder or from ``root``."""
+def load_aircraft(name: AircraftRef = "aerosonde-uav", dt: float = 1.0 / 120.0, root=None):
+    """A fresh ``jsbsim.FGFDMExec`` with an airframe loaded (quiet): ``name`` is a shipped name or a
+    path to an aircraft folder (:func:`harness.airframe.folder.aircraft_folder`); with ``root``, the
+    folder ``root/name`` (a working copy)."""
     os.environ.setdefault("JSBSIM_DEBUG", "0")
     import jsbsim
 
-    root = data_dir("aircraft") if root is None else Path(root)
-    folder = root / name
-    if "/" in name or "\\" in name or name in ("", ".", ".."):
-        raise AircraftError(f"aircraft {name!r}: a folder name under {root}, not a path")
-    if not (folder / f"{name}.xml").is_file():
-        raise AircraftError(f"aircraft {name!r}: no {name}.xml in {folder}")
+    if root is not None:  # a working copy: root/<the folder's name>
+        folder = Path(root) / folder_name(name)
+        if not (folder / f"{folder.name}.xml").is_file():
+            raise AircraftError(f"aircraft {name!r}: no {folder.name}.xml in {folder}")
+    else:
+        folder = aircraft_folder(name)
+    paths = jsbsim_paths(folder)
+    model = folder / f"{paths.name}.xml"
     with stdout_to_stderr():
-        fdm = jsbsim.FGFDMExec(str(root.parent), None)
+        fdm = jsbsim.FGFDMExec(str(paths.aircraft_path.parent), None)
         fdm.set_debug_level(0)
-        fdm.set_aircraft_path(str(root))
-        fdm.set_engine_path(str(folder / "Engines"))
-        fdm.set_systems_path(str(folder / "Systems"))
+        fdm.set_aircraft_path(str(paths.aircraft_path))
+        fdm.set_engine_path(str(paths.engine_path))
+        fdm.set_systems_path(str(paths.systems_path))
         # FCS components (pid, lag filters, integrators, actuators) take the time step when they are
         # built: set it before loading, or they run at JSBSim's default 1/120 s whatever the model's rate.
         fdm.set_dt(dt)
         try:
-            loaded = fdm.load_model(name)
+            loaded = fdm.load_model(paths.name)
         except Exception as error:  # JSBSim raises BaseError subclasses on malformed XML
             text = str(error).strip()
             reason = text.splitlines()[0] if text else error.__class__.__name__
-            raise AircraftError(f"aircraft {name!r}: JSBSim cannot load {folder / (name + '.xml')}: {reason}") from None
+            raise AircraftError(f"aircraft {name!r}: JSBSim cannot load {model}: {reason}") from None
     if not loaded:
-        raise AircraftError(f"aircraft {name!r}: JSBSim cannot load {folder / (name + '.xml')} (see its messages "
-                            "on stderr)")
+        raise AircraftError(f"aircraft {name!r}: JSBSim cannot load {model} (see its messages on stderr)")
+    start_engines(fdm)
     return fdm
+
+
+def start_engines(fdm) -> list[int]:
+    """Start every engine that is not running, as JSBSim does for an aircraft in flight
+    (``FGPropulsion::InitRunning``, what ``propulsion/set-running`` calls: a piston's mixture full
+    and magnetos on, a turbine or turboprop lit and spooled; an electric motor needs nothing but is
+    marked running). Returns the engines started."""
+    propulsion, started = fdm.get_propulsion(), []
+    for index in range(propulsion.get_num_engines()):
+        if fdm[f"propulsion/engine[{index}]/set-running"] < 0.5:
+            propulsion.init_running(index)  # FGPropulsion::InitRunning: mixture, magnetos, then running
+            started.append(index)
+    return started
 
 
 def trim(fdm, speed: float, bank_deg: float = 0.0, altitude: float = 300.0, heading_deg: float = 0.0,
@@ -185,7 +197,7 @@ def trim(fdm, speed: float, bank_deg: float = 0.0, altitude: float = 300.0, head
                      elevator=fdm["fcs/pitch-trim-cmd-norm"] + fdm["fcs/elevator-cmd-norm"],
                      aileron=fdm["fcs/aileron-cmd-norm"], rudder=fdm["fcs/rudder-cmd-norm"],
                      load_factor=fdm["accelerations/Nz"],
-                     stall_margin_deg=STALL_ALPHA_DEG.get(aircraft, math.nan) - alpha)
+                     stall_margin_deg=stall_alpha_deg(aircraft) - alpha)
 
 
 # JSBSim's WGS-84 ellipsoid (FGInertial), ft: initial positions are given to it in its own earth axes.

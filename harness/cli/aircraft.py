@@ -11,6 +11,7 @@ import typer
 
 from harness.cli.common import (
     _floats,
+    aircraft_app,
     airframe_app,
     app,
     autopilot_app,
@@ -141,3 +142,45 @@ def airframe_envelope(
     for r in rows:
         typer.echo(f"{r['speed']:6.1f} {r['max_bank_deg']:8.0f}° {r['load_factor']:6.2f} {r['radius_min']:7.1f}m "
                    f"{r['alpha_deg']:6.1f}° {r['stall_margin_deg']:12.1f}°")
+
+
+@aircraft_app.command("prepare")
+def aircraft_prepare(
+    src: str = typer.Argument(..., help="A JSBSim aircraft folder (SRC/NAME.xml and the files it names), or a "
+                                        "shipped airframe's name."),
+    out: Path = typer.Option(..., "--out", help="The flyable folder to write (must not exist)."),
+    speeds: str = typer.Option("20,24,28,32", "--speeds",
+                               help="Design speeds, m/s (at least two, increasing; the scenarios fly 20-32)."),
+    as_json: bool = typer.Option(False, "--json", help="Print the summary (airframe.json and the checks)."),
+) -> None:
+    """Copy an aircraft, attach the harness's autopilot, measure it and design its gains (docs/aircraft.md)."""
+    from harness.airframe.folder import AircraftError
+    from harness.airframe.model import TrimError
+    from harness.airframe.prepare import prepare
+
+    grid = _floats(speeds, "--speeds", 5.0, 200.0)
+    if len(grid) < 2 or sorted(grid) != grid or len(set(grid)) != len(grid):
+        fail("--speeds: give at least two increasing airspeeds")
+    command = f"harness aircraft prepare {src} --out {out} --speeds {','.join(f'{v:g}' for v in grid)}"
+    log = (lambda text: typer.echo(text, err=True)) if as_json else typer.echo
+    try:
+        summary = prepare(src, out, grid, command=command, log=log)
+    except (AircraftError, TrimError) as error:
+        fail(str(error))
+    except KeyboardInterrupt:
+        fail(f"interrupted; nothing written ({out} does not exist)", code=130)
+    if as_json:
+        typer.echo(json.dumps(summary, indent=2, allow_nan=False))
+    else:
+        facts = summary["facts"]
+        typer.echo(f"wrote {summary['out']}: stall {facts['stall']['alpha_deg']:g} deg (CL_max "
+                   f"{facts['stall']['cl_max']:.2f}), level trim {facts['level_trim_range']} m/s, engines "
+                   f"{', '.join(facts['engine']['kinds']) or 'none'}")
+        for check in summary["checks"]:
+            verdict = "agrees" if check["agrees"] else "DISAGREES"
+            typer.echo(f"  {check['loop']:14s} {check['speed']:5.0f} m/s  {verdict}")
+    if not summary["margins_met"]:
+        fail("some loop misses GM >= 6 dB or PM >= 45 deg (see design/design.md)", code=1)
+    if summary["disagreements"]:
+        fail(f"the flown responses disagree with the design: {', '.join(summary['disagreements'])} "
+             "(see design/design.md)", code=1)

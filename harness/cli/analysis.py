@@ -9,6 +9,7 @@ from typing import Optional
 import typer
 
 from harness.cli.common import (
+    AIRCRAFT_HELP,
     MAX_SEED,
     _check_buildable,
     _check_rrd,
@@ -55,6 +56,7 @@ def validate(
                                        help="Also write a rerun recording: every backend's first episodes, side "
                                             "by side."),
     spawn: bool = typer.Option(False, "--spawn", help="With --rrd: open the rerun viewer on it."),
+    aircraft: Optional[str] = typer.Option(None, "--aircraft", metavar="NAME|PATH", help=AIRCRAFT_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print summary.json to stdout."),
 ) -> None:
     """Fly the same episodes on the point mass and on JSBSim; paired success, tracking, verdicts, report."""
@@ -68,7 +70,7 @@ def validate(
     _check_rrd(rrd)
     matchups = []
     for name in scenarios:
-        loaded, bundle, _ = _matchup(_load_scenario(name), policy, {}, target, None)
+        loaded, bundle, _ = _matchup(_load_scenario(name, aircraft), policy, {}, target, None)
         _check_buildable(loaded)
         matchups.append((loaded, bundle))
     names = [m[0].name for m in matchups]
@@ -154,6 +156,7 @@ def replay(
     rrd: Optional[Path] = typer.Option(None, "--rrd", metavar="FILE",
                                        help="Also write a rerun recording: recorded and replayed paths side by side."),
     spawn: bool = typer.Option(False, "--spawn", help="With --rrd: open the rerun viewer on it."),
+    aircraft: Optional[str] = typer.Option(None, "--aircraft", metavar="NAME|PATH", help=AIRCRAFT_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print replay.json to stdout."),
 ) -> None:
     """Fly a recorded run's commands open loop on another backend; path divergence against time."""
@@ -170,12 +173,14 @@ def replay(
     except RecordError as error:
         fail(str(error))
     if scenario is not None:
-        loaded = _load_scenario(scenario)
+        loaded = _load_scenario(scenario, aircraft)
     else:
         try:
             loaded = load_scenario(metadata.get("scenario") or "level0")
         except ScenarioError:
             loaded = _load_scenario("level0")
+        if aircraft is not None:
+            loaded = _load_scenario(loaded, aircraft)
     folder = _output_folder(out, ("replay.json",)) if out is not None else None
     try:
         from harness.rollout.parallel import default_workers
@@ -253,6 +258,7 @@ def sweep_cmd(
     workers: Optional[int] = typer.Option(None, "--workers",
                                           help="Processes for the episodes of every value (default: the cores; "
                                                "the results do not depend on it)."),
+    aircraft: Optional[str] = typer.Option(None, "--aircraft", metavar="NAME|PATH", help=AIRCRAFT_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print sweep.json to stdout."),
 ) -> None:
     """Success@1/5/10 with Wilson intervals at each value of one scenario key."""
@@ -266,7 +272,7 @@ def sweep_cmd(
         key, values = parse_vary(vary)
     except ValueError as error:
         fail(str(error))
-    base = _load_scenario(scenario)
+    base = _load_scenario(scenario, aircraft)
     check_episodes(episodes * len(values))
     try:
         varied_all(base, key, values)
@@ -301,6 +307,7 @@ def turn_sweep(
     speeds: str = typer.Option("20,25,32", "--speeds", help="Comma-separated airspeeds, m/s."),
     ay: str = typer.Option("2.5,10", "--ay", help="Comma-separated lateral accelerations, m/s^2."),
     scenario: str = typer.Option("level0", "--scenario", help="Scenario whose parameters (limits, dt) apply."),
+    aircraft: Optional[str] = typer.Option(None, "--aircraft", metavar="NAME|PATH", help=AIRCRAFT_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print the points as a JSON list."),
 ) -> None:
     """Hold constant turn commands and compare the fitted radius with V^2/a_y."""
@@ -309,7 +316,7 @@ def turn_sweep(
 
     check_backend(backend)
     speed_values, ay_values = _floats(speeds, "--speeds", 1.0, 200.0), _floats(ay, "--ay", 0.01, 100.0)
-    loaded = _load_scenario(scenario)
+    loaded = _load_scenario(scenario, aircraft)
     if backend == "jsbsim":
         from harness.analysis.turn_sweep import jsbsim_turn_sweep
 

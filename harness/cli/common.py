@@ -50,6 +50,8 @@ app.add_typer(bench_app, name="bench")
 app.add_typer(policy_app, name="policy")
 airframe_app = typer.Typer(no_args_is_help=True, help="JSBSim airframes: trim and turn envelope.")
 app.add_typer(airframe_app, name="airframe")
+aircraft_app = typer.Typer(no_args_is_help=True, help="Bring a JSBSim aircraft: make a flyable folder of it.")
+app.add_typer(aircraft_app, name="aircraft")
 autopilot_app = typer.Typer(no_args_is_help=True, help="Autopilot design from the airframe's linearisation.")
 app.add_typer(autopilot_app, name="autopilot")
 record_app = typer.Typer(no_args_is_help=True, help="Run records: conversions for ground tools.")
@@ -138,13 +140,19 @@ def _check_buildable(loaded) -> None:
         fail(str(error))
 
 
-def _load_scenario(source: str):
-    from harness.world.scenario import ScenarioError, load_scenario
+def _load_scenario(source: str, aircraft: Optional[str] = None):
+    """The scenario ``source``, flown by ``aircraft`` when given (``--aircraft NAME|PATH``)."""
+    from harness.world.scenario import ScenarioError, load_scenario, with_aircraft
 
     try:
-        return load_scenario(source)
+        scenario = load_scenario(source)
+        return scenario if aircraft is None else with_aircraft(scenario, aircraft)
     except ScenarioError as error:
         fail(str(error))
+
+
+AIRCRAFT_HELP = ("The JSBSim airframe: a shipped name (aerosonde-uav) or a path to an aircraft folder (one "
+                 "`harness aircraft prepare` wrote); default: the scenario's jsbsim.aircraft.")
 
 
 def _progress(total: int, description: str):

@@ -9,6 +9,7 @@ from typing import Optional
 import typer
 
 from harness.cli.common import (
+    AIRCRAFT_HELP,
     MAX_SEED,
     _check_buildable,
     _check_rrd,
@@ -65,6 +66,7 @@ def evaluate(
                                 help="Continue the interrupted run in --out: fly only the episodes it lacks."),
     rrd: Optional[Path] = typer.Option(None, "--rrd", metavar="FILE",
                                        help="Also write a rerun recording of the first episodes (docs/rerun.md)."),
+    aircraft: Optional[str] = typer.Option(None, "--aircraft", metavar="NAME|PATH", help=AIRCRAFT_HELP),
     spawn: bool = typer.Option(False, "--spawn", help="With --rrd: open the rerun viewer on it."),
 ) -> None:
     """Run episodes of a scenario and report success@1/5/10 with Wilson 95 % intervals."""
@@ -81,7 +83,7 @@ def evaluate(
     if resume and out is None:
         fail("--resume: continues the run in --out DIR; give --out DIR")
     settings = parse_teacher_settings(scripted, option="--scripted")
-    loaded, bundle, donor_name = _matchup(_load_scenario(scenario), policy, settings, target, target_from)
+    loaded, bundle, donor_name = _matchup(_load_scenario(scenario, aircraft), policy, settings, target, target_from)
     _check_buildable(loaded)
     base_seed = loaded.seed if seed is None else seed
     _check_rrd(rrd)
@@ -150,6 +152,7 @@ def crossplay(
     workers: Optional[int] = typer.Option(None, "--workers",
                                           help="Processes for every pair's episodes (default: the cores; the "
                                                "table does not depend on it)."),
+    aircraft: Optional[str] = typer.Option(None, "--aircraft", metavar="NAME|PATH", help=AIRCRAFT_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print crossplay.json to stdout."),
 ) -> None:
     """Fly every pursuers against every target on the same episodes; a table of success@10 per pair.
@@ -164,7 +167,7 @@ def crossplay(
     check_backend(backend)
     check_episodes(episodes * len(pursuers) * len(targets), option="--episodes (times the pairs)")
     check_workers(workers)
-    base = _load_scenario(scenario)
+    base = _load_scenario(scenario, aircraft)
     seed = base.seed if seed is None else seed
     try:
         matchups = crossplay_matchups(base, pursuers, targets)

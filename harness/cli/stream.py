@@ -11,6 +11,7 @@ from typing import Optional
 import typer
 
 from harness.cli.common import (
+    AIRCRAFT_HELP,
     MAX_SEED,
     _check_buildable,
     _check_output_file,
@@ -63,6 +64,7 @@ def stream(
                                                         "streamed."),
     out: Optional[str] = typer.Option(None, "--out", help="Folder for --record."),
     rrd: Optional[Path] = typer.Option(None, "--rrd", metavar="FILE", help="Also write a rerun recording."),
+    aircraft: Optional[str] = typer.Option(None, "--aircraft", metavar="NAME|PATH", help=AIRCRAFT_HELP),
     spawn: bool = typer.Option(False, "--spawn", help="With --rrd: open the rerun viewer on it."),
 ) -> None:
     """Stream a run to a ground station as MAVLink 2: one system per vehicle (docs/mavlink.md)."""
@@ -99,7 +101,7 @@ def stream(
     else:
         check_backend(backend)
         check_episodes(episodes)
-        loaded, bundle, _ = _matchup(_load_scenario(source), policy, {}, None, None)
+        loaded, bundle, _ = _matchup(_load_scenario(source, aircraft), policy, {}, None, None)
         _check_buildable(loaded)
         flown = []
         source_episodes = _fly_each(loaded, bundle, backend, episodes, loaded.seed if seed is None else seed, flown,

@@ -27,9 +27,10 @@ from typing import Optional
 
 import numpy as np
 
+from harness.airframe.facts import FACTS_FILE, stall_alpha_deg
+from harness.airframe.folder import AircraftError, aircraft_folder, folder_name
 from harness.airframe.model import (
     FT,
-    STALL_ALPHA_DEG,
     TrimError,
     ground_track_ay,
     initial_conditions_xml,
@@ -174,7 +175,11 @@ class FlyingAircraft:
         self.altitude_m = frame.altitude_m
         self.dt = 1.0 / settings.rate_hz
         self.fdm = None  # loaded by the first start(), reset by the next ones
-        self.stall_alpha_deg = STALL_ALPHA_DEG.get(settings.aircraft, math.inf)
+        folder = Path(root) / folder_name(settings.aircraft) if root is not None else aircraft_folder(settings.aircraft)
+        self.stall_alpha_deg = stall_alpha_deg(folder)  # measured from the airframe's lift (airframe.json)
+        if not math.isfinite(self.stall_alpha_deg):
+            raise AircraftError(f"aircraft {settings.aircraft}: no {FACTS_FILE} in {folder} (its stall angle, "
+                                "trims and envelope); make a flyable folder with `harness aircraft prepare`")
         self.v_min = params.v_min if params is not None else 18.0
         self.v_max = params.v_max if params is not None else 35.0
         self.speed_ref = 0.0

@@ -67,9 +67,10 @@ class ReducedOrderModel:
 
 
 def model_path(aircraft: str) -> Path:
-    from harness.paths import data_dir
+    """The calibrated model file of an airframe (a shipped name or a path): ``FOLDER/design/`` holds it."""
+    from harness.airframe.folder import aircraft_folder
 
-    return data_dir("aircraft") / aircraft / "design" / MODEL_FILE
+    return aircraft_folder(aircraft) / "design" / MODEL_FILE
 
 
 class ReducedOrderFleet:

@@ -252,7 +252,9 @@ class JSBSimSettings(BaseModel):
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
-    aircraft: str = Field("aerosonde-uav", description="folder name under aircraft/")
+    aircraft: str = Field("aerosonde-uav", description="a shipped airframe's name (a folder under aircraft/) or a "
+                                                      "path to an aircraft folder (relative: to the scenario file's "
+                                                      "folder)")
     rate_hz: int = Field(60, ge=60, le=120, description="JSBSim and autopilot rate inside each decision step")
     wind: Wind = Field(default_factory=Wind)
     upset: UpsetLimits = Field(default_factory=UpsetLimits)
@@ -260,10 +262,12 @@ class JSBSimSettings(BaseModel):
 
     @model_validator(mode="after")
     def _aircraft_exists(self) -> "JSBSimSettings":
-        name = self.aircraft
-        folder = data_dir("aircraft") / name
-        if "/" in name or "\\" in name or name in ("", ".", "..") or not (folder / f"{name}.xml").is_file():
-            raise ValueError(f"jsbsim.aircraft: no airframe {name!r} in {folder.parent} (a folder name there)")
+        from harness.airframe.folder import AircraftError, aircraft_folder
+
+        try:
+            aircraft_folder(self.aircraft)  # a relative path was made absolute by load_scenario
+        except AircraftError as error:
+            raise ValueError(f"jsbsim.aircraft: {error}") from None
         return self
 
 
@@ -448,6 +452,7 @@ def load_scenario(source: Union[str, Path, Scenario, dict]) -> Scenario:
         raise ScenarioError(f"{path}: empty (no keys); a scenario names at least its preset or level")
     if not isinstance(data, dict):
         raise ScenarioError(f"{path}: (top level): expected a mapping of keys, got {type(data).__name__}")
+    _aircraft_from_file(data, path)
     try:
         scenario = Scenario.model_validate(data)
     except ValidationError as error:
@@ -455,6 +460,39 @@ def load_scenario(source: Union[str, Path, Scenario, dict]) -> Scenario:
     if scenario.name is None:
         scenario = scenario.model_copy(update={"name": path.stem})
     return scenario
+
+
+def _aircraft_from_file(data: dict, path: Path) -> None:
+    """A relative ``jsbsim.aircraft`` path is the scenario file's: made absolute against its folder,
+    so that the scenario means the same airframe from any working directory and on any worker."""
+    from harness.airframe.folder import is_path
+
+    jsbsim = data.get("jsbsim")
+    aircraft = jsbsim.get("aircraft") if isinstance(jsbsim, dict) else None
+    if isinstance(aircraft, str) and is_path(aircraft):
+        folder = Path(aircraft).expanduser()
+        if not folder.is_absolute():
+            jsbsim["aircraft"] = str((path.parent / folder).resolve())
+
+
+def with_aircraft(scenario: Scenario, reference: str, base: Optional[Path] = None) -> Scenario:
+    """``scenario`` flown by another airframe (a shipped name or a path; a relative path from
+    ``base``, default the working directory): what ``--aircraft`` does.
+
+    Raises
+    ------
+    ScenarioError
+        No such airframe (one line).
+    """
+    from harness.airframe.folder import AircraftError, aircraft_folder, is_path
+
+    try:
+        folder = aircraft_folder(reference, base)
+    except AircraftError as error:
+        raise ScenarioError(f"--aircraft: {error}") from None
+    name = str(folder) if is_path(reference) else str(reference)
+    settings = JSBSimSettings.model_validate({**scenario.jsbsim.model_dump(), "aircraft": name})
+    return scenario.model_copy(update={"jsbsim": settings})
 
 
 def scenario_json_schema() -> dict:

@@ -1,0 +1,65 @@
+"""What the harness needs to know about an airframe, measured from the airframe itself and kept as
+data: ``airframe.json`` in its folder (written by ``harness aircraft prepare``).
+
+Keys (schema ``harness-airframe/1``): ``name``; ``stall`` (``alpha_deg``: the angle of attack of the
+lift coefficient's first maximum in a JSBSim alpha sweep, ``cl_max``, the sweep's ``speed`` and
+``alphas_deg`` / ``cl``); ``level_trim`` (per speed tried: ``speed``, ``trimmed``, ``alpha_deg``,
+``throttle``); ``turns`` (per trimmed speed: the largest steady level-turn ``max_bank_deg``,
+``load_factor``, ``radius_min``); ``engine`` (``kinds``: JSBSim's engine types, ``started``: how).
+Nothing here is typed in for one airframe: a folder without ``airframe.json`` has no stall angle
+(NaN), and the commands that need one say so.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from functools import lru_cache
+from pathlib import Path
+from typing import Optional
+
+from harness.airframe.folder import AircraftError, AircraftRef, aircraft_folder
+
+FACTS_FILE = "airframe.json"
+FACTS_SCHEMA = "harness-airframe/1"
+
+
+def facts_path(aircraft: AircraftRef) -> Path:
+    return aircraft_folder(aircraft) / FACTS_FILE
+
+
+def read_facts(aircraft: AircraftRef) -> dict:
+    """The airframe's ``airframe.json`` ({} when it has none).
+
+    Raises
+    ------
+    AircraftError
+        The file exists but is not the harness's airframe facts (one line naming file and field).
+    """
+    path = facts_path(aircraft)
+    if not path.is_file():
+        return {}
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as error:
+        raise AircraftError(f"{path}: not readable JSON ({type(error).__name__})") from None
+    if not isinstance(data, dict) or data.get("schema") != FACTS_SCHEMA:
+        raise AircraftError(f"{path}: schema {data.get('schema') if isinstance(data, dict) else None!r} is not "
+                            f"{FACTS_SCHEMA!r}")
+    stall = data.get("stall", {}).get("alpha_deg") if isinstance(data.get("stall"), dict) else None
+    if not isinstance(stall, (int, float)) or isinstance(stall, bool) or not math.isfinite(stall):
+        raise AircraftError(f"{path}: stall.alpha_deg: expected a finite number, got {stall!r}")
+    return data
+
+
+def stall_alpha_deg(aircraft: AircraftRef) -> float:
+    """The airframe's measured stall angle of attack (deg), NaN when it has no ``airframe.json``."""
+    path = facts_path(aircraft)
+    stamp = path.stat().st_mtime_ns if path.is_file() else None
+    return _stall_alpha(str(path), stamp)
+
+
+@lru_cache(maxsize=64)
+def _stall_alpha(path: str, stamp: Optional[int]) -> float:  # keyed on the file's time: a new file is read again
+    facts = read_facts(Path(path).parent) if stamp is not None else {}
+    return float(facts["stall"]["alpha_deg"]) if facts else math.nan
