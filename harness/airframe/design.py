@@ -17,6 +17,7 @@ import shutil
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Sequence
 
 import control
 import numpy as np
@@ -203,19 +204,27 @@ def _actuator_ss() -> control.StateSpace:
     return control.tf2ss(actuator())
 
 
-def _with_actuators(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
-    """Append one actuator (servo lag + delay) per input column: returns the augmented A, the
-    matrix that feeds the actuator inputs, and the plant's state count."""
-    act = _actuator_ss()
-    n, m, na = a.shape[0], b.shape[1], act.nstates
-    big = np.zeros((n + m * na, n + m * na))
-    feed = np.zeros((n + m * na, m))
-    big[:n, :n] = a
+def _with_actuators(a: np.ndarray, b: np.ndarray, lags: Sequence[float] = ()) -> tuple[np.ndarray, np.ndarray, int]:
+    """Append one actuator (servo lag + delay) per input column, in series with a first-order lag
+    of ``lags[j]`` s where given and positive (an engine's thrust response): returns the augmented
+    A, the matrix that feeds the actuator inputs, and the plant's state count."""
+    n, m = a.shape[0], b.shape[1]
+    acts = []
     for j in range(m):
-        s = slice(n + j * na, n + (j + 1) * na)
+        lag = lags[j] if j < len(lags) else 0.0
+        tf = actuator() if lag <= 0.0 else actuator() * control.tf([1.0], [lag, 1.0])
+        acts.append(control.tf2ss(tf))
+    total = n + sum(act.nstates for act in acts)
+    big = np.zeros((total, total))
+    feed = np.zeros((total, m))
+    big[:n, :n] = a
+    start = n
+    for j, act in enumerate(acts):
+        s = slice(start, start + act.nstates)
         big[s, s] = act.A
         big[:n, s] += b[:, [j]] @ act.C
         feed[s, j] = act.B[:, 0]
+        start += act.nstates
     return big, feed, n
 
 
@@ -322,7 +331,7 @@ def longitudinal_model(lin: Linearisation) -> control.StateSpace:
 def design_longitudinal(lin: Linearisation, speed: float, speed_err: float = 0.5, altitude_err: float = 1.0,
                         speed_int: float = 1.0, altitude_int: float = 2.0, rate_err_deg_s: float = 10.0,
                         throttle: float = 0.3, elevator: float = 0.1, max_tries: int = 30,
-                        feedforward_slopes: dict | None = None) -> list[LoopDesign]:
+                        feedforward_slopes: dict | None = None, engine_lag_s: float = 0.0) -> list[LoopDesign]:
     """One LQR servo for speed and altitude: [throttle, elevator] = u_trim - K x.
 
     x = (V - V_c, alpha - alpha_ff, theta - theta_ff, q, h - h_c, int(V - V_c), int(h - h_c)).
@@ -332,8 +341,10 @@ def design_longitudinal(lin: Linearisation, speed: float, speed_err: float = 0.5
     height) has no single-loop model; Bryson's rule for the weights (``speed_err`` m/s, ``altitude_err``
     m, their integrals in m s, ``rate_err_deg_s`` of pitch rate, and ``throttle``/``elevator`` of
     command cost the same). The integrators remove the feed-forward's error. Margins are checked per
-    actuator with the loop broken there and the other closed, servo lag and delay included; while
-    they miss, the command costs are raised by 40 %.
+    actuator with the loop broken there and the other closed, servo lag and delay included (and the
+    engine's thrust lag ``engine_lag_s`` on the throttle, a first order: JSBSim's linearisation
+    takes the thrust as instantaneous, a piston's propeller is not); while they miss, the command
+    costs are raised by 40 %.
     """
     model = longitudinal_model(lin)
     a = np.zeros((7, 7))
@@ -344,7 +355,7 @@ def design_longitudinal(lin: Linearisation, speed: float, speed_err: float = 0.5
     q = np.diag([1 / speed_err**2, 0.0, 0.0, 1 / np.radians(rate_err_deg_s) ** 2, 1 / altitude_err**2,
                  1 / speed_int**2, 1 / altitude_int**2])
     r = np.diag([1 / throttle**2, 1 / elevator**2])
-    aa, feed, n = _with_actuators(a, b)
+    aa, feed, n = _with_actuators(a, b, (engine_lag_s, 0.0))
     for _ in range(max_tries):
         gain = np.asarray(control.lqr(a, b, q, r)[0])
         results = []
@@ -480,7 +491,39 @@ def design_speed(aircraft: str, speed: float, root=None, feedforward: dict | Non
     sideslip = design_sideslip(lin, speed, roll)
     lateral = design_lateral_accel(lin, speed, roll, sideslip)
     slopes = feedforward_slopes(feedforward, speed) if feedforward is not None else None
-    return [roll, sideslip, lateral, *design_longitudinal(lin, speed, feedforward_slopes=slopes)]
+    lag = thrust_lag(aircraft, speed, root=root)
+    longitudinal = design_longitudinal(lin, speed, feedforward_slopes=slopes,
+                                       engine_lag_s=lag if lag >= ENGINE_LAG_MIN_S else 0.0)
+    longitudinal[0].gains["engine_lag_s"] = lag  # measured; in the design when >= ENGINE_LAG_MIN_S
+    return [roll, sideslip, lateral, *longitudinal]
+
+
+ENGINE_LAG_MIN_S = SERVO_TAU  # a thrust lag shorter than the servo's is left out of the design
+
+
+def thrust_lag(aircraft: str, speed: float, root=None, step: float = 0.1, window_s: float = 3.0) -> float:
+    """The equivalent lag (s) of the airframe's thrust after a throttle step from level trim at
+    ``speed``: integral of (1 - (T - T_0) / (T_end - T_0)) dt over ``window_s``, the autopilot off
+    and the surfaces at their trim (the airspeed hardly moves in that time). 0 for a thrust that
+    follows the throttle at once (an electric motor on a direct thruster), about 1 s for a piston
+    engine turning a propeller up."""
+    from harness.airframe.model import load_aircraft, trim
+
+    dt = 1.0 / 60.0
+    fdm = load_aircraft(aircraft, dt=dt, root=root)
+    fdm["ap/engage"] = 0
+    trim(fdm, speed, aircraft=aircraft)
+    before = fdm["forces/fbx-prop-lbs"]
+    throttle = fdm["fcs/throttle-cmd-norm"]
+    fdm["fcs/throttle-cmd-norm"] = throttle + (step if throttle + step <= 1.0 else -step)
+    thrust = []
+    for _ in range(int(round(window_s / dt))):
+        fdm.run()
+        thrust.append(fdm["forces/fbx-prop-lbs"])
+    change = np.asarray(thrust) - before
+    if abs(change[-1]) < 1e-9:
+        return 0.0
+    return float(max(np.sum(1.0 - change / change[-1]) * dt, 0.0))
 
 
 def design_aircraft(aircraft: str, speeds=DESIGN_SPEEDS) -> dict:

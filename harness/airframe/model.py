@@ -176,6 +176,8 @@ def trim(fdm, speed: float, bank_deg: float = 0.0, altitude: float = 300.0, head
     ------
     TrimError
         When JSBSim's trim does not converge.
+    AircraftError
+        When JSBSim cannot initialise the model at all.
     """
     import jsbsim
 
@@ -185,7 +187,12 @@ def trim(fdm, speed: float, bank_deg: float = 0.0, altitude: float = 300.0, head
     fdm["ic/phi-deg"] = bank_deg
     fdm["ic/lat-geod-deg"] = lat_deg
     fdm["ic/long-gc-deg"] = lon_deg
-    fdm.run_ic()
+    try:
+        fdm.run_ic()
+    except Exception as error:  # JSBSim's LogExceptionError: e.g. a property only FlightGear defines
+        reason = str(error).strip().splitlines()[-1] if str(error).strip() else type(error).__name__
+        raise AircraftError(f"aircraft {aircraft}: JSBSim cannot initialise it ({reason}); `harness aircraft "
+                            "prepare` makes a flyable folder of it") from None
     try:
         with quiet_stdout():
             fdm["simulation/do_simple_trim"] = 1 if abs(bank_deg) < 1e-9 else 5

@@ -186,7 +186,7 @@ def stage_folder(source: Path, stage: Path, name: str, log: Callable[[str], None
     if attached:
         main_text = _insert_systems(main_text, attached)
         (stage / f"{name}.xml").write_text(main_text, encoding="utf-8")
-    return {"source": str(source), "engine_files": files, "engines": engines, "bridge": bridge,
+    return {"source": str(source.name), "engine_files": files, "engines": engines, "bridge": bridge,
             "attached_systems": attached, "kinds": engine_kinds(stage / "Engines", files["engine"])}
 
 
@@ -276,6 +276,7 @@ def prepare(src: str, out: Path, speeds: Sequence[float] = DEFAULT_SPEEDS,
         stage = holder / name
         log(f"copying {source} with its engines and systems")
         staged = stage_folder(source, stage, name, log)
+        staged["source"] = str(src)  # as the user named it (a shipped name, or the path given)
         defaults = attach_defaults(stage, name, speeds[0])
         log(f"stall angle from the airframe's lift (alpha sweep at {speeds[len(speeds) // 2]:g} m/s)")
         stall = measure_stall(stage, speeds[len(speeds) // 2])

@@ -338,6 +338,16 @@ def envelope_verdicts(envelope: list[dict], ay_max: float) -> list[dict]:
     return rows
 
 
+def envelope_exceedance_verdict(exceeded: list[str]) -> dict:
+    """The scenario's envelope against the airframe's measured one (``airframe.json``), as checked
+    before flying: holds when nothing was exceeded; what was (flown with --allow-envelope-exceedance)."""
+    return {"check": "the scenarios' envelope inside the airframe's (level trim at V_min and V_max, a_y_max "
+                     "within its steady bank)",
+            "threshold": "no exceedance (harness.airframe.envelope)",
+            "measured": "; ".join(exceeded) if exceeded else "none",
+            "holds": not exceeded}
+
+
 TURN_SWEEP_SPEEDS = (20.0, 25.0, 32.0)  # m/s: the JSBSim turn sweep's points (radius and bank checks)
 TURN_SWEEP_AY = (2.5, 10.0)  # m/s^2: Table 1's a_y_max and the paper-data preset's
 ENVELOPE_SPEEDS = (20.0, 24.0, 28.0, 32.0)  # m/s: the envelope checked against the scenario's a_y_max

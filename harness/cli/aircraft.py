@@ -19,9 +19,25 @@ from harness.cli.common import (
 )
 
 
+def _shipped_folder(aircraft: str, command: str) -> Path:
+    """The shipped airframe folder a design or calibration rewrites; a folder named by path is refused
+    (the harness never writes into a folder it was pointed at: ``aircraft prepare`` writes a copy)."""
+    from harness.airframe.folder import AircraftError, aircraft_folder, is_shipped
+
+    try:
+        folder = aircraft_folder(aircraft)
+    except AircraftError as error:
+        fail(f"--aircraft: {error}")
+    if not is_shipped(folder):
+        fail(f"--aircraft {aircraft}: {command} rewrites the shipped airframes' files only; for a folder of your own, "
+             f"`harness aircraft prepare {aircraft} --out DIR` writes a prepared copy")
+    return folder
+
+
 @autopilot_app.command("design")
 def autopilot_design(
-    aircraft: str = typer.Option("aerosonde-uav", "--aircraft", help="Folder name under aircraft/."),
+    aircraft: str = typer.Option("aerosonde-uav", "--aircraft", help="A shipped airframe (its folder under aircraft/ "
+                                                                     "is rewritten; any other: aircraft prepare)."),
     speeds: str = typer.Option("20,24,28,32", "--speeds", help="Design grid, m/s (at least two)."),
     as_json: bool = typer.Option(False, "--json", help="Print design.json to stdout as well."),
 ) -> None:
@@ -29,12 +45,11 @@ def autopilot_design(
     from harness.airframe.design import design_aircraft, fly_design
     from harness.airframe.design_report import all_margins_met, design_json, flown_agrees, write_design
     from harness.airframe.model import AircraftError, TrimError
-    from harness.paths import data_dir
 
     grid = _floats(speeds, "--speeds", 5.0, 100.0)
     if len(grid) < 2 or sorted(grid) != grid or len(set(grid)) != len(grid):
         fail("--speeds: give at least two increasing airspeeds")
-    folder = data_dir("aircraft") / aircraft
+    folder = _shipped_folder(aircraft, "autopilot design")
     try:
         design = design_aircraft(aircraft, grid)
     except (AircraftError, TrimError) as error:
@@ -60,7 +75,9 @@ def autopilot_design(
 
 @app.command()
 def calibrate(
-    aircraft: str = typer.Option("aerosonde-uav", "--aircraft", help="Folder name under aircraft/."),
+    aircraft: str = typer.Option("aerosonde-uav", "--aircraft",
+                                 help="A shipped airframe (its model file under aircraft/ is rewritten; any other: "
+                                      "aircraft prepare)."),
     record: Optional[str] = typer.Option(None, "--record", metavar="STEPS.PARQUET",
                                          help="A JSBSim run record to report the model's prediction errors on."),
     as_json: bool = typer.Option(False, "--json", help="Print the model file's content to stdout."),
@@ -72,6 +89,7 @@ def calibrate(
     from harness.dynamics.reduced import ReducedOrderModel
     from harness.sinks.record import RecordError, read_record
 
+    _shipped_folder(aircraft, "calibrate")
     if record is not None:
         try:
             _, metadata = read_record(Path(record), first=1)  # refuse a bad record before the flights
@@ -121,7 +139,8 @@ def calibrate(
 
 @airframe_app.command("envelope")
 def airframe_envelope(
-    aircraft: str = typer.Option("aerosonde-uav", "--aircraft"),
+    aircraft: str = typer.Option("aerosonde-uav", "--aircraft", metavar="NAME|PATH",
+                                 help="A shipped airframe's name or a path to an aircraft folder."),
     speeds: str = typer.Option("18,20,24,28,32,35", "--speeds"),
     as_json: bool = typer.Option(False, "--json"),
 ) -> None:
@@ -132,16 +151,26 @@ def airframe_envelope(
         rows = turn_envelope(aircraft, _floats(speeds, "--speeds", low=1.0, high=200.0))
     except AircraftError as error:
         fail(str(error))
-    for row in rows:  # strict JSON: no bank trims at that speed -> no minimum radius
-        if not math.isfinite(row["radius_min"]):
-            row["radius_min"] = None
+    for row in rows:  # strict JSON: what does not exist at that speed (no trim, no stall angle) is null
+        for key, value in row.items():
+            if isinstance(value, float) and not math.isfinite(value):
+                row[key] = None
     if as_json:
-        typer.echo(json.dumps(rows, indent=2))
+        typer.echo(json.dumps(rows, indent=2, allow_nan=False))
         return
+
+    def cell(value, text: str, width: int) -> str:
+        return f"{'-':>{width}s}" if value is None else text
+
     typer.echo(f"{'speed':>6} {'max bank':>9} {'n':>6} {'R_min':>8} {'alpha':>7} {'stall margin':>13}")
     for r in rows:
-        typer.echo(f"{r['speed']:6.1f} {r['max_bank_deg']:8.0f}° {r['load_factor']:6.2f} {r['radius_min']:7.1f}m "
-                   f"{r['alpha_deg']:6.1f}° {r['stall_margin_deg']:12.1f}°")
+        if r["max_bank_deg"] == 0.0 and r["radius_min"] is None:
+            typer.echo(f"{r['speed']:6.1f}  no steady turn trims at this speed")
+            continue
+        typer.echo(f"{r['speed']:6.1f} {r['max_bank_deg']:8.0f}° {r['load_factor']:6.2f} "
+                   + cell(r["radius_min"], f"{r['radius_min'] or 0:7.1f}m", 8) + " "
+                   + cell(r["alpha_deg"], f"{r['alpha_deg'] or 0:6.1f}°", 7) + " "
+                   + cell(r["stall_margin_deg"], f"{r['stall_margin_deg'] or 0:12.1f}°", 13))
 
 
 @aircraft_app.command("prepare")

@@ -10,8 +10,10 @@ import typer
 
 from harness.cli.common import (
     AIRCRAFT_HELP,
+    ALLOW_ENVELOPE_HELP,
     MAX_SEED,
     _check_buildable,
+    _check_envelope,
     _check_rrd,
     _floats,
     _fly,
@@ -56,6 +58,7 @@ def validate(
                                        help="Also write a rerun recording: every backend's first episodes, side "
                                             "by side."),
     spawn: bool = typer.Option(False, "--spawn", help="With --rrd: open the rerun viewer on it."),
+    allow_envelope: bool = typer.Option(False, "--allow-envelope-exceedance", help=ALLOW_ENVELOPE_HELP),
     aircraft: Optional[str] = typer.Option(None, "--aircraft", metavar="NAME|PATH", help=AIRCRAFT_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print summary.json to stdout."),
 ) -> None:
@@ -68,10 +71,11 @@ def validate(
 
     check_workers(workers)
     _check_rrd(rrd)
-    matchups = []
+    matchups, exceeded = [], []
     for name in scenarios:
         loaded, bundle, _ = _matchup(_load_scenario(name, aircraft), policy, {}, target, None)
         _check_buildable(loaded)
+        exceeded += [f"{loaded.name}: {problem}" for problem in _check_envelope(loaded, allow_envelope)]
         matchups.append((loaded, bundle))
     names = [m[0].name for m in matchups]
     if len(set(names)) != len(names):
@@ -120,6 +124,10 @@ def validate(
         fail(f"interrupted; every finished episode is kept in {folder}: continue with --resume", code=130)
     finally:
         disconnect_ray()
+    from harness.analysis.validate import envelope_exceedance_verdict
+
+    summary["envelope_exceedances"] = exceeded
+    summary["verdicts"].append(envelope_exceedance_verdict(exceeded))
     written = write_report(summary, folder)
     write_json(folder / "summary.json", summary)  # last: it marks the folder complete
     if rrd is not None:

@@ -151,6 +151,22 @@ def _load_scenario(source: str, aircraft: Optional[str] = None):
         fail(str(error))
 
 
+def _check_envelope(loaded, allow: bool) -> list[str]:
+    """The scenario's envelope against its airframe's (``harness.airframe.envelope``), before flying:
+    one line and exit 2 where the airframe cannot fly it, unless ``allow``; returns what it exceeds."""
+    from harness.airframe.envelope import check_envelope
+    from harness.errors import InputError
+
+    try:
+        return check_envelope(loaded, allow)
+    except InputError as error:
+        fail(str(error))
+
+
+ALLOW_ENVELOPE_HELP = ("Fly even where the airframe cannot fly the scenario's envelope (no level trim at V_min or "
+                       "V_max, a_y_max beyond its steady bank); recorded in the run's summary.")
+
+
 AIRCRAFT_HELP = ("The JSBSim airframe: a shipped name (aerosonde-uav) or a path to an aircraft folder (one "
                  "`harness aircraft prepare` wrote); default: the scenario's jsbsim.aircraft.")
 

@@ -10,8 +10,10 @@ import typer
 
 from harness.cli.common import (
     AIRCRAFT_HELP,
+    ALLOW_ENVELOPE_HELP,
     MAX_SEED,
     _check_buildable,
+    _check_envelope,
     _check_rrd,
     _fly,
     _fly_run,
@@ -66,6 +68,7 @@ def evaluate(
                                 help="Continue the interrupted run in --out: fly only the episodes it lacks."),
     rrd: Optional[Path] = typer.Option(None, "--rrd", metavar="FILE",
                                        help="Also write a rerun recording of the first episodes (docs/rerun.md)."),
+    allow_envelope: bool = typer.Option(False, "--allow-envelope-exceedance", help=ALLOW_ENVELOPE_HELP),
     aircraft: Optional[str] = typer.Option(None, "--aircraft", metavar="NAME|PATH", help=AIRCRAFT_HELP),
     spawn: bool = typer.Option(False, "--spawn", help="With --rrd: open the rerun viewer on it."),
 ) -> None:
@@ -85,6 +88,7 @@ def evaluate(
     settings = parse_teacher_settings(scripted, option="--scripted")
     loaded, bundle, donor_name = _matchup(_load_scenario(scenario, aircraft), policy, settings, target, target_from)
     _check_buildable(loaded)
+    exceeded = _check_envelope(loaded, allow_envelope) if backend == "jsbsim" else []
     base_seed = loaded.seed if seed is None else seed
     _check_rrd(rrd)
     spec = RunSpec(loaded, policy, backend, base_seed, settings, target, target_from, batch, record or rrd is not None)
@@ -103,6 +107,8 @@ def evaluate(
         summary["scripted_settings"] = settings
     if target_from is not None:
         summary["target_policy"] = donor_name
+    if exceeded:
+        summary["envelope_exceedances"] = exceeded
     summary["record"] = "steps.parquet" if record and not outcome.errors else None
     summary["errors"] = outcome.errors
     if folder is not None:

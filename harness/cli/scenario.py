@@ -12,19 +12,25 @@ from harness.cli.common import (
 
 
 @scenario_app.command("check")
-def scenario_check(files: list[str] = typer.Argument(..., help="Scenario files to validate.")) -> None:
+def scenario_check(
+    files: list[str] = typer.Argument(..., help="Scenario files to validate."),
+    allow_envelope: bool = typer.Option(False, "--allow-envelope-exceedance",
+                                        help="Report the airframe's envelope exceedances without failing."),
+) -> None:
     """Validate scenario files and build what an evaluation would (initial geometry, the JSBSim
-    airframe); one line per file, exit 2 if any is bad."""
-    from harness.airframe.model import AircraftError
+    airframe and its envelope against the scenario's); one line per file, exit 2 if any is bad."""
+    from harness.airframe.envelope import check_envelope
+    from harness.errors import InputError
     from harness.world.rules import check_buildable
-    from harness.world.scenario import ScenarioError, load_scenario, resolve_params
+    from harness.world.scenario import load_scenario, resolve_params
 
     bad = 0
     for name in files:
         try:
             loaded = load_scenario(name)
             check_buildable(loaded)
-        except (ScenarioError, AircraftError) as error:
+            exceeded = check_envelope(loaded, allow_envelope)
+        except InputError as error:
             where = "" if str(error).startswith(str(name)) else f"{name}: "
             typer.echo(f"harness: error: {where}{error}", err=True)
             bad += 1
@@ -32,7 +38,7 @@ def scenario_check(files: list[str] = typer.Argument(..., help="Scenario files t
         params = resolve_params(loaded)
         typer.echo(f"{name}: ok (preset {loaded.preset}, level {loaded.level}, K {loaded.capture_steps}, "
                    f"a_y_max {params.ay_max:g} m/s^2, R_min {params.turn_radius_min:.0f} m, "
-                   f"r_cap {params.capture_radius:g} m)")
+                   f"r_cap {params.capture_radius:g} m)" + (f"; envelope exceeded: {exceeded[0]}" if exceeded else ""))
     if bad:
         raise typer.Exit(2)
 

@@ -12,8 +12,10 @@ import typer
 
 from harness.cli.common import (
     AIRCRAFT_HELP,
+    ALLOW_ENVELOPE_HELP,
     MAX_SEED,
     _check_buildable,
+    _check_envelope,
     _check_output_file,
     _check_rrd,
     _fly,
@@ -64,6 +66,7 @@ def stream(
                                                         "streamed."),
     out: Optional[str] = typer.Option(None, "--out", help="Folder for --record."),
     rrd: Optional[Path] = typer.Option(None, "--rrd", metavar="FILE", help="Also write a rerun recording."),
+    allow_envelope: bool = typer.Option(False, "--allow-envelope-exceedance", help=ALLOW_ENVELOPE_HELP),
     aircraft: Optional[str] = typer.Option(None, "--aircraft", metavar="NAME|PATH", help=AIRCRAFT_HELP),
     spawn: bool = typer.Option(False, "--spawn", help="With --rrd: open the rerun viewer on it."),
 ) -> None:
@@ -103,6 +106,8 @@ def stream(
         check_episodes(episodes)
         loaded, bundle, _ = _matchup(_load_scenario(source, aircraft), policy, {}, None, None)
         _check_buildable(loaded)
+        if backend == "jsbsim":
+            _check_envelope(loaded, allow_envelope)
         flown = []
         source_episodes = _fly_each(loaded, bundle, backend, episodes, loaded.seed if seed is None else seed, flown,
                                     rate_hz)

@@ -1,0 +1,181 @@
+"""Any JSBSim airframe: named by path, prepared into a flyable folder, measured, checked against the
+scenario's envelope before flying (docs/aircraft.md)."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import shutil
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from harness.cli import app
+
+jsbsim = pytest.importorskip("jsbsim")
+STOCK = Path(jsbsim.get_default_root_dir()) / "aircraft"
+
+
+def tree_hash(folder: Path) -> str:
+    digest = hashlib.sha256()
+    for path in sorted(p for p in folder.rglob("*") if p.is_file()):
+        digest.update(str(path.relative_to(folder)).encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def shipped_copy(tmp_path: Path, name: str = "plane") -> Path:
+    from harness.paths import data_dir
+
+    folder = tmp_path / name
+    shutil.copytree(data_dir("aircraft") / "aerosonde-uav", folder)
+    (folder / "aerosonde-uav.xml").rename(folder / f"{name}.xml")
+    return folder
+
+
+def test_an_aircraft_is_a_shipped_name_or_a_path(tmp_path, monkeypatch):
+    from harness.airframe.folder import AircraftError, aircraft_folder, is_path
+    from harness.paths import data_dir
+
+    assert aircraft_folder("aerosonde-uav") == (data_dir("aircraft") / "aerosonde-uav").resolve()
+    plane = shipped_copy(tmp_path)
+    assert aircraft_folder(str(plane)) == plane.resolve()
+    monkeypatch.chdir(tmp_path)
+    assert aircraft_folder("./plane") == plane.resolve()
+    assert not is_path("plane") and is_path("./plane") and is_path("a/b") and is_path("~/x")
+    for reference, needle in (("plane", "no shipped airframe"), ("./missing", "no such folder"),
+                              (str(tmp_path), "no " + tmp_path.name + ".xml")):
+        with pytest.raises(AircraftError, match=needle) as error:
+            aircraft_folder(reference)
+        assert "\n" not in str(error.value)
+
+
+def test_a_scenario_names_its_airframe_by_a_path_relative_to_the_file(tmp_path, monkeypatch):
+    from harness.world.scenario import ScenarioError, load_scenario
+
+    plane = shipped_copy(tmp_path / "airframes")
+    (tmp_path / "scenarios").mkdir()
+    path = tmp_path / "scenarios" / "mine.yaml"
+    path.write_text("level: 1\njsbsim:\n  aircraft: ../airframes/plane\n")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    assert load_scenario(path).jsbsim.aircraft == str(plane.resolve())
+    path.write_text("level: 1\njsbsim:\n  aircraft: ../airframes/nothing\n")
+    with pytest.raises(ScenarioError, match=r"jsbsim\.aircraft: .*no such folder"):
+        load_scenario(path)
+
+
+def test_evaluate_flies_an_airframe_given_by_path_and_the_record_has_a_finite_stall_margin(tmp_path):
+    import pyarrow.parquet as pq
+
+    plane = shipped_copy(tmp_path)
+    before = tree_hash(plane)
+    result = CliRunner().invoke(app, ["evaluate", "level0", "--policy", "scripted", "--backend", "jsbsim",
+                                      "--episodes", "1", "--aircraft", str(plane), "--record",
+                                      "--out", str(tmp_path / "run"), "--workers", "1"])
+    assert result.exit_code == 0, result.output
+    margins = pq.read_table(tmp_path / "run" / "steps.parquet", columns=["stall_margin_deg", "vehicle"])
+    values = [m for m, v in zip(margins["stall_margin_deg"].to_pylist(), margins["vehicle"].to_pylist())
+              if v != "target" and m is not None]
+    assert values and all(math.isfinite(m) and m > 0 for m in values)
+    assert tree_hash(plane) == before  # read, never written
+
+
+def test_the_stall_angle_is_measured_from_the_airframes_lift():
+    from harness.airframe.facts import read_facts
+    from harness.airframe.measure import measure_stall
+
+    measured = measure_stall("aerosonde-uav", 28.0)
+    assert measured["alpha_deg"] == pytest.approx(12.0, abs=0.25)  # the lift table's peak (SOURCES.md)
+    assert read_facts("aerosonde-uav")["stall"]["alpha_deg"] == pytest.approx(measured["alpha_deg"])
+    stock = measure_stall(STOCK / "c172p", 40.0)
+    assert 12.0 < stock["alpha_deg"] < 20.0 and stock["cl_max"] > 1.0
+
+
+@pytest.mark.parametrize("name, kind", [("J3Cub", "piston"), ("pc7", "turboprop"), ("Pterosaur", "electric")])
+def test_engines_of_each_kind_run_after_loading(tmp_path, name, kind):
+    """A stock airframe's engines are started as JSBSim starts them in flight, and make thrust."""
+    from harness.airframe.model import FT, load_aircraft
+    from harness.airframe.prepare import attach_defaults, stage_folder
+
+    staged = stage_folder(STOCK / name, tmp_path / name, name, log=lambda _: None)
+    assert staged["kinds"] == [kind] * len(staged["kinds"]) and staged["kinds"]
+    attach_defaults(tmp_path / name, name, 30.0)  # Pterosaur reads /controls/flight/wing-fold
+    fdm = load_aircraft(tmp_path / name)
+    fdm["ic/h-sl-ft"] = 1000.0 / FT
+    fdm["ic/vt-fps"] = 30.0 / FT
+    fdm.run_ic()
+    for index in range(fdm.get_propulsion().get_num_engines()):
+        assert fdm[f"propulsion/engine[{index}]/set-running"] == 1
+        fdm[f"fcs/throttle-cmd-norm[{index}]"] = 1.0
+    for _ in range(120):
+        fdm.run()
+    assert fdm["forces/fbx-prop-lbs"] > 1.0
+
+
+def test_stage_attaches_the_autopilot_without_touching_the_source(tmp_path):
+    from harness.airframe.measure import measure_stall
+    from harness.airframe.model import load_aircraft, trim
+    from harness.airframe.prepare import attach_defaults, stage_folder
+
+    source = STOCK / "J3Cub"
+    before = tree_hash(source)
+    stage = tmp_path / "cub"
+    staged = stage_folder(source, stage, "cub", log=lambda _: None)
+    attach_defaults(stage, "cub", 24.0)
+    assert staged["bridge"] and staged["attached_systems"] == ["autopilot-gains", "autopilot", "harness-bridge"]
+    assert (stage / "cub.xml").is_file() and (stage / "Engines" / "Continental A-65-8.xml").is_file()
+    text = (stage / "cub.xml").read_text()
+    assert text.index('file="harness-bridge"') < text.index('file="Conventional Controls.xml"')
+    fdm = load_aircraft(stage)
+    assert fdm["ap/engage"] == 0 and fdm.get_property_manager().hasNode("harness/bridge/elevator")
+    point = trim(fdm, 24.0, aircraft=stage)  # the bridge leaves the trim path alone
+    assert point.trimmed and 0.0 < point.throttle < 1.0
+    assert measure_stall(stage, 28.0)["alpha_deg"] == pytest.approx(15.0, abs=0.5)
+    assert tree_hash(source) == before
+
+
+def facts_copy(tmp_path: Path, **changes) -> Path:
+    plane = shipped_copy(tmp_path)
+    facts = json.loads((plane / "airframe.json").read_text())
+    facts.update(changes)
+    (plane / "airframe.json").write_text(json.dumps(facts))
+    return plane
+
+
+def test_an_airframe_that_cannot_fly_the_envelope_is_refused_before_flying(tmp_path):
+    plane = facts_copy(tmp_path, level_trim_range=[24.0, 40.0])
+    out = tmp_path / "run"
+    args = ["evaluate", "level0", "--policy", "scripted", "--backend", "jsbsim", "--episodes", "1",
+            "--aircraft", str(plane), "--out", str(out), "--workers", "1"]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 2 and not out.exists()
+    assert result.stderr.count("\n") == 1 and "no level trim at V_min 20 m/s" in result.stderr
+    assert "--allow-envelope-exceedance" in result.stderr
+    check = CliRunner().invoke(app, ["scenario", "check", "level0"])
+    assert check.exit_code == 0, check.output
+    flown = CliRunner().invoke(app, [*args, "--allow-envelope-exceedance"])
+    assert flown.exit_code == 0, flown.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert "no level trim at V_min 20 m/s" in summary["envelope_exceedances"][0]
+    # a_y_max beyond the steady bank the airframe measured
+    steep = facts_copy(tmp_path / "b", turns=[{"speed": 24.0, "max_bank_deg": 30.0, "load_factor": 1.15,
+                                               "radius_min": 100.0}])
+    result = CliRunner().invoke(app, [*args[:-4], "--aircraft", str(steep), "--out", str(tmp_path / "run2")])
+    assert result.exit_code == 2 and "needs 45.6 deg of bank; at 24 m/s its steepest steady level turn is 30 deg" \
+        in result.stderr
+
+
+def test_airframe_envelope_of_an_airframe_that_does_not_trim_is_strict_json():
+    result = CliRunner().invoke(app, ["airframe", "envelope", "--aircraft", str(STOCK / "c172p"), "--speeds",
+                                      "20,40", "--json"])
+    assert result.exit_code == 0, result.output
+    rows = json.loads(result.stdout, parse_constant=lambda name: pytest.fail(f"{name} in --json"))
+    slow, fast = rows
+    assert slow["max_bank_deg"] == 0.0 and slow["radius_min"] is None and slow["alpha_deg"] is None
+    assert fast["max_bank_deg"] > 30.0 and fast["radius_min"] > 0
+    text = CliRunner().invoke(app, ["airframe", "envelope", "--aircraft", str(STOCK / "c172p"), "--speeds", "20"])
+    assert text.exit_code == 0 and "no steady turn trims" in text.output
