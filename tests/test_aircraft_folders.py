@@ -109,9 +109,26 @@ def test_engines_of_each_kind_run_after_loading(tmp_path, name, kind):
     fdm["ic/vt-fps"] = 30.0 / FT
     fdm.run_ic()
     for index in range(fdm.get_propulsion().get_num_engines()):
-        assert fdm[f"propulsion/engine[{index}]/set-running"] == 1
+        if kind != "electric":  # JSBSim's electric motor has no running state: it turns when powered
+            assert fdm[f"propulsion/engine[{index}]/set-running"] == 1
         fdm[f"fcs/throttle-cmd-norm[{index}]"] = 1.0
-    for _ in range(120):
+    for _ in range(480):  # 4 s at 120 Hz: a turboprop spools up in about 2
+        fdm.run()
+    if name == "Pterosaur":  # the one electric engine JSBSim ships ("dummy") declares 0 W
+        assert fdm["forces/fbx-prop-lbs"] == 0.0
+    else:
+        assert fdm["forces/fbx-prop-lbs"] > 1.0
+
+
+def test_the_shipped_electric_motor_makes_thrust_without_a_start():
+    from harness.airframe.model import FT, load_aircraft
+
+    fdm = load_aircraft("aerosonde-uav")
+    fdm["ic/h-sl-ft"] = 300.0 / FT
+    fdm["ic/vt-fps"] = 24.0 / FT
+    fdm.run_ic()
+    fdm["fcs/throttle-cmd-norm"] = 1.0
+    for _ in range(60):
         fdm.run()
     assert fdm["forces/fbx-prop-lbs"] > 1.0
 
@@ -179,3 +196,13 @@ def test_airframe_envelope_of_an_airframe_that_does_not_trim_is_strict_json():
     assert fast["max_bank_deg"] > 30.0 and fast["radius_min"] > 0
     text = CliRunner().invoke(app, ["airframe", "envelope", "--aircraft", str(STOCK / "c172p"), "--speeds", "20"])
     assert text.exit_code == 0 and "no steady turn trims" in text.output
+
+
+@pytest.mark.parametrize("command", [["autopilot", "design"], ["calibrate"]])
+def test_design_and_calibration_never_write_into_a_folder_named_by_path(tmp_path, command):
+    plane = shipped_copy(tmp_path)
+    before = tree_hash(plane)
+    result = CliRunner().invoke(app, [*command, "--aircraft", str(plane)])
+    assert result.exit_code == 2 and result.stderr.count("\n") == 1
+    assert "rewrites the shipped airframes' files only" in result.stderr and "aircraft prepare" in result.stderr
+    assert tree_hash(plane) == before

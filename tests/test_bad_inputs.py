@@ -34,8 +34,8 @@ SCENARIOS = {
     "tiny-arena.yaml": ("level: 0\nparams: {arena_width: 1.0e-6}\n", "params.arena_width"),
     "huge-arena.yaml": ("level: 0\nparams: {arena_width: 1.0e300}\n", "params.arena_width"),
     "inf-arena.yaml": ("level: 0\nparams: {arena_height: .inf}\n", "params.arena_height"),
-    "aircraft-path.yaml": ("level: 0\njsbsim: {aircraft: ../../etc}\n", "jsbsim.aircraft: no airframe '../../etc'"),
-    "aircraft-unknown.yaml": ("level: 0\njsbsim: {aircraft: no-such-plane}\n", "no airframe 'no-such-plane'"),
+    "aircraft-path.yaml": ("level: 0\njsbsim: {aircraft: ../../etc}\n", "jsbsim.aircraft: aircraft '../../etc': no such folder"),
+    "aircraft-unknown.yaml": ("level: 0\njsbsim: {aircraft: no-such-plane}\n", "aircraft 'no-such-plane': no shipped airframe of that name"),
     "altitude.yaml": ("level: 0\nhome: {altitude_m: 1.0e9}\n", "home.altitude_m"),
     "nan-reward.yaml": ("level: 0\nparams:\n  rewards: {mu_c: .nan}\n", "params.rewards.mu_c"),
     "nan-heading.yaml": ("level: 0\ninitial_state:\n  uav_0: {x: 100, y: 100, heading_deg: .nan, speed: 20}\n"
@@ -117,7 +117,7 @@ def test_record_needs_an_out_folder():
     (["bench", "world", "--batches", "0"], "--batches"),
     (["evaluate", "level0", "--episodes", str(10**30)], "--episodes"),
     (["airframe", "envelope", "--aircraft", "../etc"], "aircraft '../etc'"),
-    (["autopilot", "design", "--aircraft", "no-such-plane"], "--aircraft no-such-plane"),
+    (["autopilot", "design", "--aircraft", "no-such-plane"], "--aircraft: aircraft 'no-such-plane'"),
     (["train", "--out", "RUN", "--reward-forms", "sparse"], "--reward-forms"),
 ])
 def test_bad_options(tmp_path, args, needle):

@@ -113,16 +113,19 @@ def _flown_markdown(flown: dict) -> list[str]:
                      f"{f['settling_time_s']:.2f} | {'yes' if c['agrees'] else 'NO'} |")
     lines += ["", "Lateral acceleration of the ground track, as flown: the equivalent lag T_eq = integral of "
               "(1 - y/y_final) dt of a 0 -> 10 m/s^2 step and of a +10 -> -10 reversal, the largest sideslip "
-              "during each, and the airframe's bound on the reversal (full aileron, a_y = g tan(bank) of a "
-              "perfectly coordinated turn at each instant):", "",
-              "| speed (m/s) | step T_eq (s) | step rise (s) | step overshoot (%) | step max beta (deg) | "
-              "reversal T_eq (s) | reversal max beta (deg) | bound T_eq (s) |",
-              "|---:|---:|---:|---:|---:|---:|---:|---:|"]
+              "during each, and the airframe's bounds on both (full aileron, a_y = g tan(bank) of a perfectly "
+              "coordinated turn at each instant; flown / bound is how far the autopilot is from what the roll "
+              "authority allows):", "",
+              "| speed (m/s) | step T_eq (s) | step bound T_eq (s) | step rise (s) | step overshoot (%) | "
+              "step max beta (deg) | reversal T_eq (s) | reversal bound T_eq (s) | reversal max beta (deg) |",
+              "|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for row in flown["lateral"]:
-        st, rv, bd = row["step"], row["reversal"], row["reversal_bound"]
-        lines.append(f"| {row['speed']:g} | {st['equivalent_lag_s']:.2f} | {st['rise_time_s']:.2f} | "
+        st, rv, rb = row["step"], row["reversal"], row["reversal_bound"]
+        sb = row.get("step_bound")  # designs written before the step bound was measured lack it
+        step_bound = f"{sb['equivalent_lag_s']:.2f}" if sb else "-"
+        lines.append(f"| {row['speed']:g} | {st['equivalent_lag_s']:.2f} | {step_bound} | {st['rise_time_s']:.2f} | "
                      f"{st['overshoot_pct']:.0f} | {st['max_sideslip_deg']:.1f} | {rv['equivalent_lag_s']:.2f} | "
-                     f"{rv['max_sideslip_deg']:.1f} | {bd['equivalent_lag_s']:.2f} |")
+                     f"{rb['equivalent_lag_s']:.2f} | {rv['max_sideslip_deg']:.1f} |")
     return lines + [""]
 
 

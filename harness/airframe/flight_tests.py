@@ -131,6 +131,17 @@ def reversal_bound(settings, speed: float, ay: float = 10.0, window_s: float = 4
     response, held at -``ay`` once the bank gets there. Its ``step_metrics`` over ``window_s`` say how
     fast any autopilot could reverse on this airframe with this roll authority.
     """
+    return _roll_bound(settings, speed, ay, -ay, window_s, home, root)
+
+
+def step_bound(settings, speed: float, ay: float = 10.0, window_s: float = 4.0, home=None, root=None) -> dict:
+    """The airframe's physical bound on a 0 -> ``ay`` step (m/s^2, positive right), as
+    :func:`reversal_bound` from wings-level flight: full aileron into the turn, the response the
+    coordinated turn's g tan(bank), held at ``ay`` once the bank gets there."""
+    return _roll_bound(settings, speed, 0.0, ay, window_s, home, root)
+
+
+def _roll_bound(settings, speed: float, before: float, after: float, window_s: float, home, root) -> dict:
     from harness.dynamics.jsbsim_fleet import FlyingAircraft
     from harness.world.geodetic import ArenaFrame
     from harness.world.scenario import HomePosition
@@ -140,23 +151,24 @@ def reversal_bound(settings, speed: float, ay: float = 10.0, window_s: float = 4
     craft.start(0.0, 0.0, 90.0, float(speed))
     craft.v_min = craft.v_max = float(speed)
     fdm, rate = craft.fdm, settings.rate_hz
-    craft.command(0.0, -ay, 8.0)
-    for _ in range(int(8.0 * rate)):
+    craft.command(0.0, -before, 8.0)  # the arena's a_y is positive left
+    for _ in range(int((8.0 if before else 1.0) * rate)):
         fdm.run()
     for name in ("throttle", "elevator", "rudder"):  # the trim path holds the surfaces where they are
         fdm[f"fcs/{name}-cmd-norm"] = fdm[f"ap/{name}-servo"]
     fdm["fcs/pitch-trim-cmd-norm"] = 0.0
     fdm["ap/engage"] = 0
-    fdm["fcs/aileron-cmd-norm"] = -1.0 if fdm["attitude/phi-rad"] > 0 else 1.0
-    target_bank = -math.degrees(math.atan(ay / G))
+    right = after > before
+    fdm["fcs/aileron-cmd-norm"] = 1.0 if right else -1.0
+    target_bank = math.degrees(math.atan(after / G))
     banks, reached = [], False
     for _ in range(int(window_s * rate)):
         fdm.run()
         bank = math.degrees(fdm["attitude/phi-rad"])
-        reached = reached or bank <= target_bank
+        reached = reached or (bank >= target_bank if right else bank <= target_bank)
         banks.append(target_bank if reached else bank)
     t = np.arange(1, len(banks) + 1) / rate
-    return step_metrics(t, coordinated_ay(np.array(banks)), ay, -ay)
+    return step_metrics(t, coordinated_ay(np.array(banks)), before, after)
 
 
 # Small steps compared with the design's linear prediction: (loop, command, size, seconds). Small
@@ -204,7 +216,8 @@ def _trim_altitude(home) -> float:
 
 def lateral_figures(settings, speeds, ay: float = 10.0, home=None, root=None) -> list[dict]:
     """The figures of merit of a_y tracking per speed: the 0 -> ``ay`` step and the +``ay`` -> -``ay``
-    reversal as flown, and the airframe's reversal bound (``reversal_bound``)."""
+    reversal as flown, and the airframe's bounds on both (``step_bound``, ``reversal_bound``)."""
     return [{"speed": float(speed), "step": ay_step_figures(settings, speed, 0.0, ay, home=home, root=root),
              "reversal": ay_step_figures(settings, speed, ay, -ay, home=home, root=root),
+             "step_bound": step_bound(settings, speed, ay, home=home, root=root),
              "reversal_bound": reversal_bound(settings, speed, ay, home=home, root=root)} for speed in speeds]

@@ -338,11 +338,11 @@ def envelope_verdicts(envelope: list[dict], ay_max: float) -> list[dict]:
     return rows
 
 
-def envelope_exceedance_verdict(exceeded: list[str]) -> dict:
-    """The scenario's envelope against the airframe's measured one (``airframe.json``), as checked
-    before flying: holds when nothing was exceeded; what was (flown with --allow-envelope-exceedance)."""
-    return {"check": "the scenarios' envelope inside the airframe's (level trim at V_min and V_max, a_y_max "
-                     "within its steady bank)",
+def envelope_exceedance_verdict(scenario: str, exceeded: list[str]) -> dict:
+    """A scenario's envelope against the airframe's measured one (``airframe.json``), as checked before
+    flying: holds when nothing was exceeded; lists what was (flown with --allow-envelope-exceedance)."""
+    return {"check": f"{scenario}: its envelope inside the airframe's (level trim at V_min and V_max, a_y_max "
+                     "within the steepest steady bank)",
             "threshold": "no exceedance (harness.airframe.envelope)",
             "measured": "; ".join(exceeded) if exceeded else "none",
             "holds": not exceeded}

@@ -71,11 +71,11 @@ def validate(
 
     check_workers(workers)
     _check_rrd(rrd)
-    matchups, exceeded = [], []
+    matchups, exceeded = [], {}
     for name in scenarios:
         loaded, bundle, _ = _matchup(_load_scenario(name, aircraft), policy, {}, target, None)
         _check_buildable(loaded)
-        exceeded += [f"{loaded.name}: {problem}" for problem in _check_envelope(loaded, allow_envelope)]
+        exceeded[loaded.name] = _check_envelope(loaded, allow_envelope)
         matchups.append((loaded, bundle))
     names = [m[0].name for m in matchups]
     if len(set(names)) != len(names):
@@ -126,8 +126,8 @@ def validate(
         disconnect_ray()
     from harness.analysis.validate import envelope_exceedance_verdict
 
-    summary["envelope_exceedances"] = exceeded
-    summary["verdicts"].append(envelope_exceedance_verdict(exceeded))
+    summary["envelope_exceedances"] = {name: problems for name, problems in exceeded.items() if problems}
+    summary["verdicts"] += [envelope_exceedance_verdict(name, problems) for name, problems in exceeded.items()]
     written = write_report(summary, folder)
     write_json(folder / "summary.json", summary)  # last: it marks the folder complete
     if rrd is not None:

@@ -465,14 +465,15 @@ def load_scenario(source: Union[str, Path, Scenario, dict]) -> Scenario:
 def _aircraft_from_file(data: dict, path: Path) -> None:
     """A relative ``jsbsim.aircraft`` path is the scenario file's: made absolute against its folder,
     so that the scenario means the same airframe from any working directory and on any worker."""
-    from harness.airframe.folder import is_path
+    from harness.airframe.folder import AircraftError, aircraft_folder, is_path
 
     jsbsim = data.get("jsbsim")
     aircraft = jsbsim.get("aircraft") if isinstance(jsbsim, dict) else None
     if isinstance(aircraft, str) and is_path(aircraft):
-        folder = Path(aircraft).expanduser()
-        if not folder.is_absolute():
-            jsbsim["aircraft"] = str((path.parent / folder).resolve())
+        try:
+            jsbsim["aircraft"] = str(aircraft_folder(aircraft, base=path.parent))
+        except AircraftError as error:  # named as the file wrote it
+            raise ScenarioError(f"{path}: jsbsim.aircraft: {error}") from None
 
 
 def with_aircraft(scenario: Scenario, reference: str, base: Optional[Path] = None) -> Scenario:
