@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import tempfile
 from pathlib import Path
@@ -56,6 +57,19 @@ def write_text(path: Path, text: str) -> None:
     """Write ``text`` (UTF-8) to ``path`` atomically."""
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
+
+
+def null_if_not_finite(data):
+    """``data`` with every NaN or infinite float replaced by None, recursively (dicts, lists, tuples):
+    in the public JSON outputs a quantity that does not exist (a step that never reaches 90 %, no
+    steady turn at a speed) is null."""
+    if isinstance(data, float):
+        return data if math.isfinite(data) else None
+    if isinstance(data, dict):
+        return {key: null_if_not_finite(value) for key, value in data.items()}
+    if isinstance(data, (list, tuple)):
+        return [null_if_not_finite(value) for value in data]
+    return data
 
 
 def write_json(path: Path, data) -> None:

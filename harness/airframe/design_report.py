@@ -40,7 +40,9 @@ def design_json(design: dict) -> dict:
             "loops": [loop.to_dict() for loop in design["loops"]]}
     if "flown" in design:
         data["flown"] = design["flown"]
-    return data
+    from harness.atomic import null_if_not_finite
+
+    return null_if_not_finite(data)  # a flown step that never settles has no settling time: null
 
 
 def flown_agrees(design: dict) -> bool:

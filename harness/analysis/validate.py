@@ -331,7 +331,8 @@ def envelope_verdicts(envelope: list[dict], ay_max: float) -> list[dict]:
             {
                 "check": f"turn envelope at {row['speed']:g} m/s: a_y_max {ay_max:g} m/s^2 reachable",
                 "threshold": f"largest trimmed bank >= {need:.1f} deg and stall margin > 0",
-                "measured": f"largest bank {row['max_bank_deg']:g} deg, stall margin {row['stall_margin_deg']:.1f} deg",
+                "measured": f"largest bank {row['max_bank_deg']:g} deg, stall margin {row['stall_margin_deg']:.1f} deg"
+                            if row["max_bank_deg"] > 0 else "no steady turn trims at this speed",
                 "holds": bool(row["max_bank_deg"] >= need and row["stall_margin_deg"] > 0),
             }
         )
@@ -436,9 +437,14 @@ def validate(
             from harness.world.scenario import resolve_params
 
             envelope = turn_envelope(first.jsbsim.aircraft, list(ENVELOPE_SPEEDS))
-            summary["envelope"] = envelope
             summary["verdicts"] += envelope_verdicts(envelope, resolve_params(first).ay_max)
-            summary["turn_sweep_steps"] = turn_sweep_steps(first, rows)
+            # strict JSON: what does not exist at a speed (no steady turn trims there) is null
+            summary["envelope"] = [{k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                                    for k, v in row.items()} for row in envelope]
+            # strict JSON: a step that never reaches 90 % (an airframe that cannot turn that hard) has no rise time
+            from harness.atomic import null_if_not_finite
+
+            summary["turn_sweep_steps"] = null_if_not_finite(turn_sweep_steps(first, rows))
         if sweeps:
             from harness.analysis.sweep import sweep
 

@@ -129,6 +129,9 @@ def validate(
     summary["envelope_exceedances"] = {name: problems for name, problems in exceeded.items() if problems}
     summary["verdicts"] += [envelope_exceedance_verdict(name, problems) for name, problems in exceeded.items()]
     written = write_report(summary, folder)
+    from harness.atomic import null_if_not_finite
+
+    summary = null_if_not_finite(summary)  # strict JSON: what an airframe could not fly has no figure (null)
     write_json(folder / "summary.json", summary)  # last: it marks the folder complete
     if rrd is not None:
         from harness.sinks.record import read_record

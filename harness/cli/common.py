@@ -12,6 +12,9 @@ from typing import Optional
 import typer
 import typer.core
 
+# click's Abort (a Ctrl-C at a prompt); typer's vendored click (typer >= 0.24) has none.
+_ABORT = getattr((getattr(typer.core, "_click", None) or __import__("click")).exceptions, "Abort", KeyboardInterrupt)
+
 
 class _OneLineErrors(typer.core.TyperGroup):
     """Usage errors (a value out of range, a missing option, an unknown command) as one line, like
@@ -35,7 +38,7 @@ class _OneLineErrors(typer.core.TyperGroup):
         except errors.ClickException as error:
             typer.echo(f"harness: error: {error.format_message()}", err=True)
             sys.exit(error.exit_code)
-        except errors.Abort:
+        except _ABORT:
             sys.exit(130)
         sys.exit(code if isinstance(code, int) else 0)
 
