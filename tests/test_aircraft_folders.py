@@ -206,3 +206,44 @@ def test_design_and_calibration_never_write_into_a_folder_named_by_path(tmp_path
     assert result.exit_code == 2 and result.stderr.count("\n") == 1
     assert "rewrites the shipped airframes' files only" in result.stderr and "aircraft prepare" in result.stderr
     assert tree_hash(plane) == before
+
+
+def test_prepare_refuses_bad_input_in_one_line_and_writes_nothing(tmp_path):
+    plane = shipped_copy(tmp_path)
+    before = tree_hash(plane)
+    (tmp_path / "taken").mkdir()
+    cases = [
+        ([str(plane), "--out", str(tmp_path / "taken")], "exists; prepare writes a new folder"),
+        ([str(plane), "--out", str(plane / "inside")], "inside the source folder"),
+        ([str(plane), "--out", str(tmp_path / "no" / "such" / "dir")], "no folder"),
+        ([str(tmp_path / "missing"), "--out", str(tmp_path / "x")], "no such folder"),
+        ([str(plane), "--out", str(tmp_path / "y"), "--speeds", "30,20"], "--speeds"),
+        ([str(STOCK / "c172p"), "--out", str(tmp_path / "z"), "--speeds", "20,32"], "no level trim at 20 m/s of the design speeds (it trims from 26 to 48 m/s)"),
+    ]
+    for args, needle in cases:
+        result = CliRunner().invoke(app, ["aircraft", "prepare", *args])
+        assert result.exit_code == 2, (args, result.output)
+        assert result.stderr.count("\n") == 1 and needle in result.stderr, (needle, result.stderr)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["plane", "taken"]  # no staging folder left behind
+    assert tree_hash(plane) == before
+
+
+@pytest.mark.slow
+def test_prepare_a_stock_airframe_end_to_end(tmp_path):
+    """`aircraft prepare` on the JSBSim package's J3Cub: a flyable folder with everything docs/aircraft.md
+    lists, the source unchanged, and the checks' verdict in the exit code (about 4 minutes)."""
+    source = STOCK / "J3Cub"
+    before = tree_hash(source)
+    out = tmp_path / "cub"
+    result = CliRunner().invoke(app, ["aircraft", "prepare", str(source), "--out", str(out), "--json"])
+    assert result.exit_code in (0, 1), result.output
+    summary = json.loads(result.stdout)
+    assert (result.exit_code == 0) == (not summary["disagreements"])
+    facts = json.loads((out / "airframe.json").read_text())
+    assert math.isfinite(facts["stall"]["alpha_deg"]) and facts["engine"]["kinds"] == ["piston"]
+    assert facts["level_trim_range"][0] <= 20.0 and facts["level_trim_range"][1] >= 32.0
+    for name in ("cub.xml", "Systems/autopilot.xml", "Systems/autopilot-gains.xml", "Systems/harness-bridge.xml",
+                 "design/design.json", "design/design.md", "design/reduced-order.json"):
+        assert (out / name).is_file(), name
+    assert all("step_bound" in row and "reversal_bound" in row for row in summary["lateral"])
+    assert tree_hash(source) == before
