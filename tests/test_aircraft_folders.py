@@ -174,6 +174,12 @@ def test_an_airframe_that_cannot_fly_the_envelope_is_refused_before_flying(tmp_p
     assert "--allow-envelope-exceedance" in result.stderr
     check = CliRunner().invoke(app, ["scenario", "check", "level0"])
     assert check.exit_code == 0, check.output
+    scenario = tmp_path / "low.yaml"
+    scenario.write_text("level: 0\njsbsim:\n  aircraft: ./plane\n")
+    check = CliRunner().invoke(app, ["scenario", "check", str(scenario)])
+    assert check.exit_code == 2 and "no level trim at V_min 20 m/s" in check.stderr
+    check = CliRunner().invoke(app, ["scenario", "check", str(scenario), "--allow-envelope-exceedance"])
+    assert check.exit_code == 0 and "envelope exceeded: " in check.stdout
     flown = CliRunner().invoke(app, [*args, "--allow-envelope-exceedance"])
     assert flown.exit_code == 0, flown.output
     summary = json.loads((out / "summary.json").read_text())
