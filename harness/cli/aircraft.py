@@ -199,7 +199,9 @@ def aircraft_prepare(
     except KeyboardInterrupt:
         fail(f"interrupted; nothing written ({out} does not exist)", code=130)
     if as_json:
-        typer.echo(json.dumps(summary, indent=2, allow_nan=False))
+        from harness.atomic import null_if_not_finite
+
+        typer.echo(json.dumps(null_if_not_finite(summary), indent=2, allow_nan=False))
     else:
         facts = summary["facts"]
         typer.echo(f"wrote {summary['out']}: stall {facts['stall']['alpha_deg']:g} deg (CL_max "
