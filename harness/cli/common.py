@@ -12,6 +12,9 @@ from typing import Optional
 import typer
 import typer.core
 
+# click's Abort (a Ctrl-C at a prompt); typer's vendored click (typer >= 0.24) has none.
+_ABORT = getattr((getattr(typer.core, "_click", None) or __import__("click")).exceptions, "Abort", KeyboardInterrupt)
+
 
 class _OneLineErrors(typer.core.TyperGroup):
     """Usage errors (a value out of range, a missing option, an unknown command) as one line, like
@@ -35,7 +38,7 @@ class _OneLineErrors(typer.core.TyperGroup):
         except errors.ClickException as error:
             typer.echo(f"harness: error: {error.format_message()}", err=True)
             sys.exit(error.exit_code)
-        except errors.Abort:
+        except _ABORT:
             sys.exit(130)
         sys.exit(code if isinstance(code, int) else 0)
 
@@ -50,6 +53,8 @@ app.add_typer(bench_app, name="bench")
 app.add_typer(policy_app, name="policy")
 airframe_app = typer.Typer(no_args_is_help=True, help="JSBSim airframes: trim and turn envelope.")
 app.add_typer(airframe_app, name="airframe")
+aircraft_app = typer.Typer(no_args_is_help=True, help="Bring a JSBSim aircraft: make a flyable folder of it.")
+app.add_typer(aircraft_app, name="aircraft")
 autopilot_app = typer.Typer(no_args_is_help=True, help="Autopilot design from the airframe's linearisation.")
 app.add_typer(autopilot_app, name="autopilot")
 record_app = typer.Typer(no_args_is_help=True, help="Run records: conversions for ground tools.")
@@ -138,13 +143,35 @@ def _check_buildable(loaded) -> None:
         fail(str(error))
 
 
-def _load_scenario(source: str):
-    from harness.world.scenario import ScenarioError, load_scenario
+def _load_scenario(source: str, aircraft: Optional[str] = None):
+    """The scenario ``source``, flown by ``aircraft`` when given (``--aircraft NAME|PATH``)."""
+    from harness.world.scenario import ScenarioError, load_scenario, with_aircraft
 
     try:
-        return load_scenario(source)
+        scenario = load_scenario(source)
+        return scenario if aircraft is None else with_aircraft(scenario, aircraft)
     except ScenarioError as error:
         fail(str(error))
+
+
+def _check_envelope(loaded, allow: bool) -> list[str]:
+    """The scenario's envelope against its airframe's (``harness.airframe.envelope``), before flying:
+    one line and exit 2 where the airframe cannot fly it, unless ``allow``; returns what it exceeds."""
+    from harness.airframe.envelope import check_envelope
+    from harness.errors import InputError
+
+    try:
+        return check_envelope(loaded, allow)
+    except InputError as error:
+        fail(str(error))
+
+
+ALLOW_ENVELOPE_HELP = ("Fly even where the airframe cannot fly the scenario's envelope (no level trim at V_min or "
+                       "V_max, a_y_max beyond its steady bank); recorded in the run's summary.")
+
+
+AIRCRAFT_HELP = ("The JSBSim airframe: a shipped name (aerosonde-uav) or a path to an aircraft folder (one "
+                 "`harness aircraft prepare` wrote); default: the scenario's jsbsim.aircraft.")
 
 
 def _progress(total: int, description: str):
