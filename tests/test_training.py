@@ -11,6 +11,7 @@ import yaml
 from typer.testing import CliRunner
 
 from harness.cli import app
+from harness.policies.actors import scripted_pursuer_settings
 from harness.train.curriculum import CurriculumConfig
 from harness.train.maddpg import MADDPGConfig
 from harness.train.trainer import TrainConfig, Trainer, evaluate_policy_folder, finish_run, level_scenario
@@ -18,7 +19,10 @@ from harness.world.scenario import resolve_params
 
 
 def tiny_config(**overrides) -> TrainConfig:
-    base = dict(n_envs=8, warmup_env_steps=0, max_env_steps=640, max_minutes=10.0, imitation_episodes=16,
+    # The scripted defaults as teacher, no contact cost, one evaluation interval: small runs that do not
+    # depend on the shipped recipe's options.
+    base = dict(teacher=scripted_pursuer_settings(), target_contact_cost=None, last_level_eval_every_episodes=None,
+                n_envs=8, warmup_env_steps=0, max_env_steps=640, max_minutes=10.0, imitation_episodes=16,
                 imitation_epochs=2, critic_warmup_updates=5, eval_every_episodes=0, checkpoint_minutes=100.0,
                 final_eval_episodes=0, threads=1, updates_per_env_step=0.125,
                 maddpg=MADDPGConfig(hidden=(16, 16), batch_size=32, buffer_size=4000, anchor_weight=1.0),

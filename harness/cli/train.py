@@ -48,10 +48,10 @@ def train(
                                                "(--no-target-imitation: it starts untrained, as in the paper)."),
     reward_forms: Optional[str] = typer.Option(None, "--reward-forms",
                                      help="paper: section 3.3's reward forms; shaped: the project's earlier ones "
-                                          "(the shipped policies'); default paper."),
+                                          "(the earlier policies'); default paper."),
     target_kinematics: Optional[str] = typer.Option(None, "--target-kinematics",
                                           help="paper: eq. 5's per-axis acceleration limit for the target; "
-                                               "norm-clip: the vector's length (the shipped policies'); "
+                                               "norm-clip: the vector's length (the earlier policies'); "
                                                "default paper."),
     promotion: Optional[str] = typer.Option(
         None, "--promotion", help="Curriculum promotion rule: paper (Algorithm 1: 300-episode window at 80 % "

@@ -96,7 +96,7 @@ class TrainConfig:
     # the target less than a capture held to success (5 to 10), so a learned target learns to ram.
     target_contact_cost: Optional[float] = 20.0
     # The world's rules the run trains under: the paper's reward forms and target kinematics (section
-    # 3.3, eq. 5), or the project's earlier ones ("shaped", "norm-clip"; the shipped policies'), so a
+    # 3.3, eq. 5), or the project's earlier ones ("shaped", "norm-clip"; the earlier policies'), so a
     # run's rewards stay what they were when the defaults change.
     reward_forms: str = "paper"
     target_kinematics: str = "paper"

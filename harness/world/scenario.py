@@ -38,7 +38,8 @@ TargetKinematics = Literal["paper", "norm-clip", "logged"]
 class RewardParams(BaseModel):
     """Reward coefficients of the paper's section 3.3 (pursuers first, then the target), and which
     functional forms they multiply: ``paper`` (section 3.3 as written) or ``shaped`` (the project's
-    earlier forms, with which the shipped policies were trained). ``harness.world.rules`` states both."""
+    earlier forms, with which the policies before the current ones were trained). ``harness.world.rules``
+    states both."""
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True, strict=True)
 
