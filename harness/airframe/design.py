@@ -402,7 +402,18 @@ def design_longitudinal(lin: Linearisation, speed: float, speed_err: float = 0.5
 # --------------------------------------------------------------------------------------------------
 
 SPEED_REFERENCE_FPS = "ap/speed-ref-fps"  # the airspeed reference (autopilot.xml's ap/speed-ref-mps), ft/s
-FEEDFORWARD_SPEEDS = (18.0, 20.0, 22.0, 24.0, 26.0, 28.0, 30.0, 32.0, 34.0, 35.0)
+FEEDFORWARD_SPEEDS = (18.0, 20.0, 22.0, 24.0, 26.0, 28.0, 30.0, 32.0, 34.0, 35.0)  # feedforward_speeds(20..32)
+
+
+def feedforward_speeds(speeds) -> tuple[float, ...]:
+    """The feed-forward tables' speeds for a design grid: from 0.9 x its lowest speed in steps of a sixth
+    of its span, and 1.1 x its highest (floored to a whole m/s) last, so that the tables cover the
+    speeds a scenario's limits let the aircraft stray to. (20, ..., 32) gives 18, 20, ..., 34, 35."""
+    low, high = min(speeds), max(speeds)
+    step = (high - low) / 6.0
+    end = float(np.floor(1.1 * high))
+    grid = [float(round(v, 6)) for v in np.arange(0.9 * low, end - 1e-9, step)]
+    return tuple(grid + [end])
 FEEDFORWARD_BANKS = (0.0, 20.0, 35.0, 45.0)
 DESIGN_SPEEDS = (20.0, 24.0, 28.0, 32.0)
 
@@ -436,17 +447,19 @@ def neutral_gains_xml() -> str:
     return gains_xml(design, "neutral gains (zeros)")
 
 
-def feedforward_tables(aircraft: str, speeds=FEEDFORWARD_SPEEDS, banks=FEEDFORWARD_BANKS, root=None) -> dict:
+def feedforward_tables(aircraft: str, speeds=FEEDFORWARD_SPEEDS, banks=FEEDFORWARD_BANKS, root=None,
+                       required=None) -> dict:
     """Trim values as a + b (n - 1) per speed (n = 1 / cos(bank)): the turn compensation.
 
     For throttle, elevator, alpha and theta, a least-squares line through the level and turning
     trims at each speed (banks that fail to trim are left out). Also the throttle per m/s^2 of
-    acceleration, 1 / (dV'/d throttle) from the level linearisation.
+    acceleration, 1 / (dV'/d throttle) from the level linearisation. With ``required`` (the design
+    speeds), a speed outside them where the airframe does not trim is left out of the tables.
     """
     from harness.airframe.model import load_aircraft, trim
 
     rows = {k: {"level": [], "per_load": []} for k in ("throttle", "elevator", "alpha_rad", "theta_rad")}
-    per_ax = []
+    per_ax, kept = [], []
     for speed in speeds:
         samples = []
         for bank in banks:
@@ -457,10 +470,14 @@ def feedforward_tables(aircraft: str, speeds=FEEDFORWARD_SPEEDS, banks=FEEDFORWA
                 continue
             if bank == 0.0:
                 model = longitudinal_model(linearise(fdm))
-                per_ax.append(1.0 / float(model.B[0, 0]))
+                level_per_ax = 1.0 / float(model.B[0, 0])
             samples.append((1.0 / np.cos(np.radians(bank)) - 1.0, point))
         if len(samples) < 2 or samples[0][0] != 0.0:
+            if required is not None and not any(abs(speed - v) < 1e-9 for v in required):
+                continue  # outside what the airframe trims: the tables stop at the last speed that does
             raise TrimError(f"{aircraft}: too few trims at {speed} m/s for the feed-forward")
+        kept.append(float(speed))
+        per_ax.append(level_per_ax)
         x = np.array([s[0] for s in samples])
         for key, values in (("throttle", [s[1].throttle for s in samples]),
                             ("elevator", [s[1].elevator for s in samples]),
@@ -469,7 +486,9 @@ def feedforward_tables(aircraft: str, speeds=FEEDFORWARD_SPEEDS, banks=FEEDFORWA
             slope, intercept = np.polyfit(x, np.asarray(values), 1)
             rows[key]["level"].append(float(intercept))
             rows[key]["per_load"].append(float(slope))
-    return {"speeds": [float(v) for v in speeds], **rows, "throttle_per_ax": per_ax}
+    if len(kept) < 2:
+        raise TrimError(f"{aircraft}: too few speeds trim for the feed-forward tables ({', '.join(map(str, kept))})")
+    return {"speeds": kept, **rows, "throttle_per_ax": per_ax}
 
 
 def feedforward_slopes(feedforward: dict, speed: float) -> dict:
@@ -529,7 +548,7 @@ def thrust_lag(aircraft: str, speed: float, root=None, step: float = 0.1, window
 def design_aircraft(aircraft: str, speeds=DESIGN_SPEEDS) -> dict:
     """The full design: loops per speed, the gain schedule and the feed-forward tables."""
     with design_copy(aircraft) as root:
-        feedforward = feedforward_tables(aircraft, root=root)
+        feedforward = feedforward_tables(aircraft, speeds=feedforward_speeds(speeds), root=root, required=speeds)
         loops = [loop for speed in speeds for loop in design_speed(aircraft, float(speed), root, feedforward)]
     schedule: dict[str, list[float]] = {}
     for loop in loops:

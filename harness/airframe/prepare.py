@@ -258,7 +258,7 @@ def prepare(src: str, out: Path, speeds: Sequence[float] = DEFAULT_SPEEDS,
     from harness.airframe.design import design_aircraft, fly_design
     from harness.airframe.design_report import all_margins_met, write_design
     from harness.airframe.measure import measure_stall
-    from harness.atomic import fsync_path, write_json
+    from harness.atomic import fsync_path, null_if_not_finite, write_json
 
     source = aircraft_folder(src)
     out = Path(out).expanduser().resolve()
@@ -282,8 +282,8 @@ def prepare(src: str, out: Path, speeds: Sequence[float] = DEFAULT_SPEEDS,
         stall = measure_stall(stage, speeds[len(speeds) // 2])
         write_json(stage / FACTS_FILE, {"schema": FACTS_SCHEMA, "name": name, "stall": stall})
         log("level trims and steady turns")
-        facts = facts_document(name, staged, measure_airframe(stage, speeds, trim_speeds), defaults)
-        write_json(stage / FACTS_FILE, facts)
+        facts = null_if_not_finite(facts_document(name, staged, measure_airframe(stage, speeds, trim_speeds), defaults))
+        write_json(stage / FACTS_FILE, facts)  # strict JSON: a speed with no steady turn has no alpha (null)
         untrimmed = [row["speed"] for row in facts["level_trim"] if not row["trimmed"] and row["speed"] in speeds]
         if untrimmed:
             missing = ", ".join(f"{v:g}" for v in untrimmed)
