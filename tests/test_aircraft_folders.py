@@ -253,3 +253,13 @@ def test_prepare_a_stock_airframe_end_to_end(tmp_path):
         assert (out / name).is_file(), name
     assert all("step_bound" in row and "reversal_bound" in row for row in summary["lateral"])
     assert tree_hash(source) == before
+
+
+def test_the_feed_forward_tables_follow_the_design_speeds():
+    """The tables cover 0.9 x the lowest to 1.1 x the highest design speed, whatever the airframe's
+    speed range: the shipped grid for 20..32 m/s, another for a faster airframe."""
+    from harness.airframe.design import DESIGN_SPEEDS, FEEDFORWARD_SPEEDS, feedforward_speeds
+
+    assert feedforward_speeds(DESIGN_SPEEDS) == FEEDFORWARD_SPEEDS
+    fast = feedforward_speeds((50.0, 55.0, 60.0))
+    assert fast[0] == pytest.approx(45.0) and fast[-1] == 66.0 and list(fast) == sorted(fast)

@@ -28,6 +28,7 @@ from typing import Callable, Optional, Sequence
 
 from harness.airframe.facts import FACTS_FILE, FACTS_SCHEMA
 from harness.airframe.folder import AircraftError, aircraft_folder
+from harness.errors import InputError
 
 SYSTEMS_TEMPLATES = Path(__file__).resolve().parent / "systems"
 HARNESS_SYSTEMS = ("harness-defaults", "autopilot-gains", "autopilot", "harness-bridge")
@@ -304,6 +305,8 @@ def prepare(src: str, out: Path, speeds: Sequence[float] = DEFAULT_SPEEDS,
                 fsync_path(item)
         os.replace(stage, out)
         fsync_path(out.parent)
+    except InputError as error:  # a TrimError, an AircraftError: name the source, not the staging copy
+        raise PrepareError(str(error).replace(str(holder / name), str(source))) from None
     finally:
         shutil.rmtree(holder, ignore_errors=True)
     checks = design["flown"]["checks"]
