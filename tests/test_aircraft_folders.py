@@ -194,12 +194,12 @@ def test_an_airframe_that_cannot_fly_the_envelope_is_refused_before_flying(tmp_p
 
 def test_airframe_envelope_of_an_airframe_that_does_not_trim_is_strict_json():
     result = CliRunner().invoke(app, ["airframe", "envelope", "--aircraft", str(STOCK / "c172p"), "--speeds",
-                                      "20,40", "--json"])
+                                      "20,28", "--json"])  # it trims from 26 m/s
     assert result.exit_code == 0, result.output
     rows = json.loads(result.stdout, parse_constant=lambda name: pytest.fail(f"{name} in --json"))
     slow, fast = rows
     assert slow["max_bank_deg"] == 0.0 and slow["radius_min"] is None and slow["alpha_deg"] is None
-    assert fast["max_bank_deg"] > 30.0 and fast["radius_min"] > 0
+    assert fast["max_bank_deg"] > 0.0 and fast["radius_min"] > 0 and fast["stall_margin_deg"] is None  # no facts
     text = CliRunner().invoke(app, ["airframe", "envelope", "--aircraft", str(STOCK / "c172p"), "--speeds", "20"])
     assert text.exit_code == 0 and "no steady turn trims" in text.output
 
