@@ -12,9 +12,8 @@ import math
 
 from harness.airframe.facts import FACTS_FILE, read_facts
 from harness.airframe.folder import aircraft_folder
+from harness.airframe.model import G
 from harness.errors import InputError
-
-G = 9.80665
 
 
 class EnvelopeError(InputError):

@@ -19,7 +19,6 @@ Nothing is written into ``SRC``; ``DIR`` appears whole at the end or not at all.
 
 from __future__ import annotations
 
-import math
 import re
 import shutil
 import xml.etree.ElementTree as ET
@@ -220,9 +219,6 @@ def measure_airframe(folder: Path, speeds: Sequence[float], trim_speeds: Sequenc
             level.append({"speed": float(speed), "trimmed": False})
     trimmed = [row["speed"] for row in level if row["trimmed"]]
     turns = turn_envelope(folder, [v for v in speeds if v in trimmed]) if trimmed else []
-    for row in turns:
-        if not math.isfinite(row["radius_min"]):
-            row["radius_min"] = None
     return {"stall": stall, "level_trim": level,
             "level_trim_range": [min(trimmed), max(trimmed)] if trimmed else None, "turns": turns}
 

@@ -438,9 +438,9 @@ def validate(
 
             envelope = turn_envelope(first.jsbsim.aircraft, list(ENVELOPE_SPEEDS))
             summary["verdicts"] += envelope_verdicts(envelope, resolve_params(first).ay_max)
-            # strict JSON: what does not exist at a speed (no steady turn trims there) is null
-            summary["envelope"] = [{k: (None if isinstance(v, float) and not math.isfinite(v) else v)
-                                    for k, v in row.items()} for row in envelope]
+            from harness.atomic import null_if_not_finite
+
+            summary["envelope"] = null_if_not_finite(envelope)  # no steady turn at a speed: null, strict JSON
             # strict JSON: a step that never reaches 90 % (an airframe that cannot turn that hard) has no rise time
             from harness.atomic import null_if_not_finite
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import Optional
 
@@ -151,10 +150,9 @@ def airframe_envelope(
         rows = turn_envelope(aircraft, _floats(speeds, "--speeds", low=1.0, high=200.0))
     except AircraftError as error:
         fail(str(error))
-    for row in rows:  # strict JSON: what does not exist at that speed (no trim, no stall angle) is null
-        for key, value in row.items():
-            if isinstance(value, float) and not math.isfinite(value):
-                row[key] = None
+    from harness.atomic import null_if_not_finite
+
+    rows = null_if_not_finite(rows)  # strict JSON: what does not exist at that speed (no trim, no stall angle)
     if as_json:
         typer.echo(json.dumps(rows, indent=2, allow_nan=False))
         return
