@@ -263,3 +263,38 @@ def test_the_feed_forward_tables_follow_the_design_speeds():
     assert feedforward_speeds(DESIGN_SPEEDS) == FEEDFORWARD_SPEEDS
     fast = feedforward_speeds((50.0, 55.0, 60.0))
     assert fast[0] == pytest.approx(45.0) and fast[-1] == 66.0 and list(fast) == sorted(fast)
+
+
+@pytest.mark.parametrize("name, low, high", [("J3Cub", 0.8, 1.6), ("DHC6", 2.0, 4.5)])
+def test_the_thrust_lag_is_measured_against_an_unstepped_twin(tmp_path, name, low, high):
+    """A piston's propeller takes about a second to follow the throttle, a turboprop several; the
+    shipped electric motor follows at once. The DHC6's governor moves its thrust by hundreds of lbf
+    after a trim with no step at all: only the stepped-minus-twin difference reads as the lag."""
+    from harness.airframe.design import thrust_lag
+    from harness.airframe.prepare import attach_defaults, stage_folder
+
+    stage = tmp_path / name.lower()
+    stage_folder(STOCK / name, stage, stage.name, log=lambda _: None)
+    speed = 24.0 if name == "J3Cub" else 60.0
+    attach_defaults(stage, stage.name, speed)
+    assert low <= thrust_lag(str(stage), speed) <= high
+    assert thrust_lag("aerosonde-uav", 24.0) == 0.0
+
+
+def test_the_airspeed_reference_is_bounded_by_the_airframes_level_trim_range(tmp_path):
+    """autopilot.xml's defaults (18-35 m/s) would clamp a faster airframe's speed reference; the
+    flight code sets the bounds from airframe.json's measured level-trim range at every start."""
+    from harness.dynamics.jsbsim_fleet import FlyingAircraft
+    from harness.world.geodetic import ArenaFrame
+    from harness.world.scenario import HomePosition, JSBSimSettings
+
+    plane = facts_copy(tmp_path, level_trim_range=[17.0, 41.0])
+    craft = FlyingAircraft(JSBSimSettings(aircraft=str(plane)), ArenaFrame.from_home(HomePosition()))
+    craft.start(0.0, 0.0, 90.0, 24.0)
+    assert (craft.fdm["ap/limit/speed-min-mps"], craft.fdm["ap/limit/speed-max-mps"]) == (17.0, 41.0)
+    craft.fdm["ap/speed-cmd-mps"] = 40.0
+    craft.fdm.run()
+    assert craft.fdm["ap/speed-ref-mps"] == pytest.approx(40.0)
+    broken = facts_copy(tmp_path / "b", level_trim_range=[30.0])
+    with pytest.raises(Exception, match="level_trim_range"):
+        FlyingAircraft(JSBSimSettings(aircraft=str(broken)), ArenaFrame.from_home(HomePosition()))

@@ -520,29 +520,64 @@ def design_speed(aircraft: str, speed: float, root=None, feedforward: dict | Non
 ENGINE_LAG_MIN_S = SERVO_TAU  # a thrust lag shorter than the servo's is left out of the design
 
 
-def thrust_lag(aircraft: str, speed: float, root=None, step: float = 0.1, window_s: float = 3.0) -> float:
-    """The equivalent lag (s) of the airframe's thrust after a throttle step from level trim at
-    ``speed``: integral of (1 - (T - T_0) / (T_end - T_0)) dt over ``window_s``, the autopilot off
-    and the surfaces at their trim (the airspeed hardly moves in that time). 0 for a thrust that
-    follows the throttle at once (an electric motor on a direct thruster), about 1 s for a piston
-    engine turning a propeller up."""
+THRUST_LAG_GRID = np.round(np.arange(0.0, 5.0 + 1e-9, 0.01), 2)  # s, the first-order lags tried
+
+
+def thrust_lag(aircraft: str, speed: float, root=None, step: float = 0.1, window_s: float = 8.0) -> float:
+    """The equivalent lag (s) of the airframe's thrust after a throttle step from level trim at ``speed``.
+
+    The stepped flight (every engine's throttle moved by ``step``, the autopilot off, the surfaces at
+    their trim) minus its unstepped twin gives dT(t) and dV(t) over ``window_s``; the twin removes
+    what the engines do on their own after a trim (a turboprop's governor settles for seconds: on
+    the DHC6 at 60 m/s the total thrust moves by 500 lbf without any step). A least-squares fit
+    dT = k (1 - exp(-t / tau)) + c dV over a grid of tau (``THRUST_LAG_GRID``) separates the
+    throttle's share from the propeller's thrust falling as the aircraft speeds up (c of the
+    opposite sign to k, or 0: dV grows with the integral of dT, so a free c would fit the lag
+    itself); the lag returned is the equivalent lag of the throttle's share, integral of
+    (1 - (dT - c dV) / k) dt (for a first order, its tau; a turboprop's delayed rise counts whole).
+    0 for a thrust that follows the throttle at once (an electric motor), about 1 s for a piston
+    engine turning its propeller up, 2 s for a turboprop.
+    """
     from harness.airframe.model import load_aircraft, trim
 
     dt = 1.0 / 60.0
-    fdm = load_aircraft(aircraft, dt=dt, root=root)
-    fdm["ap/engage"] = 0
-    trim(fdm, speed, aircraft=aircraft)
-    before = fdm["forces/fbx-prop-lbs"]
-    throttle = fdm["fcs/throttle-cmd-norm"]
-    fdm["fcs/throttle-cmd-norm"] = throttle + (step if throttle + step <= 1.0 else -step)
-    thrust = []
-    for _ in range(int(round(window_s / dt))):
-        fdm.run()
-        thrust.append(fdm["forces/fbx-prop-lbs"])
-    change = np.asarray(thrust) - before
-    if abs(change[-1]) < 1e-9:
+
+    def fly(change: float) -> tuple[np.ndarray, np.ndarray]:
+        fdm = load_aircraft(aircraft, dt=dt, root=root)
+        fdm["ap/engage"] = 0
+        trim(fdm, speed, aircraft=aircraft)
+        throttle = fdm["fcs/throttle-cmd-norm"]
+        if throttle + abs(change) > 1.0:
+            change = -change
+        for engine in range(fdm.get_propulsion().get_num_engines()):
+            fdm[f"fcs/throttle-cmd-norm[{engine}]"] = throttle + change
+        rows = []
+        for _ in range(int(round(window_s / dt))):
+            fdm.run()
+            rows.append((fdm["forces/fbx-prop-lbs"], fdm["velocities/vt-fps"]))
+        return np.asarray(rows).T
+
+    (thrust, airspeed), (thrust0, airspeed0) = fly(step), fly(0.0)
+    d_thrust, d_speed = thrust - thrust0, airspeed - airspeed0
+    if np.abs(d_thrust).max() < 1e-9:
         return 0.0
-    return float(max(np.sum(1.0 - change / change[-1]) * dt, 0.0))
+    t = np.arange(1, len(d_thrust) + 1) * dt
+    best, fit = np.inf, (1.0, 0.0)
+    for tau in THRUST_LAG_GRID:
+        shape = np.ones_like(t) if tau == 0.0 else 1.0 - np.exp(-t / tau)
+        basis = np.column_stack((shape, d_speed))
+        coef, *_ = np.linalg.lstsq(basis, d_thrust, rcond=None)
+        if coef[1] * np.sign(coef[0]) > 0.0:  # a thrust that grows with speed is the lag read as c dV: c = 0
+            basis = shape[:, None]
+            coef = np.append(np.linalg.lstsq(basis, d_thrust, rcond=None)[0], 0.0)
+        residual = float(np.sum((basis @ coef[: basis.shape[1]] - d_thrust) ** 2))
+        if residual < best:
+            best, fit = residual, (float(coef[0]), float(coef[1]))
+    k, c = fit
+    if abs(k) < 1e-9:
+        return 0.0
+    response = (d_thrust - c * d_speed) / k  # the throttle's own share, 0 -> 1
+    return float(round(max(np.sum(1.0 - response) * dt, 0.0), 4))  # to 0.1 ms: no rounding noise of a zero lag
 
 
 def design_aircraft(aircraft: str, speeds=DESIGN_SPEEDS) -> dict:

@@ -54,12 +54,31 @@ def read_facts(aircraft: AircraftRef) -> dict:
 
 def stall_alpha_deg(aircraft: AircraftRef) -> float:
     """The airframe's measured stall angle of attack (deg), NaN when it has no ``airframe.json``."""
+    return _flight_facts(*_stamped(aircraft))[0]
+
+
+def level_trim_range(aircraft: AircraftRef) -> Optional[tuple[float, float]]:
+    """The lowest and highest speeds (m/s) where the airframe trims level (``airframe.json``'s
+    ``level_trim_range``), None when it has no facts or trims nowhere. The flight code bounds the
+    autopilot's airspeed reference to it (``ap/limit/speed-min-mps`` / ``-max-mps``)."""
+    return _flight_facts(*_stamped(aircraft))[1]
+
+
+def _stamped(aircraft: AircraftRef) -> tuple[str, Optional[int]]:
     path = facts_path(aircraft)
-    stamp = path.stat().st_mtime_ns if path.is_file() else None
-    return _stall_alpha(str(path), stamp)
+    return str(path), (path.stat().st_mtime_ns if path.is_file() else None)
 
 
 @lru_cache(maxsize=64)
-def _stall_alpha(path: str, stamp: Optional[int]) -> float:  # keyed on the file's time: a new file is read again
+def _flight_facts(path: str, stamp: Optional[int]) -> tuple[float, Optional[tuple[float, float]]]:
+    """(stall angle, level-trim range) of one airframe.json, keyed on the file's time: a new file is read again."""
     facts = read_facts(Path(path).parent) if stamp is not None else {}
-    return float(facts["stall"]["alpha_deg"]) if facts else math.nan
+    if not facts:
+        return math.nan, None
+    span = facts.get("level_trim_range")
+    valid = (isinstance(span, list) and len(span) == 2
+             and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in span)
+             and 0 < span[0] <= span[1])
+    if span is not None and not valid:
+        raise AircraftError(f"{path}: level_trim_range: expected [lowest, highest] speeds in m/s or null, got {span!r}")
+    return float(facts["stall"]["alpha_deg"]), (float(span[0]), float(span[1])) if valid else None

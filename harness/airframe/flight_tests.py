@@ -174,6 +174,12 @@ def _roll_bound(settings, speed: float, before: float, after: float, window_s: f
 # Small steps compared with the design's linear prediction: (loop, command, size, seconds). Small
 # enough that no limit clips (at 32 m/s a 1 m/s speed step already saturates the throttle).
 CHECKS = (("lateral_accel", "ay", 0.5, 8.0), ("speed", "speed", 0.3, 30.0), ("altitude", "altitude", 1.0, 30.0))
+# Each check flies CHECK_SETTLE_S at the trim command first, then twice from there: once with the step
+# and once without; the step response is the difference. Engaging the autopilot on a trim that its
+# feed-forward tables do not reproduce exactly starts a transient of its own (on a J3Cub at 20 m/s a
+# lightly damped speed/height mode, ~10 s period, larger than a 0.3 m/s step); the unstepped twin
+# carries the same transient, so the difference is the small-signal response the design predicts.
+CHECK_SETTLE_S = 10.0
 RISE_TOLERANCE = 0.25  # relative
 OVERSHOOT_TOLERANCE_PCT = 10.0  # points
 
@@ -189,6 +195,7 @@ def predicted_step(system, seconds: float, rate_hz: int) -> dict:
 
 def flown_checks(settings, loops, speeds, home=None, root=None) -> list[dict]:
     """For each loop with a command of its own and each design speed: the flown small-step response
+    (the stepped flight minus its unstepped twin, both after ``CHECK_SETTLE_S`` at the trim command)
     against the linear design's, and whether they agree (rise time within 25 %, overshoot within 10
     points). ``loops`` are the design's ``LoopDesign`` objects (with their step systems)."""
     by_key = {(loop.loop, loop.speed): loop for loop in loops}
@@ -196,9 +203,11 @@ def flown_checks(settings, loops, speeds, home=None, root=None) -> list[dict]:
     for speed in speeds:
         for name, command, size, seconds in CHECKS:
             design = by_key[(name, float(speed))]
-            trace = fly_step(settings, speed, command, 0.0, size, seconds, settle_s=0.0, home=home, root=root)
-            measured = {"ay": trace.ay, "speed": trace.airspeed - speed,
-                        "altitude": trace.altitude - _trim_altitude(home)}
+            trace = fly_step(settings, speed, command, 0.0, size, seconds, settle_s=CHECK_SETTLE_S, home=home,
+                             root=root)
+            twin = fly_step(settings, speed, command, 0.0, 0.0, seconds, settle_s=CHECK_SETTLE_S, home=home, root=root)
+            measured = {"ay": trace.ay - twin.ay, "speed": trace.airspeed - twin.airspeed,
+                        "altitude": trace.altitude - twin.altitude}
             flown = step_metrics(trace.t, measured[command], 0.0, size)
             predicted = predicted_step(design.step_system, seconds, settings.rate_hz)
             agrees = (abs(flown["rise_time_s"] - predicted["rise_time_s"]) <= RISE_TOLERANCE * predicted["rise_time_s"]
@@ -206,12 +215,6 @@ def flown_checks(settings, loops, speeds, home=None, root=None) -> list[dict]:
             rows.append({"loop": name, "speed": float(speed), "command": command, "step": size,
                          "predicted": predicted, "flown": flown, "agrees": bool(agrees)})
     return rows
-
-
-def _trim_altitude(home) -> float:
-    from harness.world.scenario import HomePosition
-
-    return (home if home is not None else HomePosition()).altitude_m
 
 
 def lateral_figures(settings, speeds, ay: float = 10.0, home=None, root=None) -> list[dict]:

@@ -27,7 +27,7 @@ from typing import Optional
 
 import numpy as np
 
-from harness.airframe.facts import FACTS_FILE, stall_alpha_deg
+from harness.airframe.facts import FACTS_FILE, level_trim_range, stall_alpha_deg
 from harness.airframe.folder import AircraftError, aircraft_folder, folder_name
 from harness.airframe.model import (
     FT,
@@ -180,6 +180,9 @@ class FlyingAircraft:
         if not math.isfinite(self.stall_alpha_deg):
             raise AircraftError(f"aircraft {settings.aircraft}: no {FACTS_FILE} in {folder} (its stall angle, "
                                 "trims and envelope); make a flyable folder with `harness aircraft prepare`")
+        # The airspeed reference's bounds: the speeds the airframe holds in level flight (measured),
+        # not autopilot.xml's defaults (18-35 m/s), which would clamp a faster airframe's reference.
+        self.speed_limits = level_trim_range(folder)
         self.v_min = params.v_min if params is not None else 18.0
         self.v_max = params.v_max if params is not None else 35.0
         self.speed_ref = 0.0
@@ -210,6 +213,8 @@ class FlyingAircraft:
         self.command(0.0, 0.0)
         fdm["ap/altitude-cmd-m"] = self.altitude_m
         fdm["ap/limit/bank-deg"] = s.bank_limit_deg
+        if self.speed_limits is not None:
+            fdm["ap/limit/speed-min-mps"], fdm["ap/limit/speed-max-mps"] = self.speed_limits
         for _ in range(PREROLL_FRAMES):
             fdm.run()
         fdm["ap/engage"] = 1

@@ -30,6 +30,8 @@
   <property value="300"> ap/altitude-cmd-m </property>
   <property value="50"> ap/limit/bank-deg </property>
   <property value="30"> ap/limit/pitch-deg </property>
+  <!-- The airspeed reference's bounds; the flight code sets them to the airframe's level-trim range
+       (airframe.json's level_trim_range) at every start. -->
   <property value="18"> ap/limit/speed-min-mps </property>
   <property value="35"> ap/limit/speed-max-mps </property>
 
