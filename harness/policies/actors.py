@@ -22,15 +22,11 @@ import numpy as np
 import yaml
 
 from harness.dynamics.pointmass import hold_speed_ax
-from harness.errors import InputError
+from harness.policies.errors import PolicyError
 from harness.policies.features import feature_count, with_features
 from harness.world.observation import pursuer_layout, target_layout
 from harness.world.rules import N_UAVS, laser_directions, target_observation_layout, uav_observation_layout
 from harness.world.scenario import TARGET_NAME, UAV_NAMES, Scenario, WorldParams, resolve_params
-
-
-class PolicyError(InputError):
-    """A policy folder that cannot be used with a scenario; the message is one line."""
 
 
 class PursuerPolicy(Protocol):
@@ -404,6 +400,15 @@ def load_policy_dir(path: Path, params: WorldParams) -> PolicyBundle:
     actor_map = card.get("actors")
     if not isinstance(actor_map, dict) or not all(name in actor_map for name in UAV_NAMES):
         raise PolicyError(f"{card_path}: actors: must map {', '.join(UAV_NAMES)} (and optionally target) to networks")
+    uav_size = sum(size for _, size in uav_observation_layout(params))
+    target_size = sum(size for _, size in target_observation_layout(params))
+    nets = {str(actor_map[name]) for name in actor_map}
+    if not weights_path.is_file() and nets and all((path / f"{net}.onnx").is_file() for net in nets):
+        return _onnx_bundle(path, card, actor_map, uav_size, target_size)
+    if not weights_path.is_file():
+        models = ", ".join(sorted(f"{net}.onnx" for net in nets))
+        raise PolicyError(f"{path}: actors.safetensors is missing (nor is there an ONNX model {models} for each "
+                          "network the card's actors name)")
     tensors = read_tensors(path)
     cache: dict[str, MLPActor] = {}
     networks = card.get("networks") if isinstance(card.get("networks"), dict) else {}
@@ -420,11 +425,39 @@ def load_policy_dir(path: Path, params: WorldParams) -> PolicyBundle:
                               f"the scenario's observation has {size}")
         return cache[net]
 
-    uav_size = sum(size for _, size in uav_observation_layout(params))
-    target_size = sum(size for _, size in target_observation_layout(params))
     pursuers = LearnedPursuers([actor(name, uav_size) for name in UAV_NAMES])
     target = LearnedTarget(actor(TARGET_NAME, target_size)) if TARGET_NAME in actor_map else None
     return PolicyBundle(name=str(card.get("name", path.name)), pursuers=pursuers, target=target, card=card)
+
+
+def _onnx_bundle(path: Path, card: dict, actor_map: dict, uav_size: int, target_size: int) -> PolicyBundle:
+    """A policy folder whose networks are ``<net>.onnx`` models (``harness.policies.onnx_actor``)."""
+    from harness.policies.onnx_actor import OnnxActor
+
+    cache: dict[str, Any] = {}
+
+    def actor(name: str, size: int, role: str):
+        net = str(actor_map[name])
+        if net not in cache:
+            cache[net] = OnnxActor(path / f"{net}.onnx", size, role)
+        elif cache[net].input_size != size:
+            raise PolicyError(f"{path / f'{net}.onnx'}: serves {name}, whose observation has {size} values, "
+                              f"and another agent's with {cache[net].input_size}")
+        return cache[net]
+
+    pursuers = LearnedPursuers([actor(name, uav_size, "pursuer") for name in UAV_NAMES])
+    target = LearnedTarget(actor(TARGET_NAME, target_size, "target")) if TARGET_NAME in actor_map else None
+    return PolicyBundle(name=str(card.get("name", path.name)), pursuers=pursuers, target=target, card=card)
+
+
+def load_onnx_file(path: Path, params: WorldParams) -> PolicyBundle:
+    """A bare ``.onnx`` file: the three UAVs' shared actor (observation [N, 26] -> action [N, 2]); the
+    target flies the scenario's ``target.behaviour`` (or ``--target``)."""
+    from harness.policies.onnx_actor import OnnxActor
+
+    actor = OnnxActor(path, sum(size for _, size in uav_observation_layout(params)), "pursuer")
+    return PolicyBundle(name=path.stem, pursuers=LearnedPursuers([actor] * N_UAVS), target=None,
+                        card={"name": path.stem, "source": str(path), "format": "onnx"})
 
 
 def check_feature_spec(spec: Any, params: WorldParams, where: str) -> dict:
@@ -453,6 +486,8 @@ def load_policy(spec: str | Path, scenario: Scenario) -> PolicyBundle:
     if str(spec) == "scripted":
         return PolicyBundle("scripted", ScriptedPursuers(params), ScriptedEvader(params))
     path = Path(spec)
+    if path.suffix == ".onnx" and path.is_file():
+        return load_onnx_file(path, params)
     if not path.exists():
         from harness.paths import data_dir
 
@@ -473,6 +508,6 @@ def target_policy(scenario: Scenario, bundle: PolicyBundle) -> TargetPolicy:
     if behaviour == "evader":
         return ScriptedEvader(params)
     if bundle.target is None:
-        raise PolicyError(f"policy {bundle.name!r} has no target actor; set target.behaviour to 'evader' or "
-                          "'stationary' in the scenario")
+        raise PolicyError(f"policy {bundle.name!r} has no target actor; fly a scripted target with --target evader "
+                          "(or stationary), or set target.behaviour in the scenario")
     return bundle.target

@@ -117,4 +117,10 @@ def export_onnx(folder: Path, out: Path) -> list[Path]:
         torch.onnx.export(model, (example,), str(path), input_names=["observation"], output_names=["action"],
                           dynamic_axes={"observation": {0: "batch"}, "action": {0: "batch"}}, dynamo=False)
         written.append(path)
+    if out.resolve() != folder.resolve():  # the card beside the models: the folder is itself a policy folder
+        exported = dict(card)
+        exported["format"] = "harness-policy/1 (onnx)"
+        exported["exported_from"] = str(folder)
+        (out / "card.yaml").write_text(yaml.safe_dump(exported, sort_keys=False, width=100))
+        written.append(out / "card.yaml")
     return written

@@ -1,0 +1,74 @@
+"""Policies brought from elsewhere: ONNX actors (a folder export-onnx writes, a bare .onnx file),
+flown by every command that flies, with the safetensors policy's actions and outcomes."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from harness.cli import app
+from harness.policies.actors import PolicyError, load_policy
+from harness.rollout.runner import run_episodes
+from harness.world.scenario import load_scenario
+
+pytest.importorskip("onnxruntime")
+SHIPPED = "maddpg-cl"
+
+
+@pytest.fixture(scope="module")
+def onnx_folder(tmp_path_factory) -> Path:
+    from harness.paths import data_dir
+
+    out = tmp_path_factory.mktemp("onnx") / "maddpg-cl-onnx"
+    result = CliRunner().invoke(app, ["policy", "export-onnx", str(data_dir("policies") / SHIPPED),
+                                      "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    return out
+
+
+def test_what_export_onnx_writes_is_a_policy_folder_with_the_same_actions(onnx_folder):
+    scenario = load_scenario("level2")
+    numpy_bundle, onnx_bundle = load_policy(SHIPPED, scenario), load_policy(onnx_folder, scenario)
+    assert onnx_bundle.target is not None and (onnx_folder / "card.yaml").is_file()
+    rng = np.random.default_rng(0)
+    obs_uav = rng.uniform(-1, 1, (64, 3, 26)).astype(np.float32)
+    obs_target = rng.uniform(-1, 1, (64, 23)).astype(np.float32)
+    np.testing.assert_allclose(onnx_bundle.pursuers.act(obs_uav), numpy_bundle.pursuers.act(obs_uav), atol=1e-5)
+    np.testing.assert_allclose(onnx_bundle.target.act(obs_target), numpy_bundle.target.act(obs_target), atol=1e-5)
+
+
+def test_the_onnx_folder_flies_the_safetensors_policys_outcomes(onnx_folder):
+    """Same seeds, same episodes: within float rounding the actions agree, so do the outcomes (an
+    episode could differ where a rounding tips a capture step; none does on these)."""
+    scenario = load_scenario("level2")
+    a = run_episodes(scenario, load_policy(SHIPPED, scenario), 12, seed=2_000_000)
+    b = run_episodes(scenario, load_policy(onnx_folder, scenario), 12, seed=2_000_000)
+    assert [r["outcome"] for r in a] == [r["outcome"] for r in b]
+    assert [r["steps"] for r in a] == [r["steps"] for r in b]
+
+
+def test_a_bare_onnx_file_flies_with_a_scripted_target(onnx_folder, tmp_path):
+    out = tmp_path / "run"
+    args = ["evaluate", "level1", "--policy", str(onnx_folder / "pursuer.onnx"), "--episodes", "4",
+            "--workers", "2", "--out", str(out)]
+    refused = CliRunner().invoke(app, args)
+    assert refused.exit_code == 2 and "--target evader" in refused.stderr
+    flown = CliRunner().invoke(app, [*args, "--target", "evader"])
+    assert flown.exit_code == 0, flown.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["episodes"] == 4
+
+
+def test_an_onnx_model_that_does_not_fit_the_observation_is_refused_in_one_line(onnx_folder, tmp_path):
+    scenario = load_scenario("level1")
+    with pytest.raises(PolicyError, match=r"target.onnx: input 'observation' takes 23 values per row; the "
+                                          r"scenario's pursuer observation has 26"):
+        load_policy(onnx_folder / "target.onnx", scenario)
+    broken = tmp_path / "broken.onnx"
+    broken.write_bytes(b"not a model")
+    with pytest.raises(PolicyError, match="broken.onnx: not an ONNX model"):
+        load_policy(broken, scenario)
