@@ -536,7 +536,7 @@ def thrust_lag(aircraft: str, speed: float, root=None, step: float = 0.1, window
     itself); the lag returned is the equivalent lag of the throttle's share, integral of
     (1 - (dT - c dV) / k) dt (for a first order, its tau; a turboprop's delayed rise counts whole).
     0 for a thrust that follows the throttle at once (an electric motor), about 1 s for a piston
-    engine turning its propeller up, 2 s for a turboprop.
+    engine turning its propeller up, 3-4 s for the DHC6's turboprops.
     """
     from harness.airframe.model import load_aircraft, trim
 
