@@ -278,6 +278,18 @@ def test_the_thrust_lag_is_measured_against_an_unstepped_twin(tmp_path, name, lo
     speed = 24.0 if name == "J3Cub" else 60.0
     attach_defaults(stage, stage.name, speed)
     assert low <= thrust_lag(str(stage), speed) <= high
+    if name == "DHC6":  # the governor's own transient, which a measurement without the twin would read
+        from harness.airframe.model import load_aircraft, trim
+
+        fdm = load_aircraft(str(stage), dt=1 / 60)
+        fdm["ap/engage"] = 0
+        trim(fdm, speed, aircraft=str(stage))
+        start = fdm["forces/fbx-prop-lbs"]
+        moved = 0.0
+        for _ in range(8 * 60):
+            fdm.run()
+            moved = max(moved, abs(fdm["forces/fbx-prop-lbs"] - start))
+        assert moved > 100.0
     assert thrust_lag("aerosonde-uav", 24.0) == 0.0
 
 

@@ -72,3 +72,23 @@ def test_an_onnx_model_that_does_not_fit_the_observation_is_refused_in_one_line(
     broken.write_bytes(b"not a model")
     with pytest.raises(PolicyError, match="broken.onnx: not an ONNX model"):
         load_policy(broken, scenario)
+
+
+def test_an_onnx_model_with_a_fixed_batch_runs_row_by_row_or_is_refused(tmp_path):
+    import torch
+
+    scenario = load_scenario("level1")
+    model = torch.nn.Sequential(torch.nn.Linear(26, 2), torch.nn.Tanh()).eval()
+    for batch in (1, 4):
+        path = tmp_path / f"fixed{batch}.onnx"
+        torch.onnx.export(model, (torch.zeros(batch, 26),), str(path), input_names=["observation"],
+                          output_names=["action"], dynamo=False)
+        if batch == 1:
+            bundle = load_policy(path, scenario)
+            obs = np.random.default_rng(1).uniform(-1, 1, (5, 3, 26)).astype(np.float32)
+            with torch.no_grad():
+                expected = model(torch.as_tensor(obs.reshape(15, 26))).numpy().reshape(5, 3, 2)
+            np.testing.assert_allclose(bundle.pursuers.act(obs), expected, atol=1e-6)
+        else:
+            with pytest.raises(PolicyError, match="fixed4.onnx: input 'observation' has a fixed batch of 4"):
+                load_policy(path, scenario)

@@ -528,8 +528,8 @@ def thrust_lag(aircraft: str, speed: float, root=None, step: float = 0.1, window
 
     The stepped flight (every engine's throttle moved by ``step``, the autopilot off, the surfaces at
     their trim) minus its unstepped twin gives dT(t) and dV(t) over ``window_s``; the twin removes
-    what the engines do on their own after a trim (a turboprop's governor settles for seconds: on
-    the DHC6 at 60 m/s the total thrust moves by 500 lbf without any step). A least-squares fit
+    what the engines do on their own after a trim (a turboprop's governor settles for seconds, the
+    DHC6's thrust moving by hundreds of lbf without any step). A least-squares fit
     dT = k (1 - exp(-t / tau)) + c dV over a grid of tau (``THRUST_LAG_GRID``) separates the
     throttle's share from the propeller's thrust falling as the aircraft speeds up (c of the
     opposite sign to k, or 0: dV grows with the integral of dT, so a free c would fit the lag

@@ -177,7 +177,7 @@ CHECKS = (("lateral_accel", "ay", 0.5, 8.0), ("speed", "speed", 0.3, 30.0), ("al
 # Each check flies CHECK_SETTLE_S at the trim command first, then twice from there: once with the step
 # and once without; the step response is the difference. Engaging the autopilot on a trim that its
 # feed-forward tables do not reproduce exactly starts a transient of its own (on a J3Cub at 20 m/s a
-# lightly damped speed/height mode, ~10 s period, larger than a 0.3 m/s step); the unstepped twin
+# lightly damped speed/height oscillation, larger than a 0.3 m/s step); the unstepped twin
 # carries the same transient, so the difference is the small-signal response the design predicts.
 CHECK_SETTLE_S = 10.0
 RISE_TOLERANCE = 0.25  # relative

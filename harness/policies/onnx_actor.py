@@ -66,9 +66,13 @@ class OnnxActor:
                               f"{role} observation has {size}")
         if _fixed(sink.shape[1]) not in (2, None):
             raise PolicyError(f"{path}: output {sink.name!r} gives {sink.shape[1]} values per row; an action is 2")
+        batch = _fixed(source.shape[0])
+        if batch not in (None, 1):
+            raise PolicyError(f"{path}: input {source.name!r} has a fixed batch of {batch}; export it with a free "
+                              "batch dimension (or a batch of 1, run row by row)")
         self.input_name, self.output_name = source.name, sink.name
-        self.size = size
-        self.batch_free = _fixed(source.shape[0]) is None
+        self.size, self.role = size, role
+        self.batch_free = batch is None
         probe = self(np.zeros((1 if not self.batch_free else 2, size), dtype=np.float32))
         if probe.shape[1] != 2:
             raise PolicyError(f"{path}: output {sink.name!r} gives {probe.shape[1]} values per row; an action is 2")
@@ -87,7 +91,7 @@ class OnnxActor:
         return self.size
 
     def __getstate__(self):  # an InferenceSession does not pickle: a copy reopens the file
-        return {"path": self.path, "size": self.size}
+        return {"path": self.path, "size": self.size, "role": self.role}
 
     def __setstate__(self, state):
-        self.__init__(state["path"], state["size"], "pursuer")
+        self.__init__(state["path"], state["size"], state["role"])
