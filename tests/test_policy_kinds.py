@@ -4,6 +4,7 @@ flown by every command that flies, with the safetensors policy's actions and out
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -92,3 +93,64 @@ def test_an_onnx_model_with_a_fixed_batch_runs_row_by_row_or_is_refused(tmp_path
         else:
             with pytest.raises(PolicyError, match="fixed4.onnx: input 'observation' has a fixed batch of 4"):
                 load_policy(path, scenario)
+
+
+def _pursuit_example(tmp_path: Path) -> Path:
+    """docs/policies.md's Python policy, written where a user would keep it (outside the project)."""
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "policies.md").read_text()
+    (code,) = [block for block in re.findall(r"```python\n(.*?)```", doc, re.S) if block.startswith("# pursuit.py")]
+    module = tmp_path / "user" / "pursuit.py"
+    module.parent.mkdir()
+    module.write_text(code)
+    return module
+
+
+def test_the_documented_python_policy_flies_evaluate_validate_and_stream_on_workers(tmp_path, monkeypatch):
+    module = _pursuit_example(tmp_path)
+    monkeypatch.chdir(module.parent)  # the docs' relative spelling; workers get the absolute path
+    spec = "py:./pursuit.py:Pursuit"
+    out = tmp_path / "eval"
+    result = CliRunner().invoke(app, ["evaluate", "level1", "--policy", spec, "--target", "evader", "--episodes", "6",
+                                      "--workers", "2", "--seed", "7", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["policy"] == "pure-pursuit" and summary["episodes"] == 6
+    one = run_episodes(load_scenario("level1").model_copy(update={"target": load_scenario("level1").target.model_copy(
+        update={"behaviour": "evader"})}), load_policy(f"py:{module}:Pursuit", load_scenario("level1")), 6, seed=7)
+    flown = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
+    assert [r["steps"] for r in flown] == [r["steps"] for r in one]  # two workers: the in-process episodes
+    result = CliRunner().invoke(app, ["validate", "level1", "--policy", spec, "--target", "evader", "--episodes", "2",
+                                      "--workers", "2", "--out", str(tmp_path / "val")])
+    assert result.exit_code in (0, 1), result.output
+    assert (tmp_path / "val" / "summary.json").is_file()
+    tlog = tmp_path / "pursuit.tlog"
+    result = CliRunner().invoke(app, ["stream", "level1", "--policy", spec, "--target", "evader", "--episodes", "1",
+                                      "--tlog", str(tlog), "--speed", "max"])
+    assert result.exit_code == 0, result.output
+    assert tlog.stat().st_size > 1000
+
+
+def test_the_python_policy_flies_on_a_local_ray_instance(tmp_path):
+    pytest.importorskip("ray")
+    module = _pursuit_example(tmp_path)
+    out = tmp_path / "ray"
+    result = CliRunner().invoke(app, ["evaluate", "level1", "--policy", f"py:{module}:Pursuit", "--target", "evader",
+                                      "--episodes", "4", "--ray", "local", "--workers", "2", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert json.loads((out / "summary.json").read_text())["episodes"] == 4
+
+
+def test_a_python_policy_that_breaks_the_protocol_is_refused_in_one_line(tmp_path):
+    scenario = load_scenario("level1")
+    bad = tmp_path / "bad.py"
+    bad.write_text("import numpy as np\nclass Wrong:\n    def __init__(self, params):\n        pass\n"
+                   "    def act(self, obs):\n        return np.zeros((obs.shape[0], 2))\n"
+                   "def broken(params):\n    raise RuntimeError('no weights here')\n")
+    for spec, needle in ((f"py:{bad}:Wrong", "act returned shape (1, 2); expected (1, 3, 2)"),
+                         (f"py:{bad}:broken", "broken(params) raised RuntimeError: no weights here"),
+                         (f"py:{bad}:Missing", "has no attribute 'Missing'"),
+                         ("py:no_such_module_anywhere:make", "cannot import no_such_module_anywhere"),
+                         (f"py:{tmp_path / 'absent.py'}:make", "no such file"),
+                         ("py:justonepart", "expected py:MODULE:ATTR")):
+        with pytest.raises(PolicyError, match=re.escape(needle)):
+            load_policy(spec, scenario)

@@ -12,6 +12,7 @@ from harness.cli.common import (
     AIRCRAFT_HELP,
     ALLOW_ENVELOPE_HELP,
     MAX_SEED,
+    POLICY_HELP,
     _check_buildable,
     _check_envelope,
     _check_rrd,
@@ -34,7 +35,7 @@ from harness.cli.common import (
 @app.command()
 def validate(
     scenarios: list[str] = typer.Argument(..., help="Scenario files or names of shipped ones (e.g. level1 level3)."),
-    policy: str = typer.Option(..., "--policy", help="'scripted' or a policy folder."),
+    policy: str = typer.Option(..., "--policy", help=POLICY_HELP),
     episodes: int = typer.Option(50, "--episodes", min=1, help="Episodes per scenario and backend."),
     seed: Optional[int] = typer.Option(None, "--seed", min=0, max=MAX_SEED,
                                        help="Base seed (default: each scenario's)."),
@@ -258,7 +259,7 @@ def paper_check(
 @app.command("sweep")
 def sweep_cmd(
     scenario: str = typer.Argument(..., help="Scenario file or the name of a shipped one."),
-    policy: str = typer.Option(..., "--policy", help="'scripted' or a policy folder."),
+    policy: str = typer.Option(..., "--policy", help=POLICY_HELP),
     vary: str = typer.Option(..., "--vary", metavar="KEY=V1,V2,...",
                              help="A dotted scenario key and its values, e.g. jsbsim.wind.east_mps=0,3,6,9, "
                                   "params.laser_noise_m=0,10,20 or params.command_delay_steps=0,1,2."),

@@ -166,6 +166,8 @@ def _check_envelope(loaded, allow: bool) -> list[str]:
         fail(str(error))
 
 
+POLICY_HELP = ("'scripted', a policy folder (safetensors or ONNX actors), a .onnx file (the pursuers' shared "
+               "actor) or py:MODULE:ATTR (a Python policy): docs/policies.md.")
 ALLOW_ENVELOPE_HELP = ("Fly even where the airframe cannot fly the scenario's envelope (no level trim at V_min or "
                        "V_max, a_y_max beyond its steady bank); recorded in the run's summary.")
 

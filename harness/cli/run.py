@@ -12,6 +12,7 @@ from harness.cli.common import (
     AIRCRAFT_HELP,
     ALLOW_ENVELOPE_HELP,
     MAX_SEED,
+    POLICY_HELP,
     _check_buildable,
     _check_envelope,
     _check_rrd,
@@ -36,7 +37,7 @@ from harness.cli.common import (
 @app.command()
 def evaluate(
     scenario: str = typer.Argument(..., help="Scenario YAML file, or the name of a shipped one (e.g. level0)."),
-    policy: str = typer.Option("scripted", "--policy", help="'scripted' or a policy folder."),
+    policy: str = typer.Option("scripted", "--policy", help=POLICY_HELP),
     backend: str = typer.Option("pointmass", "--backend", help="Dynamics backend for the fixed-wing UAVs."),
     episodes: int = typer.Option(100, "--episodes", min=1, help="Number of episodes."),
     seed: Optional[int] = typer.Option(None, "--seed", min=0, max=MAX_SEED,

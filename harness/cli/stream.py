@@ -14,6 +14,7 @@ from harness.cli.common import (
     AIRCRAFT_HELP,
     ALLOW_ENVELOPE_HELP,
     MAX_SEED,
+    POLICY_HELP,
     _check_buildable,
     _check_envelope,
     _check_output_file,
@@ -50,7 +51,9 @@ def stream(
                                            "to replay."),
     mavlink: Optional[str] = typer.Option(None, "--mavlink", metavar="URL",
                                           help="Where to send, e.g. udpout:127.0.0.1:14550 (QGroundControl's port)."),
-    policy: str = typer.Option("scripted", "--policy", help="With a scenario: 'scripted' or a policy folder."),
+    policy: str = typer.Option("scripted", "--policy", help="With a scenario: " + POLICY_HELP),
+    target: Optional[str] = typer.Option(None, "--target", help="With a scenario: override the target behaviour "
+                                         "(as evaluate)."),
     backend: str = typer.Option("pointmass", "--backend", help="With a scenario: the UAVs' dynamics."),
     episodes: int = typer.Option(1, "--episodes", min=1, help="With a scenario: episodes to fly and stream."),
     seed: Optional[int] = typer.Option(None, "--seed", min=0, max=MAX_SEED, help="With a scenario: base seed."),
@@ -104,7 +107,7 @@ def stream(
     else:
         check_backend(backend)
         check_episodes(episodes)
-        loaded, bundle, _ = _matchup(_load_scenario(source, aircraft), policy, {}, None, None)
+        loaded, bundle, _ = _matchup(_load_scenario(source, aircraft), policy, {}, target, None)
         _check_buildable(loaded)
         if backend == "jsbsim":
             _check_envelope(loaded, allow_envelope)

@@ -481,10 +481,16 @@ def check_feature_spec(spec: Any, params: WorldParams, where: str) -> dict:
 
 
 def load_policy(spec: str | Path, scenario: Scenario) -> PolicyBundle:
-    """``"scripted"`` for the baselines, or a policy folder."""
+    """``"scripted"`` for the baselines, a policy folder (safetensors or ONNX actors), a bare ``.onnx``
+    file, or ``py:MODULE:ATTR`` (``harness.policies.callable``)."""
     params = resolve_params(scenario)
     if str(spec) == "scripted":
         return PolicyBundle("scripted", ScriptedPursuers(params), ScriptedEvader(params))
+    if str(spec).startswith("py:"):
+        from harness.policies.callable import load_callable
+
+        name, pursuers, target = load_callable(str(spec), params)
+        return PolicyBundle(name=name, pursuers=pursuers, target=target, card={"name": name, "source": str(spec)})
     path = Path(spec)
     if path.suffix == ".onnx" and path.is_file():
         return load_onnx_file(path, params)

@@ -109,6 +109,9 @@ def run_episodes(scenario: Scenario, bundle: PolicyBundle, episodes: int, seed: 
     summaries = EpisodeSummaries()
     watchers = (summaries, *hooks)
     obs_uav, obs_target = world.reset(ids[: world.n_envs])
+    reset_policy = getattr(bundle.pursuers, "reset", None)  # a stateful policy clears the rows that restart
+    if reset_policy is not None:
+        reset_policy(np.arange(world.n_envs))
     for hook in watchers:
         hook.on_reset(world, np.arange(world.n_envs))
     next_index = world.n_envs  # into ids: the next episode to start
@@ -133,6 +136,8 @@ def run_episodes(scenario: Scenario, bundle: PolicyBundle, episodes: int, seed: 
             starting = ids[next_index: next_index + len(restart)]
             next_index += len(restart)
             obs_uav, obs_target = world.restart(restart, obs_uav, obs_target, starting)
+            if reset_policy is not None:
+                reset_policy(restart)
             for hook in watchers:
                 hook.on_reset(world, restart)
     return [summaries.results[int(j)] for j in ids]

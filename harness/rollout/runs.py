@@ -36,6 +36,7 @@ from pathlib import Path
 from typing import Callable, Optional
 
 from harness.errors import InputError
+from harness.policies.callable import absolute_spec, is_callable_spec
 
 RUN_SCHEMA = "harness-run/1"
 FLUSH_S = 0.5  # finished episodes reach the folder at least this often
@@ -67,7 +68,9 @@ class RunSpec:
         # working directory, only the files at the same place.
         for name in ("policy", "target_from"):
             value = getattr(self, name)
-            if value not in (None, "scripted") and Path(value).exists():
+            if is_callable_spec(value):
+                setattr(self, name, absolute_spec(value))
+            elif value not in (None, "scripted") and Path(value).exists():
                 setattr(self, name, str(Path(value).resolve()))
 
     def identity(self, command: str, episodes: int, policy_name: str) -> dict:
