@@ -296,9 +296,18 @@ def _execute_pool(function, jobs, workers, progress, remaining, fatal=()):
 
 
 def _stop_pool(pool) -> None:
-    for process in list(getattr(pool, "_processes", {}).values()):
+    # Shut down first, then kill: once its workers are dead, the pool's manager thread closes its
+    # wake-up pipe, and a shutdown() racing it writes to a closed pipe (concurrent.futures'
+    # _ThreadWakeup; seen once in CI on CPython 3.11 as "OSError: [Errno 9] Bad file descriptor",
+    # which replaced the interruption being handled). The pool is going away either way, so a
+    # closed pipe is no error here.
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    try:
+        pool.shutdown(wait=False, cancel_futures=True)
+    except OSError:
+        pass
+    for process in processes:
         process.terminate()
-    pool.shutdown(wait=False, cancel_futures=True)
 
 
 def connect_ray(address: str):
