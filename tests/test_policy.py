@@ -1,7 +1,9 @@
+import re
+
 import numpy as np
 import pytest
 import yaml
-from safetensors.numpy import save_file
+from safetensors.numpy import load_file, save_file
 
 from harness.policies.actors import (
     PolicyError,
@@ -155,3 +157,73 @@ def test_an_actor_row_gets_the_same_action_wherever_it_sits_in_the_batch():
     assert np.array_equal(actor(obs), alone)
     for start in (1, 6, 13, 60):
         assert np.array_equal(actor(obs[start:]), alone[start:]), start
+
+
+def _with_card(folder, **networks):
+    card = yaml.safe_load((folder / "card.yaml").read_text())
+    card["networks"] = networks
+    (folder / "card.yaml").write_text(yaml.safe_dump(card))
+    return folder
+
+
+@pytest.mark.parametrize("networks, needle", [
+    ({"pursuer": {"layers": [26, 64, 2]}}, "networks.pursuer.layers: [26, 64, 2] disagrees with the tensors' [26, 16, 2]"),
+    ({"pursuer": {"hidden_activation": "gelu"}}, "networks.pursuer.hidden_activation: 'gelu' is not one the harness runs"),
+    ({"target": {"output_activation": "sigmoid"}}, "networks.target.output_activation: 'sigmoid' is not one"),
+    ({"pursuer": {"dropout": 0.1}}, "networks.pursuer: unknown field 'dropout'"),
+    ({"pursuer": ["relu"]}, "networks.pursuer: expected a mapping"),
+])
+def test_a_card_that_disagrees_with_its_tensors_is_refused_in_one_line(tmp_path, networks, needle):
+    scenario = load_scenario("level1")
+    folder = _with_card(write_policy(tmp_path / "pol", resolve_params(scenario)), **networks)
+    with pytest.raises(PolicyError, match=re.escape(needle)) as error:
+        load_policy(folder, scenario)
+    assert "\n" not in str(error.value)
+
+
+def test_the_cards_activations_are_the_ones_flown(tmp_path):
+    scenario = load_scenario("level1")
+    folder = write_policy(tmp_path / "pol", resolve_params(scenario))
+    obs = np.random.default_rng(2).uniform(-1, 1, (7, 3, 26)).astype(np.float32)
+    relu = load_policy(folder, scenario).pursuers.act(obs)
+    _with_card(folder, pursuer={"layers": [26, 16, 2], "hidden_activation": "tanh", "output_activation": "tanh"})
+    actor = load_policy(folder, scenario).pursuers.actors[0]
+    w0, b0, w1, b1 = actor.weights[0], actor.biases[0], actor.weights[1], actor.biases[1]
+    expected = np.tanh(np.tanh(obs @ w0.T + b0) @ w1.T + b1)
+    np.testing.assert_allclose(actor(obs.reshape(21, 26)).reshape(7, 3, 2), expected, atol=1e-6)
+    assert not np.allclose(expected, relu)
+
+
+def test_tensors_no_actor_uses_and_torch_sequential_names_are_refused_with_a_hint(tmp_path):
+    scenario = load_scenario("level1")
+    folder = write_policy(tmp_path / "pol", resolve_params(scenario))
+    tensors = dict(load_file(str(folder / "actors.safetensors")))
+    save_file({**tensors, "critic.0.weight": np.zeros((1, 3), np.float32)}, str(folder / "actors.safetensors"))
+    with pytest.raises(PolicyError, match=r"tensor 'critic.0.weight' belongs to no network the card's actors name"):
+        load_policy(folder, scenario)
+    # torch's nn.Sequential(Linear, ReLU, Linear, Tanh).state_dict(): Linear layers at 0 and 2
+    sequential = {name.replace("pursuer.1.", "pursuer.2."): value for name, value in tensors.items()}
+    save_file(sequential, str(folder / "actors.safetensors"))
+    with pytest.raises(PolicyError, match=r"a gap at pursuer.1; the tensors look like a torch nn.Sequential "
+                                          r"state_dict \(Linear layers at \[0, 2\]\): rename them pursuer.0, pursuer.1"):
+        load_policy(folder, scenario)
+    bare = {name.replace("pursuer.1.", "2.").replace("pursuer.0.", "0."): value for name, value in tensors.items()}
+    save_file(bare, str(folder / "actors.safetensors"))  # a Sequential saved on its own: 0.weight, 2.weight
+    with pytest.raises(PolicyError, match=r"no tensors named 'pursuer.0.weight' for actor 'pursuer'; the tensors "
+                                          r"look like a torch nn.Sequential state_dict"):
+        load_policy(folder, scenario)
+
+
+def test_policy_check_runs_the_loaders_checks_alone(tmp_path):
+    from typer.testing import CliRunner
+
+    from harness.cli import app
+
+    scenario = load_scenario("level1")
+    folder = write_policy(tmp_path / "pol", resolve_params(scenario))
+    result = CliRunner().invoke(app, ["policy", "check", str(folder)])
+    assert result.exit_code == 0 and "uav_0: numpy MLP [26, 16, 2], relu hidden, tanh output" in result.stdout
+    _with_card(folder, pursuer={"layers": [26, 8, 2]})
+    result = CliRunner().invoke(app, ["policy", "check", str(folder)])
+    assert result.exit_code == 2 and "disagrees with the tensors' [26, 16, 2]" in result.stderr
+    assert result.stderr.count("\n") == 1

@@ -130,6 +130,7 @@ def test_the_documented_python_policy_flies_evaluate_validate_and_stream_on_work
     assert tlog.stat().st_size > 1000
 
 
+@pytest.mark.slow  # ~7 s of Ray start-up; the default suite's local workers take the same spec path
 def test_the_python_policy_flies_on_a_local_ray_instance(tmp_path):
     pytest.importorskip("ray")
     module = _pursuit_example(tmp_path)
@@ -154,3 +155,15 @@ def test_a_python_policy_that_breaks_the_protocol_is_refused_in_one_line(tmp_pat
                          ("py:justonepart", "expected py:MODULE:ATTR")):
         with pytest.raises(PolicyError, match=re.escape(needle)):
             load_policy(spec, scenario)
+
+
+def test_the_documented_training_loop_writes_a_folder_that_flies(tmp_path, monkeypatch):
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "policies.md").read_text()
+    (code,) = [block for block in re.findall(r"```python\n(.*?)```", doc, re.S) if "write_policy(" in block]
+    monkeypatch.chdir(tmp_path)
+    exec(compile(code, "policies.md", "exec"), {})
+    result = CliRunner().invoke(app, ["policy", "check", "my-policy"])
+    assert result.exit_code == 0 and "uav_0: numpy MLP [26, 64, 2], relu hidden, tanh output" in result.stdout
+    result = CliRunner().invoke(app, ["evaluate", "level1", "--policy", "my-policy", "--target", "evader",
+                                      "--episodes", "2", "--out", str(tmp_path / "run")])
+    assert result.exit_code == 0, result.output

@@ -274,6 +274,43 @@ def policy_info(folder: Path = typer.Argument(..., help="Policy folder.")) -> No
     typer.echo((folder / "card.yaml").read_text(encoding="utf-8").rstrip())
 
 
+@policy_app.command("check")
+def policy_check(
+    policy: str = typer.Argument(..., help="A policy folder (safetensors or ONNX actors), a .onnx file or "
+                                           "py:MODULE:ATTR."),
+    scenario: str = typer.Option("level1", "--scenario", help="The scenario whose observation it must fit."),
+) -> None:
+    """Load a policy as every command that flies does, with every check, and say what flies each agent."""
+    from harness.cli.common import _load_scenario
+    from harness.policies.actors import LearnedPursuers, LearnedTarget, MLPActor, PolicyError, load_policy
+
+    loaded = _load_scenario(scenario)
+    try:
+        bundle = load_policy(policy, loaded)
+    except PolicyError as error:
+        fail(str(error))
+
+    def describe(actor) -> str:
+        if isinstance(actor, MLPActor):
+            features = f", features {actor.features['name']}" if actor.features else ""
+            return (f"numpy MLP {actor.layers}, {actor.hidden_activation} hidden, {actor.output_activation} "
+                    f"output{features}")
+        return f"{type(actor).__name__} {getattr(actor, 'path', getattr(actor, 'spec', ''))}".rstrip()
+
+    typer.echo(f"{bundle.name}: fits {loaded.name}")
+    pursuers = bundle.pursuers
+    if isinstance(pursuers, LearnedPursuers):
+        for index, actor in enumerate(pursuers.actors):
+            typer.echo(f"  uav_{index}: {describe(actor)}")
+    else:
+        typer.echo(f"  pursuers: {describe(pursuers)}")
+    target = bundle.target
+    if target is None:
+        typer.echo("  target: none (the scenario's target.behaviour or --target flies it)")
+    else:
+        typer.echo(f"  target: {describe(target.actor if isinstance(target, LearnedTarget) else target)}")
+
+
 @policy_app.command("export-onnx")
 def policy_export_onnx(
     folder: Path = typer.Argument(..., help="Policy folder."),

@@ -248,8 +248,15 @@ class Stationary:
 # Learned actors
 # --------------------------------------------------------------------------------------------------
 
-def mlp_forward(x: np.ndarray, weights: list[np.ndarray], biases: list[np.ndarray]) -> np.ndarray:
-    """The actors' network in numpy: ReLU hidden layers, tanh output; ``weights[k]`` is (out, in).
+# The activations a card may name (networks.<net>.hidden_activation / output_activation), in numpy.
+HIDDEN_ACTIVATIONS = {"relu": lambda h: np.maximum(h, 0.0), "tanh": np.tanh}
+OUTPUT_ACTIVATIONS = {"tanh": np.tanh, "identity": lambda h: h}  # identity: the world clips to [-1, 1]
+
+
+def mlp_forward(x: np.ndarray, weights: list[np.ndarray], biases: list[np.ndarray], hidden: str = "relu",
+                output: str = "tanh") -> np.ndarray:
+    """The actors' network in numpy: ``hidden`` activations (ReLU by default) between the layers,
+    ``output`` (tanh by default) after the last; ``weights[k]`` is (out, in).
 
     Each row is its own (1, in) @ (in, out) product in one stacked ``matmul``: BLAS rounds the rows of
     a matrix product differently by their place in its blocks (measured: OpenBLAS's Haswell kernel on
@@ -260,31 +267,39 @@ def mlp_forward(x: np.ndarray, weights: list[np.ndarray], biases: list[np.ndarra
     h = x[:, None, :]
     for k, (w, b) in enumerate(zip(weights, biases)):
         h = np.matmul(h, w.T) + b
-        h = np.maximum(h, 0.0) if k < len(weights) - 1 else np.tanh(h)
+        h = HIDDEN_ACTIVATIONS[hidden](h) if k < len(weights) - 1 else OUTPUT_ACTIVATIONS[output](h)
     return h[:, 0, :]
 
 
 @dataclass
 class MLPActor:
-    """A feed-forward actor: ReLU hidden layers, tanh output, evaluated with numpy (float32)."""
+    """A feed-forward actor evaluated with numpy (float32): ``hidden_activation`` between the layers,
+    ``output_activation`` after the last (the card's; ReLU and tanh by default)."""
 
     weights: list[np.ndarray]
     biases: list[np.ndarray]
     # Input features appended to the observation first (harness.policies.features; the card's
     # networks.<net>.features: name, arena, length_scale), or None.
     features: Optional[dict] = None
+    hidden_activation: str = "relu"
+    output_activation: str = "tanh"
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         h = np.asarray(obs, dtype=np.float32)
         if self.features is not None:
             f = self.features
             h = with_features(h, f["name"], tuple(f["arena"]), f["length_scale"], np).astype(np.float32)
-        return mlp_forward(h, self.weights, self.biases)
+        return mlp_forward(h, self.weights, self.biases, self.hidden_activation, self.output_activation)
 
     @property
     def input_size(self) -> int:
         """The observation size it takes (its first layer's, less the features it computes)."""
         return self.weights[0].shape[1] - (feature_count(self.features["name"]) if self.features else 0)
+
+    @property
+    def layers(self) -> list[int]:
+        """Its layer widths as a card writes them: the first layer's inputs, then each layer's outputs."""
+        return [int(self.weights[0].shape[1])] + [int(w.shape[0]) for w in self.weights]
 
 
 @dataclass
@@ -338,7 +353,11 @@ def load_actor(tensors: dict[str, np.ndarray], prefix: str, source: Path) -> MLP
         biases.append(b.astype(np.float32))
         k += 1
     if not weights:
-        raise PolicyError(f"{source}: no tensors named '{prefix}.0.weight' for actor {prefix!r}")
+        raise PolicyError(f"{source}: no tensors named '{prefix}.0.weight' for actor {prefix!r}"
+                          f"{_naming_hint(tensors, prefix)}")
+    if f"{prefix}.{k + 1}.weight" in tensors:
+        raise PolicyError(f"{source}: actor {prefix!r} has layers {prefix}.0..{k - 1}, then a gap at {prefix}.{k}"
+                          f"{_naming_hint(tensors, prefix)}")
     for k in range(1, len(weights)):
         if weights[k].shape[1] != weights[k - 1].shape[0]:
             raise PolicyError(f"{source}: actor {prefix!r} layer {k} takes {weights[k].shape[1]} inputs "
@@ -346,6 +365,50 @@ def load_actor(tensors: dict[str, np.ndarray], prefix: str, source: Path) -> MLP
     if weights[-1].shape[0] != 2:
         raise PolicyError(f"{source}: actor {prefix!r} gives {weights[-1].shape[0]} outputs; an action is 2")
     return MLPActor(weights, biases)
+
+
+def _naming_hint(tensors: dict, prefix: str) -> str:
+    """A hint for tensors named as torch's ``nn.Sequential`` names them: Linear layers at 0, 2, 4 with
+    the activations between them (``pursuer.0``, ``pursuer.2``), or under a module's own name
+    (``net.0.weight``, or plain ``0.weight``)."""
+    import re
+
+    groups: dict[str, set[int]] = {}
+    for name in tensors:
+        if match := re.fullmatch(r"(?:(.+)\.)?(\d+)\.weight", name):
+            groups.setdefault(match.group(1) or "", set()).add(int(match.group(2)))
+    candidates = [groups[prefix]] if prefix in groups else list(groups.values())
+    for indices in candidates:
+        ordered = sorted(indices)
+        if len(ordered) >= 2 and ordered != list(range(len(ordered))):
+            return (f"; the tensors look like a torch nn.Sequential state_dict (Linear layers at {ordered}): rename "
+                    f"them {prefix}.0, {prefix}.1, ... in order, one per Linear layer (docs/policies.md, the policy "
+                    "folder format)")
+    return "; tensors are named <network>.<k>.weight and .bias, k = 0, 1, ... (docs/policies.md)"
+
+
+NETWORK_FIELDS = {"layers", "hidden_activation", "output_activation", "features"}
+
+
+def check_network_spec(actor: MLPActor, spec: Any, net: str, card_path: Path) -> None:
+    """The card's ``networks.<net>`` against the tensors: every field it may hold is read, any other
+    refused; ``layers`` must be the tensors' widths, the activations ones the loader runs."""
+    where = f"{card_path}: networks.{net}"
+    if spec is None:
+        return
+    if not isinstance(spec, dict):
+        raise PolicyError(f"{where}: expected a mapping")
+    unknown = sorted(set(spec) - NETWORK_FIELDS)
+    if unknown:
+        raise PolicyError(f"{where}: unknown field {unknown[0]!r} (the loader reads "
+                          f"{', '.join(sorted(NETWORK_FIELDS))})")
+    if "layers" in spec and spec["layers"] != actor.layers:
+        raise PolicyError(f"{where}.layers: {spec['layers']} disagrees with the tensors' {actor.layers}")
+    for key, known in (("hidden_activation", HIDDEN_ACTIVATIONS), ("output_activation", OUTPUT_ACTIVATIONS)):
+        if key in spec:
+            if spec[key] not in known:
+                raise PolicyError(f"{where}.{key}: {spec[key]!r} is not one the harness runs ({', '.join(known)})")
+            setattr(actor, key, spec[key])
 
 
 def read_card(path: Path) -> dict:
@@ -417,7 +480,8 @@ def load_policy_dir(path: Path, params: WorldParams) -> PolicyBundle:
         net = str(actor_map[name])
         if net not in cache:
             cache[net] = load_actor(tensors, net, weights_path)
-            spec = (networks.get(net) or {}).get("features") if isinstance(networks.get(net), dict) else None
+            check_network_spec(cache[net], networks.get(net), net, card_path)
+            spec = (networks.get(net) or {}).get("features")
             if spec is not None:
                 cache[net].features = check_feature_spec(spec, params, f"{card_path}: networks.{net}.features")
         if cache[net].input_size != size:
@@ -427,6 +491,13 @@ def load_policy_dir(path: Path, params: WorldParams) -> PolicyBundle:
 
     pursuers = LearnedPursuers([actor(name, uav_size) for name in UAV_NAMES])
     target = LearnedTarget(actor(TARGET_NAME, target_size)) if TARGET_NAME in actor_map else None
+    used = {f"{net}.{k}.{part}" for net, a in cache.items() for k in range(len(a.weights))
+            for part in ("weight", "bias")}
+    ignored = sorted(set(tensors) - used)
+    if ignored:
+        more = f" (and {len(ignored) - 1} more)" if len(ignored) > 1 else ""
+        raise PolicyError(f"{weights_path}: tensor {ignored[0]!r}{more} belongs to no network the card's actors name "
+                          f"({', '.join(sorted(cache))}); the loader would ignore it")
     return PolicyBundle(name=str(card.get("name", path.name)), pursuers=pursuers, target=target, card=card)
 
 

@@ -69,9 +69,11 @@ def _features_module(spec: dict):
     return Features()
 
 
-def torch_mlp(layers: list[tuple[np.ndarray, np.ndarray]], out_activation: str = "tanh", dtype=None):
-    """The actors' network (ReLU hidden layers, tanh or linear output) as a ``torch.nn.Sequential``
-    of ``Linear`` layers holding copies of ``layers`` ((weight (out, in), bias (out,)) arrays)."""
+def torch_mlp(layers: list[tuple[np.ndarray, np.ndarray]], out_activation: str = "tanh", dtype=None,
+              hidden_activation: str = "relu"):
+    """The actors' network (ReLU or tanh hidden layers, tanh or linear output) as a
+    ``torch.nn.Sequential`` of ``Linear`` layers holding copies of ``layers`` ((weight (out, in),
+    bias (out,)) arrays)."""
     import torch
 
     modules = []
@@ -82,7 +84,7 @@ def torch_mlp(layers: list[tuple[np.ndarray, np.ndarray]], out_activation: str =
             linear.bias.copy_(torch.as_tensor(np.asarray(b)))
         modules.append(linear)
         if k < len(layers) - 1:
-            modules.append(torch.nn.ReLU())
+            modules.append(torch.nn.Tanh() if hidden_activation == "tanh" else torch.nn.ReLU())
     if out_activation == "tanh":
         modules.append(torch.nn.Tanh())
     return torch.nn.Sequential(*modules)
@@ -92,7 +94,7 @@ def export_onnx(folder: Path, out: Path) -> list[Path]:
     """Write each network of a policy folder as ``<net>.onnx`` (observation -> action in [-1, 1])."""
     import torch
 
-    from harness.policies.actors import load_actor, read_card, read_tensors
+    from harness.policies.actors import check_network_spec, load_actor, read_card, read_tensors
     from harness.policies.features import feature_count
 
     folder, out = Path(folder), Path(out)
@@ -105,7 +107,9 @@ def export_onnx(folder: Path, out: Path) -> list[Path]:
     written = []
     for net in nets:
         actor = load_actor(tensors, net, weights)
-        model = torch_mlp(list(zip(actor.weights, actor.biases)))
+        check_network_spec(actor, networks.get(net), net, folder / "card.yaml")
+        model = torch_mlp(list(zip(actor.weights, actor.biases)), actor.output_activation,
+                          hidden_activation=actor.hidden_activation)
         spec = (networks.get(net) or {}).get("features")
         inputs = actor.weights[0].shape[1]
         if spec is not None:  # the features are part of the actor: the ONNX model takes the observation
