@@ -362,3 +362,86 @@ def default_cores() -> int:
     from harness.rollout.parallel import default_workers
 
     return default_workers()
+
+
+POLICY_KINDS = ("numpy", "onnx", "torch")
+
+
+class _Observations:
+    """A hook keeping the observations of the first ``limit`` steps of a run (for action comparisons)."""
+
+    def __init__(self, limit: int) -> None:
+        self.limit, self.uav, self.target = limit, [], []
+
+    def on_reset(self, world, envs) -> None:
+        pass
+
+    def on_step(self, world, result) -> None:
+        if len(self.uav) < self.limit:
+            self.uav.append(np.array(result.obs_uav, dtype=np.float32))
+            self.target.append(np.array(result.obs_target, dtype=np.float32))
+
+    def on_episode_end(self, world, env, episode) -> None:
+        pass
+
+
+def bench_policy(policy: str, scenario: Scenario, episodes: int = 200, seed: int = 2_000_000,
+                 batches: Sequence[int] = (1, 256), min_seconds: float = 1.0) -> dict:
+    """One safetensors policy flown three ways: its numpy MLP, its ONNX export (onnxruntime) and a torch
+    callable (``py:``, ``harness.policies.export.torch_folder_policy``). Per kind: the cost of one
+    decision (one UAV's action, one core) at each batch size; the largest action difference from the
+    numpy MLP on the observations the numpy policy met in the first 50 steps of the run; and the
+    run's success rates and the episodes whose outcome or length differ from the numpy run's."""
+    import tempfile
+
+    from harness.analysis.metrics import summarise
+    from harness.paths import data_dir
+    from harness.policies.actors import load_policy
+    from harness.policies.export import export_onnx
+    from harness.rollout.runner import run_episodes
+
+    source = Path(policy) if Path(policy).is_dir() else data_dir("policies") / policy
+    with tempfile.TemporaryDirectory(prefix="harness-bench-policy-") as tmp:
+        export_onnx(source, Path(tmp) / "onnx")
+        module = Path(tmp) / "torch_policy.py"
+        module.write_text("from harness.policies.export import torch_folder_policy\n"
+                          f"make = torch_folder_policy({str(source.resolve())!r})\n")
+        specs = {"numpy": str(source), "onnx": str(Path(tmp) / "onnx"), "torch": f"py:{module}:make"}
+        bundles = {kind: load_policy(spec, scenario) for kind, spec in specs.items()}
+        seen = _Observations(50)
+        runs = {"numpy": run_episodes(scenario, bundles["numpy"], episodes, seed=seed, hooks=[seen])}
+        obs_uav, obs_target = np.concatenate(seen.uav), np.concatenate(seen.target)
+        for kind in ("onnx", "torch"):
+            runs[kind] = run_episodes(scenario, bundles[kind], episodes, seed=seed)
+        rows = []
+        with one_core():
+            for kind, bundle in bundles.items():
+                costs = {}
+                for batch in batches:
+                    x = np.ascontiguousarray(np.resize(obs_uav, (batch, *obs_uav.shape[1:])))
+                    bundle.pursuers.act(x)  # warm-up
+                    count, start = 0, time.perf_counter()
+                    while time.perf_counter() - start < min_seconds:
+                        bundle.pursuers.act(x)
+                        count += 1
+                    costs[str(batch)] = (time.perf_counter() - start) / count / (batch * x.shape[1]) * 1e6
+                reference_uav = bundles["numpy"].pursuers.act(obs_uav)
+                differs = [a["episode"] for a, b in zip(runs["numpy"], runs[kind])
+                           if (a["outcome"], a["steps"], a["longest_capture_run"])
+                           != (b["outcome"], b["steps"], b["longest_capture_run"])]
+                row = {"kind": kind,
+                       "us_per_decision": costs,
+                       "max_action_difference": float(np.abs(bundle.pursuers.act(obs_uav) - reference_uav).max()),
+                       "observations_compared": int(len(obs_uav) * obs_uav.shape[1]),
+                       "success": {f"success@{k}": summarise(runs[kind], 0.0)[f"success@{k}"]["rate"]
+                                   for k in SUCCESS_KS},
+                       "episodes_differing": differs}
+                if bundle.target is not None and bundles["numpy"].target is not None:
+                    row["max_target_action_difference"] = float(np.abs(
+                        bundle.target.act(obs_target) - bundles["numpy"].target.act(obs_target)).max())
+                rows.append(row)
+    numpy_cost = rows[0]["us_per_decision"]
+    for row in rows:
+        row["cost_vs_numpy"] = {b: row["us_per_decision"][b] / numpy_cost[b] for b in numpy_cost}
+    return {"benchmark": "policy", "policy": policy, "scenario": scenario.name, "episodes": episodes, "seed": seed,
+            "kinds": rows}

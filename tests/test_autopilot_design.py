@@ -106,3 +106,17 @@ def test_the_design_models_the_a_y_integral_at_the_rate_the_autopilot_runs_it():
     [channel] = [c for c in root.iter("channel") if any(p.get("name") == "ap/ay-integral" for p in c.iter("pid"))]
     assert int(channel.get("execrate", "1")) == AY_INTEGRAL_FRAMES
     assert _shipped_design()["method"]["ay_integral_hold_delay_s"] == pytest.approx(AY_INTEGRAL_FRAMES / 60.0 / 2.0)
+
+
+def test_every_loop_of_the_shipped_design_meets_the_margins():
+    """The margins as designed, read from design.json at every design speed (designing them again
+    takes ~9 s a speed: tests/test_jsbsim_backend.py, marked slow)."""
+    from harness.airframe.design import MIN_GAIN_MARGIN_DB, MIN_PHASE_MARGIN_DEG
+
+    design = _shipped_design()
+    loops = {(row["loop"], row["speed"]) for row in design["loops"]}
+    assert loops == {(loop, speed) for loop in ("roll", "sideslip", "lateral_accel", "speed", "altitude")
+                     for speed in (20.0, 24.0, 28.0, 32.0)}
+    for row in design["loops"]:
+        assert row["gain_margin_db"] >= MIN_GAIN_MARGIN_DB and row["phase_margin_deg"] >= MIN_PHASE_MARGIN_DEG, row
+    assert design["all_margins_met"] is True

@@ -52,7 +52,10 @@ def test_arena_frame_round_trip_and_orientation():
     assert (lat - 40.0) * 111_000 == pytest.approx(500.0, rel=0.01)
 
 
-@pytest.mark.parametrize("speed", [20.0, pytest.param(32.0, marks=pytest.mark.slow)])
+# Slow at both speeds (~9 s each, python-control's frequency responses): the default suite stays
+# under 3 minutes; tests/test_autopilot_design.py checks the shipped design.json's margins.
+@pytest.mark.slow
+@pytest.mark.parametrize("speed", [20.0, 32.0])
 def test_every_loop_meets_the_margins(speed):
     from harness.airframe.design import MIN_GAIN_MARGIN_DB, MIN_PHASE_MARGIN_DEG, design_copy, design_speed
 

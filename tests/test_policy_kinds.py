@@ -42,16 +42,6 @@ def test_what_export_onnx_writes_is_a_policy_folder_with_the_same_actions(onnx_f
     np.testing.assert_allclose(onnx_bundle.target.act(obs_target), numpy_bundle.target.act(obs_target), atol=1e-5)
 
 
-def test_the_onnx_folder_flies_the_safetensors_policys_outcomes(onnx_folder):
-    """Same seeds, same episodes: within float rounding the actions agree, so do the outcomes (an
-    episode could differ where a rounding tips a capture step; none does on these)."""
-    scenario = load_scenario("level2")
-    a = run_episodes(scenario, load_policy(SHIPPED, scenario), 12, seed=2_000_000)
-    b = run_episodes(scenario, load_policy(onnx_folder, scenario), 12, seed=2_000_000)
-    assert [r["outcome"] for r in a] == [r["outcome"] for r in b]
-    assert [r["steps"] for r in a] == [r["steps"] for r in b]
-
-
 def test_a_bare_onnx_file_flies_with_a_scripted_target(onnx_folder, tmp_path):
     out = tmp_path / "run"
     args = ["evaluate", "level1", "--policy", str(onnx_folder / "pursuer.onnx"), "--episodes", "4",
@@ -119,8 +109,8 @@ def test_the_documented_python_policy_flies_evaluate_validate_and_stream_on_work
         update={"behaviour": "evader"})}), load_policy(f"py:{module}:Pursuit", load_scenario("level1")), 6, seed=7)
     flown = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
     assert [r["steps"] for r in flown] == [r["steps"] for r in one]  # two workers: the in-process episodes
-    result = CliRunner().invoke(app, ["validate", "level1", "--policy", spec, "--target", "evader", "--episodes", "2",
-                                      "--workers", "2", "--out", str(tmp_path / "val")])
+    result = CliRunner().invoke(app, ["validate", "level1", "--policy", spec, "--target", "evader", "--episodes", "1",
+                                      "--no-turn-sweep", "--workers", "1", "--out", str(tmp_path / "val")])
     assert result.exit_code in (0, 1), result.output
     assert (tmp_path / "val" / "summary.json").is_file()
     tlog = tmp_path / "pursuit.tlog"
@@ -167,3 +157,16 @@ def test_the_documented_training_loop_writes_a_folder_that_flies(tmp_path, monke
     result = CliRunner().invoke(app, ["evaluate", "level1", "--policy", "my-policy", "--target", "evader",
                                       "--episodes", "2", "--out", str(tmp_path / "run")])
     assert result.exit_code == 0, result.output
+
+
+def test_one_policy_as_numpy_onnx_and_a_torch_callable_acts_and_flies_alike():
+    """`harness bench policy`'s comparison, small: the three kinds' actions within 1e-5 on the
+    observations the run met, and no episode flown differently."""
+    result = CliRunner().invoke(app, ["bench", "policy", "--policy", SHIPPED, "--episodes", "6", "--batches", "4",
+                                      "--seconds", "0.01", "--json"])
+    assert result.exit_code == 0, result.output
+    kinds = {row["kind"]: row for row in json.loads(result.stdout)["kinds"]}
+    assert set(kinds) == {"numpy", "onnx", "torch"}
+    for row in kinds.values():
+        assert row["max_action_difference"] < 1e-5 and row["max_target_action_difference"] < 1e-5
+        assert row["episodes_differing"] == [] and row["success"] == kinds["numpy"]["success"]

@@ -1,4 +1,4 @@
-"""``harness bench world | record | jsbsim | validate | learner``: throughput figures."""
+"""``harness bench world | record | jsbsim | validate | learner | policy``: throughput figures."""
 
 from __future__ import annotations
 
@@ -151,3 +151,37 @@ def bench_learner_cmd(
     typer.echo(f"learner (batch {report['batch_size']}, {threads} threads): batched {report['updates_per_s']:.1f} "
                f"updates/s, naive {report['naive_updates_per_s']:.1f} updates/s, "
                f"speedup_vs_naive {report['speedup_vs_naive']:.2f}")
+
+
+@bench_app.command("policy")
+def bench_policy_cmd(
+    policy: str = typer.Option("policies/maddpg-cl", "--policy", help="A safetensors policy folder."),
+    scenario: str = typer.Option("level2", "--scenario", help="Scenario the three kinds fly."),
+    episodes: int = typer.Option(200, "--episodes", min=1, max=100_000, help="Episodes each kind flies."),
+    seed: int = typer.Option(2_000_000, "--seed", min=0, max=MAX_SEED, help="Base seed of the episodes."),
+    batches: str = typer.Option("1,256", "--batches", help="Batch sizes the cost of a decision is timed at."),
+    seconds: float = typer.Option(1.0, "--seconds", min=0.01, help="Minimum time per kind and batch size."),
+    as_json: bool = typer.Option(False, "--json"),
+) -> None:
+    """One policy as its numpy MLP, as ONNX (onnxruntime) and as a torch callable (py:): the cost of a
+    decision on one core, the action differences, and the outcomes on the same episodes."""
+    from harness.bench import bench_policy
+    from harness.policies.actors import PolicyError
+
+    sizes = _floats(batches, "--batches")
+    if any(b < 1 or b != int(b) or b > 100_000 for b in sizes):
+        fail(f"--batches: expected whole numbers from 1 to 100000, got {batches!r}")
+    try:
+        report = bench_policy(policy, _load_scenario(scenario), episodes, seed, [int(b) for b in sizes], seconds)
+    except PolicyError as error:
+        fail(str(error))
+    if as_json:
+        typer.echo(json.dumps(report, indent=2))
+        return
+    typer.echo(f"policy {policy} on {report['scenario']}, {episodes} episodes from seed {seed}; one core")
+    for row in report["kinds"]:
+        cost = ", ".join(f"batch {b}: {us:.2f} us ({row['cost_vs_numpy'][b]:.2f} x numpy)"
+                         for b, us in row["us_per_decision"].items())
+        typer.echo(f"  {row['kind']:5s}: {cost}; max |action - numpy| {row['max_action_difference']:.1e}; "
+                   f"success@10 {100 * row['success']['success@10']:.1f} %; "
+                   f"{len(row['episodes_differing'])} episodes differ from numpy")

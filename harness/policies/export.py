@@ -90,32 +90,45 @@ def torch_mlp(layers: list[tuple[np.ndarray, np.ndarray]], out_activation: str =
     return torch.nn.Sequential(*modules)
 
 
-def export_onnx(folder: Path, out: Path) -> list[Path]:
-    """Write each network of a policy folder as ``<net>.onnx`` (observation -> action in [-1, 1])."""
+def torch_actors(folder: Path) -> dict[str, tuple[object, int]]:
+    """Each network of a safetensors policy folder as a torch module taking the observation (its
+    input features, if any, as the first layer): ``{net: (module, observation size)}``, in eval mode."""
     import torch
 
     from harness.policies.actors import check_network_spec, load_actor, read_card, read_tensors
     from harness.policies.features import feature_count
 
-    folder, out = Path(folder), Path(out)
-    weights = folder / "actors.safetensors"
-    card = read_card(folder)
-    tensors = read_tensors(folder)
+    folder = Path(folder)
+    card, tensors = read_card(folder), read_tensors(folder)
     networks = card.get("networks") or {}
-    nets = sorted({name.split(".")[0] for name in tensors})
-    out.mkdir(parents=True, exist_ok=True)
-    written = []
-    for net in nets:
-        actor = load_actor(tensors, net, weights)
+    modules = {}
+    for net in sorted({name.split(".")[0] for name in tensors}):
+        actor = load_actor(tensors, net, folder / "actors.safetensors")
         check_network_spec(actor, networks.get(net), net, folder / "card.yaml")
         model = torch_mlp(list(zip(actor.weights, actor.biases)), actor.output_activation,
                           hidden_activation=actor.hidden_activation)
         spec = (networks.get(net) or {}).get("features")
         inputs = actor.weights[0].shape[1]
-        if spec is not None:  # the features are part of the actor: the ONNX model takes the observation
+        if spec is not None:  # the features are part of the actor: the module takes the observation
             model = torch.nn.Sequential(_features_module(spec), *model)
             inputs -= feature_count(spec["name"])
-        model = model.eval()
+        modules[net] = (model.eval(), int(inputs))
+    return modules
+
+
+def export_onnx(folder: Path, out: Path) -> list[Path]:
+    """Write each network of a policy folder as ``<net>.onnx`` (observation -> action in [-1, 1]) and,
+    when ``out`` is another folder, the card beside them: ``out`` is itself a policy folder."""
+    import torch
+
+    from harness.policies.actors import read_card
+
+    folder, out = Path(folder), Path(out)
+    card = read_card(folder)
+    modules = torch_actors(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for net, (model, inputs) in modules.items():
         path = out / f"{net}.onnx"
         example = torch.zeros(1, inputs)
         torch.onnx.export(model, (example,), str(path), input_names=["observation"], output_names=["action"],
@@ -128,3 +141,42 @@ def export_onnx(folder: Path, out: Path) -> list[Path]:
         (out / "card.yaml").write_text(yaml.safe_dump(exported, sort_keys=False, width=100))
         written.append(out / "card.yaml")
     return written
+
+
+class TorchFolderPolicy:
+    """A safetensors policy folder flown by torch, through the Python-policy protocol
+    (``harness.policies.callable``): what a user's own torch policy looks like to the harness, and
+    the third kind the equivalence test and ``harness bench policy`` compare. Build one with
+    :func:`torch_folder_policy`."""
+
+    def __init__(self, params, folder: Path):
+        import torch
+
+        from harness.policies.actors import read_card
+
+        self.torch = torch
+        torch.set_num_threads(1)  # one core per worker, as the other kinds
+        card = read_card(Path(folder))
+        self.name = f"{card.get('name', Path(folder).name)} (torch)"
+        self.modules = torch_actors(folder)
+        self.actors = [self.modules[card["actors"][uav]][0] for uav in UAV_NAMES]
+        target = card["actors"].get("target")
+        self.target = self.modules[target][0] if target is not None else None
+        if self.target is None:
+            self.act_target = None  # no target actor: the scenario or --target flies it
+
+    def act(self, observations):
+        with self.torch.no_grad():
+            obs = self.torch.as_tensor(np.asarray(observations, dtype=np.float32))
+            return self.torch.stack([actor(obs[:, i]) for i, actor in enumerate(self.actors)], dim=1).numpy()
+
+    def act_target(self, observations):
+        with self.torch.no_grad():
+            return self.target(self.torch.as_tensor(np.asarray(observations, dtype=np.float32))).numpy()
+
+
+def torch_folder_policy(folder: Path):
+    """A factory for ``--policy py:...`` flying ``folder`` with torch: ``make = torch_folder_policy(F)``
+    in a module, then ``--policy py:module.py:make``."""
+    folder = Path(folder).resolve()
+    return lambda params: TorchFolderPolicy(params, folder)
