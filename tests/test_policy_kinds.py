@@ -170,3 +170,35 @@ def test_one_policy_as_numpy_onnx_and_a_torch_callable_acts_and_flies_alike():
     for row in kinds.values():
         assert row["max_action_difference"] < 1e-5 and row["max_target_action_difference"] < 1e-5
         assert row["episodes_differing"] == [] and row["success"] == kinds["numpy"]["success"]
+
+
+def test_a_python_policy_flies_crossplay_and_sweep(tmp_path):
+    module = _pursuit_example(tmp_path)
+    spec = f"py:{module}:Pursuit"
+    result = CliRunner().invoke(app, ["crossplay", "level1", "--pursuers", spec, "--pursuers", "scripted",
+                                      "--targets", "evader", "--episodes", "2", "--workers", "1", "--json"])
+    assert result.exit_code == 0, result.output
+    assert spec in result.stdout
+    result = CliRunner().invoke(app, ["sweep", "level1", "--policy", spec, "--target", "evader", "--vary",
+                                      "params.ay_max=5,10", "--episodes", "2", "--workers", "1", "--json"])
+    assert result.exit_code == 0, result.output
+    assert [row["value"] for row in json.loads(result.stdout)["results"]] == [5, 10]
+
+
+def test_per_uav_onnx_actors_each_fly_their_own_uav(tmp_path):
+    from harness.policies.export import write_policy
+    from harness.world.scenario import resolve_params
+
+    scenario = load_scenario("level1")
+    rng = np.random.default_rng(3)
+    nets = {f"uav_{i}": [(rng.normal(0, 0.3, (8, 26)).astype(np.float32), np.zeros(8, np.float32)),
+                         (rng.normal(0, 0.3, (2, 8)).astype(np.float32), np.zeros(2, np.float32))] for i in range(3)}
+    folder = write_policy(tmp_path / "three", nets, resolve_params(scenario), name="three")
+    result = CliRunner().invoke(app, ["policy", "export-onnx", str(folder), "--out", str(tmp_path / "three-onnx")])
+    assert result.exit_code == 0, result.output
+    assert sorted(p.name for p in (tmp_path / "three-onnx").glob("*.onnx")) == ["uav_0.onnx", "uav_1.onnx", "uav_2.onnx"]
+    obs = rng.uniform(-1, 1, (5, 3, 26)).astype(np.float32)
+    numpy_actions = load_policy(folder, scenario).pursuers.act(obs)
+    onnx_actions = load_policy(tmp_path / "three-onnx", scenario).pursuers.act(obs)
+    np.testing.assert_allclose(onnx_actions, numpy_actions, atol=1e-5)
+    assert not np.allclose(numpy_actions[:, 0], numpy_actions[:, 1])  # each UAV its own network

@@ -270,6 +270,7 @@ def sweep_cmd(
     workers: Optional[int] = typer.Option(None, "--workers",
                                           help="Processes for the episodes of every value (default: the cores; "
                                                "the results do not depend on it)."),
+    target: Optional[str] = typer.Option(None, "--target", help="Override the target behaviour (as evaluate)."),
     aircraft: Optional[str] = typer.Option(None, "--aircraft", metavar="NAME|PATH", help=AIRCRAFT_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print sweep.json to stdout."),
 ) -> None:
@@ -290,7 +291,7 @@ def sweep_cmd(
         varied_all(base, key, values)
     except ScenarioError as error:
         fail(f"--vary {key}: {str(error).removeprefix('<dict>: ')}")
-    _matchup(base, policy, {}, None, None)  # a bad policy fails before any flies
+    base = _matchup(base, policy, {}, target, None)[0]  # a bad policy fails before any flies; --target applied
     folder = _output_folder(out, ("sweep.json",)) if out is not None else None
     seed = base.seed if seed is None else seed
     try:

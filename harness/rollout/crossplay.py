@@ -15,15 +15,16 @@ CROSSPLAY_BEHAVIOURS = ("stationary", "evader")
 
 def crossplay_cells(pursuers: Sequence[str], targets: Sequence[str]) -> list[list[Optional[tuple]]]:
     """(policy, scripted settings, target behaviour, target folder) per pair: rows of ``pursuers``
-    ('scripted', 'scripted:KEY=VALUE,...' or a folder) by columns of ``targets`` (stationary,
-    evader, own, or a folder whose learned target flies). None where a scripted row meets 'own'."""
+    ('scripted', 'scripted:KEY=VALUE,...', a folder, a .onnx file or py:MODULE:ATTR) by columns of
+    ``targets`` (stationary, evader, own, or a folder whose learned target flies). None where a
+    scripted row meets 'own'."""
     rows = []
     for spec in pursuers:
         name, _, assignments = spec.partition(":")
         if name == "scripted":
             rows.append(("scripted", parse_scripted_settings([a for a in assignments.split(",") if a],
                                                              option="--pursuers")))
-        elif assignments and not Path(spec).exists():
+        elif assignments and not Path(spec).exists() and name != "py":  # py:MODULE:ATTR holds colons itself
             raise MatchupError(f"--pursuers: {spec!r}: settings after ':' belong to 'scripted' only")
         else:
             rows.append((spec, {}))
