@@ -110,7 +110,7 @@ def test_the_documented_python_policy_flies_evaluate_validate_and_stream_on_work
     flown = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
     assert [r["steps"] for r in flown] == [r["steps"] for r in one]  # two workers: the in-process episodes
     result = CliRunner().invoke(app, ["validate", "level1", "--policy", spec, "--target", "evader", "--episodes", "1",
-                                      "--no-turn-sweep", "--workers", "1", "--out", str(tmp_path / "val")])
+                                      "--no-turn-sweep", "--workers", "2", "--out", str(tmp_path / "val")])
     assert result.exit_code in (0, 1), result.output
     assert (tmp_path / "val" / "summary.json").is_file()
     tlog = tmp_path / "pursuit.tlog"
