@@ -228,7 +228,7 @@ def test_an_interrupted_evaluation_says_what_was_kept(tmp_path, signal_name):
             proc.communicate()
     assert proc.returncode == 130, stderr
     last = stderr.strip().splitlines()[-1]
-    assert last.startswith("harness: error: interrupted: ") and last.endswith("continue with --resume"), last
+    assert last.startswith("harness: error: interrupted: ") and last.endswith("continue with --resume"), stderr
     kept = int(last.removeprefix("harness: error: interrupted: ").split()[0])
     journal = out / "episodes.jsonl"
     assert (journal.read_text().count("\n") if journal.exists() else 0) == kept  # what it says is there

@@ -296,11 +296,13 @@ def _execute_pool(function, jobs, workers, progress, remaining, fatal=()):
 
 
 def _stop_pool(pool) -> None:
-    # Shut down first, then kill: once its workers are dead, the pool's manager thread closes its
-    # wake-up pipe, and a shutdown() racing it writes to a closed pipe (concurrent.futures'
-    # _ThreadWakeup; seen once in CI on CPython 3.11 as "OSError: [Errno 9] Bad file descriptor",
-    # which replaced the interruption being handled). The pool is going away either way, so a
-    # closed pipe is no error here.
+    # Shut down first, then kill, then wait for the pool's manager thread to finish. Once the workers
+    # are dead that thread closes the pool's wake-up pipe; concurrent.futures' exit hook writes to
+    # every live pool's pipe without a lock, so a thread still closing it at interpreter exit gives
+    # "OSError: [Errno 9] Bad file descriptor" after the command's last line (seen in CI on CPython
+    # 3.11 after an interrupted evaluate; cpython gh-105829 describes the unlocked call). Joining the
+    # thread here leaves the exit hook a closed pipe it skips. A shutdown racing the same close is no
+    # error either: the pool is going away.
     processes = list((getattr(pool, "_processes", None) or {}).values())
     try:
         pool.shutdown(wait=False, cancel_futures=True)
@@ -308,6 +310,9 @@ def _stop_pool(pool) -> None:
         pass
     for process in processes:
         process.terminate()
+    manager = getattr(pool, "_executor_manager_thread", None)
+    if manager is not None:
+        manager.join(timeout=10.0)
 
 
 def connect_ray(address: str):
