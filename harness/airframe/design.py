@@ -491,11 +491,88 @@ def feedforward_tables(aircraft: str, speeds=FEEDFORWARD_SPEEDS, banks=FEEDFORWA
     return {"speeds": kept, **rows, "throttle_per_ax": per_ax}
 
 
-def feedforward_slopes(feedforward: dict, speed: float) -> dict:
-    """d/dV of the level trim feed-forward (throttle, elevator, alpha, theta) at ``speed``, per m/s."""
+SPEED_CHECK_STEP = 0.3  # m/s, the speed loop's flown check (flight_tests.CHECKS) and its prediction
+
+
+def feedforward_slopes(feedforward: dict, speed: float, step: float = SPEED_CHECK_STEP) -> dict:
+    """d/dV of the level trim feed-forward (throttle, elevator, alpha, theta) at ``speed``, per m/s, as the
+    flight reads it: JSBSim's tables interpolate linearly, so a step from ``speed`` to ``speed + step``
+    moves along the table's segment there, and the slope is that secant. (Not the central gradient: near
+    a minimum-power speed the segments on either side differ; on a J3Cub at 20 m/s the throttle's slope
+    is -0.009 per m/s above and -0.029 below, and the central -0.019 predicted a speed step's overshoot
+    15 points too high.)"""
     speeds = np.asarray(feedforward["speeds"])
-    return {key: float(np.interp(speed, speeds, np.gradient(np.asarray(feedforward[key]["level"]), speeds)))
+    return {key: float((np.interp(speed + step, speeds, feedforward[key]["level"])
+                        - np.interp(speed, speeds, feedforward[key]["level"])) / step)
             for key in ("throttle", "elevator", "alpha_rad", "theta_rad")}
+
+
+ALPHA_SECANT_DEG = 1.0  # deg, the angle-of-attack excursion the loops' derivatives are averaged over
+ALPHA_SECANT_MIN_CHANGE = 0.05  # relative: a secant closer than this to the tangent leaves JSBSim's model as it is
+
+
+def alpha_secant(fdm, lin: Linearisation, delta_deg: float = ALPHA_SECANT_DEG) -> tuple[Linearisation, float]:
+    """JSBSim's linearisation with its angle-of-attack column taken as the secant over +-``delta_deg``.
+
+    JSBSim's linearisation differentiates over a tiny perturbation, so its lift and pitching-moment
+    slopes are those of the aero table's segment at the trim's alpha. Stock airframes tabulate CL(alpha)
+    in segments of 0.5-1 deg whose slopes differ by up to 2x (the t6texan2 at 60 m/s trims 0.3 deg
+    above a breakpoint: dCL/dalpha 10 per rad over the segment there, 4.5 over the next); a 1 m
+    altitude step moves alpha by about a degree, and a design on the tangent then predicted its climb
+    30 % faster than the aircraft flew it. The column is re-measured here from the airframe's own
+    accelerations (``fdm.run_ic`` at the trim with alpha +-``delta_deg``, speed and height held, the
+    pitch attitude's share removed; the rows of Vt, alpha and q; theta and height are kinematic and keep
+    JSBSim's). Where the secant
+    differs from the tangent by less than ``ALPHA_SECANT_MIN_CHANGE`` in the lift and moment slopes (an airframe whose
+    aerodynamics are linear there, as the aerosonde-uav's are), JSBSim's model is returned unchanged.
+    Returns the model and the largest relative change. The FDM is left at its trim's initial conditions.
+    """
+    index = {name: k for k, name in enumerate(lin.x_names)}
+    rows = [index["Vt"], index["Alpha"], index["Q"]]
+    column = index["Alpha"]
+    held = {"ic/vt-fps": fdm["velocities/vt-fps"], "ic/alpha-rad": fdm["aero/alpha-rad"],
+            "ic/theta-rad": fdm["attitude/theta-rad"], "ic/h-sl-ft": fdm["position/h-sl-ft"],
+            "ic/beta-rad": 0.0, "ic/phi-rad": 0.0, "ic/p-rad_sec": 0.0, "ic/q-rad_sec": 0.0, "ic/r-rad_sec": 0.0}
+
+    def derivatives(change: float) -> np.ndarray:
+        for key, value in held.items():
+            fdm[key] = value
+        fdm["ic/alpha-rad"] = held["ic/alpha-rad"] + change
+        # run_ic until the accelerations repeat: the first runs see the jump from the last state as an
+        # alpha rate (the J3Cub's lift and moment read it, through a two-step history)
+        last = None
+        for _ in range(10):
+            fdm.run_ic()
+            u, w = fdm["velocities/u-fps"], fdm["velocities/w-fps"]
+            udot, wdot = fdm["accelerations/udot-ft_sec2"], fdm["accelerations/wdot-ft_sec2"]
+            speed_sq = u * u + w * w
+            rates = np.array([(u * udot + w * wdot) / np.sqrt(speed_sq), (u * wdot - w * udot) / speed_sq,
+                              fdm["accelerations/qdot-rad_sec2"]])
+            if last is not None and np.array_equal(rates, last):
+                break
+            last = rates
+        # JSBSim's initial conditions hold the flight path when alpha is set, so theta moved with it:
+        # take its effect out with the linearisation's own theta column (gravity, linear over a degree).
+        return rates - lin.A[rows, index["Theta"]] * (fdm["attitude/theta-rad"] - held["ic/theta-rad"])
+
+    def slope(h: float) -> np.ndarray:
+        return (derivatives(h) - derivatives(-h)) / (2.0 * h)
+
+    h = np.radians(delta_deg)
+    # The secant's excess over the same measurement's tangent (h / 100) is what the excursion adds;
+    # added to JSBSim's tangent it leaves whatever else JSBSim's linearisation takes into account
+    # (its alpha-rate terms, a propeller's rpm) as JSBSim has it.
+    excess = slope(h) - slope(h / 100.0)
+    derivatives(0.0)  # back at the trim's initial conditions
+    tangent = lin.A[rows, column]
+    # the change in the lift and moment slopes (alpha and q rows; the Vt row's drag-minus-gravity slope
+    # can sit near 0, where a relative change says nothing)
+    change = float(np.max(np.abs(excess[1:]) / np.maximum(np.abs(tangent[1:]), 1e-9)))
+    if change < ALPHA_SECANT_MIN_CHANGE:
+        return lin, change
+    a = lin.A.copy()
+    a[rows, column] = tangent + excess
+    return Linearisation(a, lin.B, lin.C, lin.D, lin.x_names, lin.u_names, lin.alpha_rad), change
 
 
 def design_speed(aircraft: str, speed: float, root=None, feedforward: dict | None = None) -> list[LoopDesign]:
@@ -505,7 +582,7 @@ def design_speed(aircraft: str, speed: float, root=None, feedforward: dict | Non
 
     fdm = load_aircraft(aircraft, root=root)
     trim(fdm, speed, aircraft=aircraft)
-    lin = linearise(fdm)
+    lin, _ = alpha_secant(fdm, linearise(fdm))
     roll = design_roll(lin, speed)
     sideslip = design_sideslip(lin, speed, roll)
     lateral = design_lateral_accel(lin, speed, roll, sideslip)

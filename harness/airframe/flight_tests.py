@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from harness.airframe.model import G, measured_ay
+from harness.airframe.design import SPEED_CHECK_STEP
 
 
 def step_metrics(t: np.ndarray, y: np.ndarray, start: float, target: float, band: float = 0.05) -> dict:
@@ -173,7 +174,7 @@ def _roll_bound(settings, speed: float, before: float, after: float, window_s: f
 
 # Small steps compared with the design's linear prediction: (loop, command, size, seconds). Small
 # enough that no limit clips (at 32 m/s a 1 m/s speed step already saturates the throttle).
-CHECKS = (("lateral_accel", "ay", 0.5, 8.0), ("speed", "speed", 0.3, 30.0), ("altitude", "altitude", 1.0, 30.0))
+CHECKS = (("lateral_accel", "ay", 0.5, 8.0), ("speed", "speed", SPEED_CHECK_STEP, 30.0), ("altitude", "altitude", 1.0, 30.0))
 # Each check flies CHECK_SETTLE_S at the trim command first, then twice from there: once with the step
 # and once without; the step response is the difference. Engaging the autopilot on a trim that its
 # feed-forward tables do not reproduce exactly starts a transient of its own (on a J3Cub at 20 m/s a
