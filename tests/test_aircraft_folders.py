@@ -9,6 +9,7 @@ import math
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -307,6 +308,75 @@ def test_the_airspeed_reference_is_bounded_by_the_airframes_level_trim_range(tmp
     craft.fdm["ap/speed-cmd-mps"] = 40.0
     craft.fdm.run()
     assert craft.fdm["ap/speed-ref-mps"] == pytest.approx(40.0)
+    # A start below the range (a scenario flown with --allow-envelope-exceedance) trims at its low end.
+    slow = FlyingAircraft(JSBSimSettings(aircraft=str(facts_copy(tmp_path / "s", level_trim_range=[23.0, 41.0]))),
+                          ArenaFrame.from_home(HomePosition()))
+    slow.start(0.0, 0.0, 90.0, 20.0)
+    assert slow.read()["airspeed"] == pytest.approx(23.0, abs=0.3) and slow.speed_ref == 23.0
     broken = facts_copy(tmp_path / "b", level_trim_range=[30.0])
     with pytest.raises(Exception, match="level_trim_range"):
         FlyingAircraft(JSBSimSettings(aircraft=str(broken)), ArenaFrame.from_home(HomePosition()))
+
+
+def test_the_speed_loops_feed_forward_slope_is_the_tables_secant_over_the_step():
+    """JSBSim interpolates the feed-forward tables linearly: a speed step up from a grid speed moves
+    along the segment above it, which near a minimum-power speed is not the central gradient."""
+    from harness.airframe.design import SPEED_CHECK_STEP, feedforward_slopes
+
+    speeds = [18.0, 20.0, 22.0, 24.0]
+    bowl = [0.60, 0.52, 0.50, 0.51]  # throttle for level flight: a minimum near 22 m/s
+    feedforward = {"speeds": speeds, **{key: {"level": bowl} for key in ("throttle", "elevator", "alpha_rad",
+                                                                          "theta_rad")}}
+    slopes = feedforward_slopes(feedforward, 20.0)
+    assert slopes["throttle"] == pytest.approx((0.50 - 0.52) / 2.0)  # the segment 20..22
+    assert slopes["throttle"] != pytest.approx((0.50 - 0.60) / 4.0)  # not the central gradient
+    between = feedforward_slopes(feedforward, 21.9)  # a step that crosses the breakpoint at 22
+    expected = (np.interp(21.9 + SPEED_CHECK_STEP, speeds, bowl) - np.interp(21.9, speeds, bowl)) / SPEED_CHECK_STEP
+    assert between["elevator"] == pytest.approx(expected)
+
+
+def test_the_angle_of_attack_column_is_the_secant_where_the_lift_table_bends(tmp_path):
+    """The t6texan2 trims at 60 m/s 0.3 deg above a breakpoint of its CL(alpha) table (dCL/dalpha 10 per
+    rad over that segment, 4.5 over the next): over the +-1 deg a 1 m altitude step moves alpha, the
+    lift slope the aircraft flies is far lower than JSBSim's tangent. The same measurement over a tiny
+    excursion reproduces JSBSim's linearisation, and the shipped airframe, linear there, is left as it is."""
+    from harness.airframe.design import ALPHA_SECANT_MIN_CHANGE, alpha_secant
+    from harness.airframe.model import linearise, load_aircraft, trim
+    from harness.airframe.prepare import attach_defaults, stage_folder
+
+    stage = tmp_path / "t6"
+    stage_folder(STOCK / "t6texan2", stage, stage.name, log=lambda _: None)
+    attach_defaults(stage, stage.name, 60.0)
+    fdm = load_aircraft(str(stage))
+    fdm["ap/engage"] = 0
+    trim(fdm, 60.0, aircraft=str(stage))
+    lin = linearise(fdm)
+    alpha = lin.x_names.index("Alpha")
+    tiny, tiny_change = alpha_secant(fdm, lin, delta_deg=0.01)
+    assert tiny is lin and tiny_change < 1e-4
+    secant, change = alpha_secant(fdm, lin)
+    assert change > 0.2 and secant is not lin
+    assert abs(secant.A[alpha, alpha]) < 0.8 * abs(lin.A[alpha, alpha])  # lift builds more slowly over +-1 deg
+    assert np.array_equal(secant.B, lin.B) and np.array_equal(np.delete(secant.A, alpha, axis=1),
+                                                               np.delete(lin.A, alpha, axis=1))
+    shipped = load_aircraft("aerosonde-uav")
+    shipped["ap/engage"] = 0
+    trim(shipped, 24.0)
+    lin = linearise(shipped)
+    same, change = alpha_secant(shipped, lin)
+    assert same is lin and change < ALPHA_SECANT_MIN_CHANGE / 100
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, speeds", [("J3Cub", None), ("t6texan2", "50,55,60")])
+def test_stock_airframes_of_two_kinds_prepare_with_every_flown_check_agreeing(tmp_path, name, speeds):
+    """A piston taildragger (18-46 m/s) and a turbine trainer (47-89 m/s): `aircraft prepare` exits 0,
+    every flown check agreeing with its design, and the source is unchanged (2 and 1 minutes)."""
+    source = STOCK / name
+    before = tree_hash(source)
+    args = ["aircraft", "prepare", str(source), "--out", str(tmp_path / name), "--json"]
+    result = CliRunner().invoke(app, args + (["--speeds", speeds] if speeds else []))
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.stdout)
+    assert not summary["disagreements"] and summary["checks"] and all(c["agrees"] for c in summary["checks"])
+    assert tree_hash(source) == before

@@ -112,6 +112,13 @@ def test_validate_writes_both_backends_and_its_figures_equal_evaluate(tmp_path):
     open_loop = entry["open_loop"]
     assert open_loop["backend"] == "jsbsim" and open_loop["episodes"] == 4
     assert "Open loop" in (out / "report.md").read_text()
+    # An airframe with no steady turn at a speed (below its level-trim range): null figures, a dash each.
+    from harness.analysis.report import write_report
+
+    summary["envelope"] = [{"speed": 20.0, "max_bank_deg": 0.0, "load_factor": 1.0, "radius_min": None,
+                            "stall_margin_deg": None}]
+    write_report(summary, out)
+    assert "| 20 | 0 | 1.00 | - | - |" in (out / "report.md").read_text()
 
 
 def test_validate_refuses_bad_input_before_flying(tmp_path):

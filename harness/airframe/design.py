@@ -328,6 +328,16 @@ def longitudinal_model(lin: Linearisation) -> control.StateSpace:
     return control.ss(a, b, np.eye(5), np.zeros((5, 2)))
 
 
+def _servo_model(lin: Linearisation) -> tuple[np.ndarray, np.ndarray]:
+    """The longitudinal model with the speed and altitude errors' integrators appended (A, B)."""
+    model = longitudinal_model(lin)
+    a = np.zeros((7, 7))
+    a[:5, :5] = model.A
+    a[5, 0] = 1.0
+    a[6, 4] = 1.0
+    return a, np.vstack((model.B, np.zeros((2, 2))))
+
+
 def design_longitudinal(lin: Linearisation, speed: float, speed_err: float = 0.5, altitude_err: float = 1.0,
                         speed_int: float = 1.0, altitude_int: float = 2.0, rate_err_deg_s: float = 10.0,
                         throttle: float = 0.3, elevator: float = 0.1, max_tries: int = 30,
@@ -346,12 +356,7 @@ def design_longitudinal(lin: Linearisation, speed: float, speed_err: float = 0.5
     takes the thrust as instantaneous, a piston's propeller is not); while they miss, the command
     costs are raised by 40 %.
     """
-    model = longitudinal_model(lin)
-    a = np.zeros((7, 7))
-    a[:5, :5] = model.A
-    a[5, 0] = 1.0
-    a[6, 4] = 1.0
-    b = np.vstack((model.B, np.zeros((2, 2))))
+    a, b = _servo_model(lin)
     q = np.diag([1 / speed_err**2, 0.0, 0.0, 1 / np.radians(rate_err_deg_s) ** 2, 1 / altitude_err**2,
                  1 / speed_int**2, 1 / altitude_int**2])
     r = np.diag([1 / throttle**2, 1 / elevator**2])
@@ -369,14 +374,33 @@ def design_longitudinal(lin: Linearisation, speed: float, speed_err: float = 0.5
         if ok:
             break
         r = r * 1.4
-    full = aa - feed @ np.hstack((gain, np.zeros((2, aa.shape[0] - n))))
-    if np.linalg.eigvals(full).real.max() >= 0:
-        raise RuntimeError(f"longitudinal design unstable at {speed} m/s")
     gains = {f"k_{u}_{x}": float(gain[i, j]) for i, u in enumerate(("throttle", "elevator"))
              for j, x in enumerate(LONGITUDINAL_AUGMENTED)}
+    tracking = longitudinal_tracking(lin, gains, feedforward_slopes, engine_lag_s)
+    for name, system in tracking.items():
+        if np.linalg.eigvals(system.A).real.max() >= 0:
+            raise RuntimeError(f"longitudinal design unstable at {speed} m/s")
     designs = []
+    for name, (gm_db, pm, _, loop) in (("speed", results[0]), ("altitude", results[1])):
+        rise, overshoot, _ = _step_metrics(tracking[name], 30.0)
+        designs.append(LoopDesign(name, speed, gains if name == "speed" else {}, gm_db, pm,
+                                  closed_loop_bandwidth(tracking[name]), rise, overshoot, loop, tracking[name]))
+    return designs
+
+
+def longitudinal_tracking(lin: Linearisation, gains: dict, feedforward_slopes: dict | None = None,
+                          engine_lag_s: float = 0.0) -> dict[str, control.StateSpace]:
+    """The speed and altitude command responses (1 m/s, 1 m) of the servo ``gains`` (``k_<throttle|elevator>_<state>``,
+    as :func:`design_longitudinal` writes them) on the model ``lin``, actuators and the thrust lag
+    ``engine_lag_s`` included; with ``feedforward_slopes`` the trim feed-forward follows the speed
+    reference as the flight's tables do."""
+    a, b = _servo_model(lin)
+    aa, feed, n = _with_actuators(a, b, (engine_lag_s, 0.0))
+    gain = np.array([[gains[f"k_{u}_{x}"] for x in LONGITUDINAL_AUGMENTED] for u in ("throttle", "elevator")])
+    full = aa - feed @ np.hstack((gain, np.zeros((2, aa.shape[0] - n))))
+    systems = {}
     # Step responses: a 1 m/s speed command and a 1 m altitude command, entering the integrators.
-    for name, (gm_db, pm, _, loop), index in (("speed", results[0], 5), ("altitude", results[1], 6)):
+    for name, index in (("speed", 5), ("altitude", 6)):
         ref = np.zeros((aa.shape[0], 1))
         ref[index, 0] = -1.0  # the integrator integrates x - x_c
         state = 0 if name == "speed" else 4
@@ -390,11 +414,8 @@ def design_longitudinal(lin: Linearisation, speed: float, speed_err: float = 0.5
                            + gain[:, [1]] * s["alpha_rad"] + gain[:, [2]] * s["theta_rad"])
         out = np.zeros((1, aa.shape[0]))
         out[0, state] = 1.0
-        tracking = control.ss(full, ref, out, [[0.0]])
-        rise, overshoot, _ = _step_metrics(tracking, 30.0)
-        designs.append(LoopDesign(name, speed, gains if name == "speed" else {}, gm_db, pm,
-                                  closed_loop_bandwidth(tracking), rise, overshoot, loop, tracking))
-    return designs
+        systems[name] = control.ss(full, ref, out, [[0.0]])
+    return systems
 
 
 # --------------------------------------------------------------------------------------------------
@@ -755,7 +776,8 @@ def fly_design(design: dict, command: str, settings=None) -> dict:
         shutil.copytree(source, Path(tmp) / source.name)
         (Path(tmp) / source.name / "Systems" / "autopilot-gains.xml").write_text(gains_xml(design, command))
         speeds = design["speeds"]
-        checks = flown_checks(settings, design["loops"], (speeds[0], speeds[-1]), root=Path(tmp))
+        checks = flown_checks(settings, design["loops"], (speeds[0], speeds[-1]), root=Path(tmp),
+                              feedforward=design["feedforward"])
         lateral = lateral_figures(settings, speeds, root=Path(tmp))
     return {"rate_hz": settings.rate_hz, "checks": checks, "all_agree": all(c["agrees"] for c in checks),
             "lateral": lateral}

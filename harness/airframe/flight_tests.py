@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from harness.airframe.model import G, measured_ay
 from harness.airframe.design import SPEED_CHECK_STEP
+from harness.airframe.model import G, measured_ay
 
 
 def step_metrics(t: np.ndarray, y: np.ndarray, start: float, target: float, band: float = 0.05) -> dict:
@@ -49,7 +49,7 @@ def step_metrics(t: np.ndarray, y: np.ndarray, start: float, target: float, band
 @dataclass
 class StepTrace:
     """A flown step: time from the step (s), and per frame the trajectory's a_y (m/s^2, positive
-    right), sideslip and bank (deg), airspeed (m/s), altitude (m)."""
+    right), sideslip and bank (deg), airspeed (m/s), altitude (m), angle of attack (deg)."""
 
     t: np.ndarray
     ay: np.ndarray
@@ -57,6 +57,7 @@ class StepTrace:
     bank_deg: np.ndarray
     airspeed: np.ndarray
     altitude: np.ndarray
+    alpha_deg: np.ndarray
 
 
 def fly_step(settings, speed: float, command: str, before: float, after: float, duration_s: float = 6.0,
@@ -98,13 +99,14 @@ def fly_step(settings, speed: float, command: str, before: float, after: float, 
             fdm.run()
     apply(after, duration_s)
     frames = int(round(duration_s * rate))
-    rows = np.zeros((frames, 5))
+    rows = np.zeros((frames, 6))
     for k in range(frames):
         fdm.run()
         state = craft.read()
-        rows[k] = (measured_ay(fdm), state["sideslip_deg"], state["bank_deg"], state["airspeed"], state["altitude"])
+        rows[k] = (measured_ay(fdm), state["sideslip_deg"], state["bank_deg"], state["airspeed"], state["altitude"],
+                   fdm["aero/alpha-deg"])
     t = np.arange(1, frames + 1) / rate
-    return StepTrace(t, rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3], rows[:, 4])
+    return StepTrace(t, *rows.T)
 
 
 def ay_step_figures(settings, speed: float, before: float, after: float, duration_s: float = 6.0,
@@ -174,7 +176,8 @@ def _roll_bound(settings, speed: float, before: float, after: float, window_s: f
 
 # Small steps compared with the design's linear prediction: (loop, command, size, seconds). Small
 # enough that no limit clips (at 32 m/s a 1 m/s speed step already saturates the throttle).
-CHECKS = (("lateral_accel", "ay", 0.5, 8.0), ("speed", "speed", SPEED_CHECK_STEP, 30.0), ("altitude", "altitude", 1.0, 30.0))
+CHECKS = (("lateral_accel", "ay", 0.5, 8.0), ("speed", "speed", SPEED_CHECK_STEP, 30.0),
+          ("altitude", "altitude", 1.0, 30.0))
 # Each check flies CHECK_SETTLE_S at the trim command first, then twice from there: once with the step
 # and once without; the step response is the difference. Engaging the autopilot on a trim that its
 # feed-forward tables do not reproduce exactly starts a transient of its own (on a J3Cub at 20 m/s a
@@ -194,11 +197,22 @@ def predicted_step(system, seconds: float, rate_hz: int) -> dict:
     return step_metrics(t, y, 0.0, 1.0)
 
 
-def flown_checks(settings, loops, speeds, home=None, root=None) -> list[dict]:
+def flown_checks(settings, loops, speeds, home=None, root=None, feedforward: dict | None = None) -> list[dict]:
     """For each loop with a command of its own and each design speed: the flown small-step response
     (the stepped flight minus its unstepped twin, both after ``CHECK_SETTLE_S`` at the trim command)
     against the linear design's, and whether they agree (rise time within 25 %, overshoot within 10
-    points). ``loops`` are the design's ``LoopDesign`` objects (with their step systems)."""
+    points). ``loops`` are the design's ``LoopDesign`` objects (with their step systems).
+
+    The speed and altitude predictions are the design's gains on the airframe's model at the step's own
+    amplitude: the angle-of-attack column as the secant over the alpha excursion the step flew
+    (``alpha_excursion_deg``, :func:`harness.airframe.design.alpha_secant`), the feed-forward's slopes
+    from ``feedforward`` (the design's tables). The design is made on the secant over a degree, what the
+    policies' turns and speed changes move alpha by; a 0.3 m/s speed step moves it by hundredths of a
+    degree, where an airframe with a bend in its lift table (the c172p at 30 m/s) flies its tangent.
+    """
+    from harness.airframe.design import ENGINE_LAG_MIN_S, alpha_secant, feedforward_slopes, longitudinal_tracking
+    from harness.airframe.model import linearise, load_aircraft, trim
+
     by_key = {(loop.loop, loop.speed): loop for loop in loops}
     rows = []
     for speed in speeds:
@@ -209,12 +223,25 @@ def flown_checks(settings, loops, speeds, home=None, root=None) -> list[dict]:
             twin = fly_step(settings, speed, command, 0.0, 0.0, seconds, settle_s=CHECK_SETTLE_S, home=home, root=root)
             measured = {"ay": trace.ay - twin.ay, "speed": trace.airspeed - twin.airspeed,
                         "altitude": trace.altitude - twin.altitude}
+            excursion = float(np.max(np.abs(trace.alpha_deg - twin.alpha_deg)))
             flown = step_metrics(trace.t, measured[command], 0.0, size)
-            predicted = predicted_step(design.step_system, seconds, settings.rate_hz)
+            system = design.step_system
+            if name in ("speed", "altitude"):
+                gains = by_key[("speed", float(speed))].gains
+                fdm = load_aircraft(settings.aircraft, root=root)
+                fdm["ap/engage"] = 0
+                trim(fdm, speed, aircraft=settings.aircraft)
+                lin, _ = alpha_secant(fdm, linearise(fdm), delta_deg=max(excursion, 1e-3))
+                lag = gains.get("engine_lag_s", 0.0)
+                system = longitudinal_tracking(
+                    lin, gains, feedforward_slopes(feedforward, speed) if feedforward is not None else None,
+                    lag if lag >= ENGINE_LAG_MIN_S else 0.0)[name]
+            predicted = predicted_step(system, seconds, settings.rate_hz)
             agrees = (abs(flown["rise_time_s"] - predicted["rise_time_s"]) <= RISE_TOLERANCE * predicted["rise_time_s"]
                       and abs(flown["overshoot_pct"] - predicted["overshoot_pct"]) <= OVERSHOOT_TOLERANCE_PCT)
             rows.append({"loop": name, "speed": float(speed), "command": command, "step": size,
-                         "predicted": predicted, "flown": flown, "agrees": bool(agrees)})
+                         "alpha_excursion_deg": excursion, "predicted": predicted, "flown": flown,
+                         "agrees": bool(agrees)})
     return rows
 
 

@@ -284,6 +284,12 @@ def prepare(src: str, out: Path, speeds: Sequence[float] = DEFAULT_SPEEDS,
         untrimmed = [row["speed"] for row in facts["level_trim"] if not row["trimmed"] and row["speed"] in speeds]
         if untrimmed:
             missing = ", ".join(f"{v:g}" for v in untrimmed)
+            if facts.get("level_trim_range") is None:
+                tried = [row["speed"] for row in facts["level_trim"]]
+                kinds = ", ".join(facts.get("engine", {}).get("kinds", [])) or "none found"
+                raise PrepareError(f"{source}: it trims level at none of the speeds tried ({min(tried):g} to "
+                                   f"{max(tried):g} m/s; engines: {kinds}): its engines may need controls or a "
+                                   "start the harness does not give (docs/aircraft.md, Engines)")
             raise PrepareError(f"{source}: no level trim at {missing} m/s of the design speeds (it trims from "
                                f"{_range(facts)}); choose --speeds inside that range")
         log("autopilot design and its flown checks")

@@ -217,6 +217,11 @@ def _md_table(header: list[str], rows: list[list]) -> list[str]:
     ]
 
 
+def _or_dash(value, spec: str) -> str:
+    """A figure of the envelope, or a dash where the airframe has none (strict JSON's null)."""
+    return "-" if value is None else format(value, spec)
+
+
 def report_markdown(summary: dict, figures: dict[str, Path]) -> str:
     lines = [
         f"# Sim-to-sim validation: {summary['policy']}",
@@ -380,21 +385,22 @@ def report_markdown(summary: dict, figures: dict[str, Path]) -> str:
         )
         if "turn_steps" in figures:
             lines += ["", f"![turn_steps]({figures['turn_steps'].relative_to(figures['turn_steps'].parents[1])})"]
-        if summary.get("envelope"):
-            lines += ["", "Turn envelope (largest steady level-turn bank that trims, `harness airframe envelope`):", ""]
-            lines += _md_table(
-                ["V (m/s)", "max bank (deg)", "load factor", "R_min (m)", "stall margin (deg)"],
+        lines.append("")
+    if summary.get("envelope"):
+        lines += ["", "Turn envelope (largest steady level-turn bank that trims, `harness airframe envelope`):", ""]
+        lines += _md_table(
+            ["V (m/s)", "max bank (deg)", "load factor", "R_min (m)", "stall margin (deg)"],
+            [
                 [
-                    [
-                        f"{e['speed']:g}",
-                        f"{e['max_bank_deg']:g}",
-                        f"{e['load_factor']:.2f}",
-                        f"{e['radius_min']:.1f}",
-                        f"{e['stall_margin_deg']:.1f}",
-                    ]
-                    for e in summary["envelope"]
-                ],
-            )
+                    f"{e['speed']:g}",
+                    _or_dash(e["max_bank_deg"], "g"),
+                    _or_dash(e["load_factor"], ".2f"),
+                    _or_dash(e["radius_min"], ".1f"),  # null where no steady turn trims at that speed
+                    _or_dash(e["stall_margin_deg"], ".1f"),
+                ]
+                for e in summary["envelope"]
+            ],
+        )
         lines.append("")
     for k, result in enumerate(summary.get("sweeps", [])):
         lines += [

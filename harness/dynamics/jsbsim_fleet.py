@@ -192,8 +192,13 @@ class FlyingAircraft:
 
         The aircraft is placed a few frames behind the point and flown there on the trim path while
         the servo lags settle; then the autopilot engages, and wind and turbulence are switched on.
+        A ``speed`` outside the airframe's level-trim range (airframe.json; flown only with
+        ``--allow-envelope-exceedance``) starts at the nearest speed of the range, the one the airspeed
+        reference is bounded to as well.
         """
         s = self.settings
+        if self.speed_limits is not None:
+            speed = min(max(speed, self.speed_limits[0]), self.speed_limits[1])
         try:
             trimmed = level_trim(s.aircraft, speed, self.altitude_m, self.frame.lat0, self.frame.lon0, self.dt,
                                  root=self.root)
