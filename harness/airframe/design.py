@@ -758,26 +758,3 @@ def gains_xml(design: dict, command: str) -> str:
     parts.append(_table("ap/ff/throttle-per-ax", ff_fps, ff["throttle_per_ax"], on=SPEED_REFERENCE_FPS))
     parts.append("  </channel>\n</system>\n")
     return "".join(parts)
-
-
-def fly_design(design: dict, command: str, settings=None) -> dict:
-    """Fly the design's gains in JSBSim (a copy of the aircraft with the new gains file) and return
-    the ``flown`` section of design.json: ``checks`` (small steps of each commanded loop at the
-    lowest and highest design speeds, flown beside the linear prediction, ``agrees``), ``lateral``
-    (the a_y figures of merit at every design speed) and ``all_agree``."""
-    from harness.airframe.flight_tests import flown_checks, lateral_figures
-    from harness.airframe.folder import aircraft_folder
-    from harness.world.scenario import JSBSimSettings
-
-    aircraft = design["aircraft"]
-    settings = settings or JSBSimSettings(aircraft=aircraft)
-    source = aircraft_folder(aircraft)
-    with tempfile.TemporaryDirectory(prefix="harness-fly-") as tmp:
-        shutil.copytree(source, Path(tmp) / source.name)
-        (Path(tmp) / source.name / "Systems" / "autopilot-gains.xml").write_text(gains_xml(design, command))
-        speeds = design["speeds"]
-        checks = flown_checks(settings, design["loops"], (speeds[0], speeds[-1]), root=Path(tmp),
-                              feedforward=design["feedforward"])
-        lateral = lateral_figures(settings, speeds, root=Path(tmp))
-    return {"rate_hz": settings.rate_hz, "checks": checks, "all_agree": all(c["agrees"] for c in checks),
-            "lateral": lateral}

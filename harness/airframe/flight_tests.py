@@ -14,11 +14,21 @@ measurement, ``ap/ay-mps2``, is the same quantity but updates at the a_y integra
 from __future__ import annotations
 
 import math
+import shutil
+import tempfile
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
-from harness.airframe.design import SPEED_CHECK_STEP
+from harness.airframe.design import (
+    ENGINE_LAG_MIN_S,
+    SPEED_CHECK_STEP,
+    alpha_secant,
+    feedforward_slopes,
+    gains_xml,
+    longitudinal_tracking,
+)
 from harness.airframe.model import G, measured_ay
 
 
@@ -210,7 +220,6 @@ def flown_checks(settings, loops, speeds, home=None, root=None, feedforward: dic
     policies' turns and speed changes move alpha by; a 0.3 m/s speed step moves it by hundredths of a
     degree, where an airframe with a bend in its lift table (the c172p at 30 m/s) flies its tangent.
     """
-    from harness.airframe.design import ENGINE_LAG_MIN_S, alpha_secant, feedforward_slopes, longitudinal_tracking
     from harness.airframe.model import linearise, load_aircraft, trim
 
     by_key = {(loop.loop, loop.speed): loop for loop in loops}
@@ -252,3 +261,25 @@ def lateral_figures(settings, speeds, ay: float = 10.0, home=None, root=None) ->
              "reversal": ay_step_figures(settings, speed, ay, -ay, home=home, root=root),
              "step_bound": step_bound(settings, speed, ay, home=home, root=root),
              "reversal_bound": reversal_bound(settings, speed, ay, home=home, root=root)} for speed in speeds]
+
+
+def fly_design(design: dict, command: str, settings=None) -> dict:
+    """Fly the design's gains in JSBSim (a copy of the aircraft with the new gains file) and return
+    the ``flown`` section of design.json: ``checks`` (small steps of each commanded loop at the
+    lowest and highest design speeds, flown beside the linear prediction, ``agrees``), ``lateral``
+    (the a_y figures of merit at every design speed) and ``all_agree``."""
+    from harness.airframe.folder import aircraft_folder
+    from harness.world.scenario import JSBSimSettings
+
+    aircraft = design["aircraft"]
+    settings = settings or JSBSimSettings(aircraft=aircraft)
+    source = aircraft_folder(aircraft)
+    with tempfile.TemporaryDirectory(prefix="harness-fly-") as tmp:
+        shutil.copytree(source, Path(tmp) / source.name)
+        (Path(tmp) / source.name / "Systems" / "autopilot-gains.xml").write_text(gains_xml(design, command))
+        speeds = design["speeds"]
+        checks = flown_checks(settings, design["loops"], (speeds[0], speeds[-1]), root=Path(tmp),
+                              feedforward=design["feedforward"])
+        lateral = lateral_figures(settings, speeds, root=Path(tmp))
+    return {"rate_hz": settings.rate_hz, "checks": checks, "all_agree": all(c["agrees"] for c in checks),
+            "lateral": lateral}

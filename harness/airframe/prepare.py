@@ -252,8 +252,9 @@ def prepare(src: str, out: Path, speeds: Sequence[float] = DEFAULT_SPEEDS,
     import tempfile
 
     from harness.airframe.calibrate import MODEL_FILE, calibrate
-    from harness.airframe.design import design_aircraft, fly_design
+    from harness.airframe.design import design_aircraft
     from harness.airframe.design_report import all_margins_met, write_design
+    from harness.airframe.flight_tests import fly_design
     from harness.airframe.measure import measure_stall
     from harness.atomic import fsync_path, null_if_not_finite, write_json
 

@@ -41,8 +41,9 @@ def autopilot_design(
     as_json: bool = typer.Option(False, "--json", help="Print design.json to stdout as well."),
 ) -> None:
     """Design every autopilot loop from JSBSim's linearisation; write gains, design.json and a report."""
-    from harness.airframe.design import design_aircraft, fly_design
+    from harness.airframe.design import design_aircraft
     from harness.airframe.design_report import all_margins_met, design_json, flown_agrees, write_design
+    from harness.airframe.flight_tests import fly_design
     from harness.airframe.model import AircraftError, TrimError
 
     grid = _floats(speeds, "--speeds", 5.0, 100.0)
