@@ -24,6 +24,60 @@ from harness.train.config import MADDPGConfig, TrainConfig, check_target_actor_h
 _RUN = TrainConfig()  # the options' defaults: one source, the run's configuration
 
 
+def _train_aircraft(aircraft: Optional[str]) -> str:
+    """--aircraft as the run records it: a shipped name as given, a path made absolute (one-line errors)."""
+    from harness.airframe.folder import AircraftError, aircraft_folder, is_path
+
+    if aircraft is None:
+        return _RUN.aircraft
+    try:
+        folder = aircraft_folder(aircraft)
+    except AircraftError as error:
+        fail(f"--aircraft: {error}")
+    return str(folder) if is_path(aircraft) else aircraft
+
+
+def _check_reduced_model(aircraft: str) -> None:
+    """The airframe's calibrated reduced-order model must be readable before a run starts."""
+    from harness.dynamics.reduced import ModelError, ReducedOrderModel, model_path
+
+    try:
+        ReducedOrderModel.load(model_path(aircraft))
+    except ModelError as error:
+        fail(str(error))
+
+
+def _randomisation(entries: list[str], backend: str) -> Optional[dict]:
+    """--randomise KEY=LO,HI ... (or 'default') as the run's reduced.randomisation (None when not given)."""
+    from pydantic import ValidationError
+
+    from harness.train.config import RANDOMISATION_DEFAULT
+    from harness.world.scenario import ReducedRandomisation
+
+    if not entries:
+        return None
+    if backend != "reduced":
+        fail("--randomise: draws the reduced-order model's parameters; it needs --backend reduced")
+    ranges: dict = {}
+    for entry in entries:
+        if entry == "default":
+            ranges.update(RANDOMISATION_DEFAULT)
+            continue
+        key, sep, value = entry.partition("=")
+        try:
+            low, high = (float(v) for v in value.split(","))
+        except ValueError:
+            fail(f"--randomise {entry!r}: expected KEY=LO,HI (e.g. ay_omega_scale=0.8,1.25) or 'default'")
+        if not sep or key not in ReducedRandomisation.model_fields:
+            known = ", ".join(ReducedRandomisation.model_fields)
+            fail(f"--randomise {entry!r}: unknown key {key!r}; available: {known}")
+        ranges[key] = [low, high]
+    try:
+        return ReducedRandomisation(**ranges).model_dump()
+    except ValidationError as error:
+        fail(f"--randomise: {error.errors()[0]['msg']}")
+
+
 @app.command()
 def train(
     out: Path = typer.Option(..., "--out", help="Run folder (checkpoints, logs, plots, exported policies)."),
@@ -113,6 +167,24 @@ def train(
         None, "--eval-episodes", min=1, metavar="N",
         help=f"Episodes per level in each periodic evaluation (default {_RUN.eval_episodes}; allowed with --resume)."),
     final_eval_episodes: int = typer.Option(_RUN.final_eval_episodes, "--final-eval-episodes", min=0),
+    backend: Optional[str] = typer.Option(
+        None, "--backend", help="The dynamics the UAVs train on: pointmass (the paper's) or reduced (the "
+                                "reduced-order model calibrated on JSBSim for --aircraft). [default: pointmass]"),
+    aircraft: Optional[str] = typer.Option(
+        None, "--aircraft", metavar="NAME|PATH",
+        help="The airframe of --backend reduced and of JSBSim evaluations: a shipped name or a prepared folder "
+             "(harness aircraft prepare). [default: aerosonde-uav]"),
+    randomise: list[str] = typer.Option(
+        [], "--randomise", metavar="KEY=LO,HI|default",
+        help="Draw the reduced-order model's parameters per episode (repeatable): ay_omega_scale, ay_zeta_scale, "
+             "ay_delay_add_s, speed_omega_scale, speed_zeta_scale; 'default' for the ranges docs/transfer.md "
+             "justifies. Off unless given."),
+    observation: Optional[str] = typer.Option(
+        None, "--observation", help="What the UAVs observe: paper, or paper+actuator (their last command and the "
+                                    "path's achieved acceleration too). [default: paper]"),
+    eval_backend: Optional[str] = typer.Option(
+        None, "--eval-backend", help="Backend of the evaluations during and after training: pointmass, reduced "
+                                     "or jsbsim (on the workers). [default: --backend]"),
     export: Optional[Path] = typer.Option(None, "--export", help="Copy the final policies here (e.g. policies/)."),
     workers: Optional[int] = typer.Option(None, "--workers",
                                           help="Processes for the evaluations' episodes (default: the cores; "
@@ -172,7 +244,20 @@ def train(
         fail(f"--actor-features: {error}")
     command = "harness " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     resumes: list[str] = []
+    from harness.dynamics import BACKENDS
+    from harness.world.observation import OBSERVATIONS
+
+    if backend not in (None, "pointmass", "reduced"):
+        fail(f"--backend: {backend!r}: train on pointmass or reduced (JSBSim trains too slowly; evaluate on it "
+             "with --eval-backend jsbsim)")
+    if eval_backend not in (None, *BACKENDS):
+        fail(f"--eval-backend: unknown backend {eval_backend!r}; available: {', '.join(BACKENDS)}")
+    if observation not in (None, *OBSERVATIONS):
+        fail(f"--observation: unknown layout {observation!r}; available: {', '.join(OBSERVATIONS)}")
     if resume:
+        if backend is not None or aircraft is not None or randomise or observation is not None:
+            fail("--backend/--aircraft/--randomise/--observation: a resumed run keeps the world recorded in its "
+                 "config.json")
         if teacher:
             fail("--teacher: a resumed run keeps the teacher recorded in its config.json")
         if not target_imitation:
@@ -227,6 +312,16 @@ def train(
                                                  actor_features=features))
         config.curriculum = curriculum_config(promotion or "paper", max_level_episodes or 0,
                                               config.maddpg.buffer_size, bool(paper_step_threshold))
+        config.backend = backend or "pointmass"
+        config.observation = observation or "paper"
+        config.aircraft = _train_aircraft(aircraft)
+        config.randomisation = _randomisation(randomise, config.backend)
+        if config.backend == "reduced":
+            _check_reduced_model(config.aircraft)
+    if eval_backend is not None:
+        config.eval_backend = eval_backend
+    if config.evaluation_backend == "reduced":
+        _check_reduced_model(config.aircraft)
     # Periodic evaluations fly fresh seeds on exported copies of the actors and draw nothing from the
     # training RNGs, so their schedule changes which snapshot is kept, never the training itself.
     if eval_every is not None:

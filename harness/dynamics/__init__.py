@@ -40,7 +40,8 @@ def make_backend(backend, params: "WorldParams", n_envs: int, scenario: "Scenari
     if backend == "reduced":
         from harness.dynamics.reduced import load_fleet
 
-        return load_fleet(params, n_envs, scenario.jsbsim.aircraft)
+        return load_fleet(params, n_envs, scenario.jsbsim.aircraft,
+                          randomisation=scenario.reduced.randomisation)
     if isinstance(backend, str):
         raise ValueError(f"unknown backend {backend!r}; available: {', '.join(BACKENDS)}")
     if not isinstance(backend, FixedWingBackend):

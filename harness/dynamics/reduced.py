@@ -80,9 +80,11 @@ class ReducedOrderFleet:
 
     name = "reduced"
 
-    def __init__(self, params: WorldParams, n_envs: int, model: ReducedOrderModel, n_uavs: int = 3):
+    def __init__(self, params: WorldParams, n_envs: int, model: ReducedOrderModel, n_uavs: int = 3,
+                 randomisation=None):
         self.params = params
         self.model = model
+        self.randomisation = randomisation  # a ReducedRandomisation, or None: the calibrated model itself
         self.n_envs = n_envs
         self.upset = np.zeros((n_envs, n_uavs), dtype=bool)  # a point mass does not depart
         self.upset_reason = np.full((n_envs, n_uavs), "", dtype=object)
@@ -93,6 +95,9 @@ class ReducedOrderFleet:
         self.prev_ay_cmd = np.zeros(shape)
         self.ref = np.zeros(shape)  # the airspeed reference at the start of the step
         self.prev_ref_rate = np.zeros(shape)
+        # This episode's parameters relative to the model's (randomisation): multipliers of a_y's and the
+        # speed's omega and zeta, seconds added to a_y's dead time; 1, 1, 1, 1 and 0 without it.
+        self.draws = np.tile(np.array([1.0, 1.0, 0.0, 1.0, 1.0]), (n_envs, n_uavs, 1))
 
     def reset(self, env_index: np.ndarray, pos: np.ndarray, vel: np.ndarray, seeds=None) -> None:
         """Start in steady straight flight: no lateral acceleration, the reference at the speed."""
@@ -100,6 +105,16 @@ class ReducedOrderFleet:
         for array in (self.ay, self.ay_rate, self.speed_rate, self.prev_ay_cmd, self.prev_ref_rate):
             array[index] = 0.0
         self.ref[index] = np.sqrt((vel ** 2).sum(-1))
+        if self.randomisation is not None:
+            if seeds is None:
+                raise ValueError("a randomised reduced-order fleet needs each episode's seed")
+            r = self.randomisation
+            ranges = np.array([r.ay_omega_scale, r.ay_zeta_scale, r.ay_delay_add_s, r.speed_omega_scale,
+                               r.speed_zeta_scale])
+            for env, seed in zip(index, seeds):
+                # A stream of its own per episode (apart from the geometry's and the lasers' noise).
+                rng = np.random.default_rng([int(seed), 3])
+                self.draws[env] = ranges[:, 0] + (ranges[:, 1] - ranges[:, 0]) * rng.random((self.draws.shape[1], 5))
 
     def telemetry(self) -> dict[str, np.ndarray]:
         return {}
@@ -116,6 +131,10 @@ class ReducedOrderFleet:
         speed = np.sqrt((vel ** 2).sum(-1))
         w_y, z_y, d_y = self.model.at("ay", speed)
         w_v, z_v, d_v = self.model.at("speed", speed)
+        if self.randomisation is not None:
+            draws = self.draws
+            w_y, z_y, w_v, z_v = w_y * draws[..., 0], z_y * draws[..., 1], w_v * draws[..., 3], z_v * draws[..., 4]
+            d_y = np.clip(d_y + draws[..., 2], 0.0, 0.999 * dt)  # the command's dead time stays within a step
         ay, ay_rate, speed_rate = self.ay.copy(), self.ay_rate.copy(), self.speed_rate.copy()
         for k in range(SUBSTEPS):
             t = k * h
@@ -144,6 +163,8 @@ class ReducedOrderFleet:
 
 
 def load_fleet(params: WorldParams, n_envs: int, aircraft: str, path: Optional[Path] = None,
-               n_uavs: int = 3) -> ReducedOrderFleet:
-    """The backend for ``aircraft``, its model read from the aircraft folder (or ``path``)."""
-    return ReducedOrderFleet(params, n_envs, ReducedOrderModel.load(path or model_path(aircraft)), n_uavs=n_uavs)
+               n_uavs: int = 3, randomisation=None) -> ReducedOrderFleet:
+    """The backend for ``aircraft``, its model read from the aircraft folder (or ``path``); with
+    ``randomisation`` (a scenario's ``reduced.randomisation``), its parameters drawn per episode."""
+    return ReducedOrderFleet(params, n_envs, ReducedOrderModel.load(path or model_path(aircraft)), n_uavs=n_uavs,
+                             randomisation=randomisation)

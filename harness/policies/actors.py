@@ -24,7 +24,7 @@ import yaml
 from harness.dynamics.pointmass import hold_speed_ax
 from harness.policies.errors import PolicyError
 from harness.policies.features import feature_count, with_features
-from harness.world.observation import pursuer_layout, target_layout
+from harness.world.observation import OBSERVATIONS, ObservationLayout, pursuer_layout, target_layout
 from harness.world.rules import N_UAVS, laser_directions, target_observation_layout, uav_observation_layout
 from harness.world.scenario import TARGET_NAME, UAV_NAMES, Scenario, WorldParams, resolve_params
 
@@ -450,6 +450,34 @@ def expected_layouts(params: WorldParams) -> dict[str, list[list]]:
             "target": [[name, size] for name, size in target_observation_layout(params)]}
 
 
+def layout_name(uav_layout) -> Optional[str]:
+    """The name (``params.observation``) of a card's UAV observation layout, None if it is neither's."""
+    fields = [entry[0] for entry in uav_layout or [] if isinstance(entry, (list, tuple)) and entry]
+    for name in OBSERVATIONS:
+        if fields == [f for f, _ in ObservationLayout.pursuer(0, name).fields]:
+            return name
+    return None
+
+
+def with_policy_observation(scenario: Scenario, spec) -> Scenario:
+    """``scenario`` observed as policy ``spec`` needs: a scenario that leaves ``params.observation`` unset
+    takes the layout of the policy folder's card (paper+actuator for a transfer policy); one that sets
+    it is left as it is, and a policy of another layout is refused when it loads."""
+    if scenario.params.observation is not None or not isinstance(spec, (str, Path)) or str(spec) == "scripted":
+        return scenario
+    folder = Path(spec)
+    if not (folder / "card.yaml").is_file():
+        return scenario
+    try:
+        uav = (read_card(folder).get("observation") or {}).get("uav")
+    except (PolicyError, AttributeError):
+        return scenario  # load_policy says what is wrong with the card
+    name = layout_name(uav)
+    if name in (None, "paper"):
+        return scenario
+    return scenario.model_copy(update={"params": scenario.params.model_copy(update={"observation": name})})
+
+
 def load_policy_dir(path: Path, params: WorldParams) -> PolicyBundle:
     """Load a learned policy folder and check it against the scenario's observation layout."""
     card_path, weights_path = path / "card.yaml", path / "actors.safetensors"
@@ -457,6 +485,10 @@ def load_policy_dir(path: Path, params: WorldParams) -> PolicyBundle:
     expected = expected_layouts(params)
     layout = card.get("observation")
     if layout != expected:
+        theirs = layout_name(layout.get("uav") if isinstance(layout, dict) else None)
+        if theirs is not None and theirs != params.observation and layout.get("target") == expected["target"]:
+            raise PolicyError(f"{card_path}: observation: the policy observes {theirs!r}, the scenario gives "
+                              f"params.observation {params.observation!r}")
         raise PolicyError(f"{card_path}: observation: layout {layout} does not match the scenario's {expected}")
     if card.get("action", {}).get("size") != 2:
         raise PolicyError(f"{card_path}: action.size: expected 2")

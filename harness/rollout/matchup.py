@@ -20,6 +20,7 @@ from harness.policies.actors import (
     load_policy,
     scripted_pursuer_settings,
     target_policy,
+    with_policy_observation,
 )
 from harness.world.scenario import Scenario, TargetSpec, resolve_params
 
@@ -77,6 +78,7 @@ def build_matchup(scenario: Scenario, policy: str, settings: dict, target: Optio
         if target not in behaviours:
             raise MatchupError(f"{target_option}: unknown behaviour {target!r}; available: {', '.join(behaviours)}")
         scenario = scenario.model_copy(update={"target": scenario.target.model_copy(update={"behaviour": target})})
+    scenario = with_policy_observation(scenario, policy)
     donor_name = None
     try:
         try:

@@ -70,6 +70,13 @@ def check_target_actor_hidden(target_hidden, pursuer_hidden) -> None:
 RECIPE_TEACHER = {"orbit_exponent": 5.0, "orbit_steep_from": 70.0}
 
 
+# `harness train --randomise default`: the reduced-order model's parameters per episode within these
+# ranges (docs/transfer.md, "Randomisation", says where they come from: the calibration's spread across
+# speeds and across the prepared airframes, and the dead time the fit leaves out).
+RANDOMISATION_DEFAULT = {"ay_omega_scale": [0.75, 1.25], "ay_zeta_scale": [0.7, 1.5], "ay_delay_add_s": [0.0, 0.2],
+                         "speed_omega_scale": [0.6, 1.4], "speed_zeta_scale": [0.6, 1.4]}
+
+
 @dataclass
 class TrainConfig:
     """Everything a run needs; saved as config.json and in each policy card."""
@@ -100,6 +107,16 @@ class TrainConfig:
     # run's rewards stay what they were when the defaults change.
     reward_forms: str = "paper"
     target_kinematics: str = "paper"
+    # The dynamics the UAVs fly while training: the point mass (the paper's) or the reduced-order model
+    # calibrated on JSBSim for ``aircraft`` (its design/reduced-order.json), whose parameters
+    # ``randomisation`` (a scenario's reduced.randomisation, None: off) draws per episode.
+    backend: str = "pointmass"
+    aircraft: str = "aerosonde-uav"
+    randomisation: Optional[dict] = None
+    # What the UAVs observe (params.observation): the paper's layout or paper+actuator (docs/transfer.md).
+    observation: str = "paper"
+    # The backend of the evaluations during and after training (None: ``backend``); jsbsim flies on the workers.
+    eval_backend: Optional[str] = None
     # The run's episode count after which the target's actor stops learning (None: it learns
     # throughout, as in the paper's Algorithm 1). A departure named in the card: from there the
     # pursuers train against one fixed target, a best response to it (cross-play against other
@@ -159,6 +176,10 @@ class TrainConfig:
             curriculum["run_steps_min"] = 2 * curriculum.get("buffer_size", 1_000_000) if paper else 0
         return cls(**data, maddpg=MADDPGConfig(**maddpg), curriculum=CurriculumConfig(**curriculum))
 
+    @property
+    def evaluation_backend(self) -> str:
+        return self.eval_backend or self.backend
+
     def noise(self, env_steps: int) -> float:
         cfg = self.maddpg
         if self.noise_decay_env_steps <= 0:
@@ -170,4 +191,6 @@ class TrainConfig:
 # Fields added after runs were recorded, with the value that means what an older run did, so it resumes
 # exactly as it trained; any other missing field is refused (see TrainConfig.from_dict).
 FIELDS_ABSENT_DEFAULTS = {"target_frozen_after_episodes": None, "last_level_eval_every_episodes": None,
-                          "reward_forms": "shaped", "target_kinematics": "norm-clip"}
+                          "reward_forms": "shaped", "target_kinematics": "norm-clip", "backend": "pointmass",
+                          "aircraft": "aerosonde-uav", "randomisation": None, "observation": "paper",
+                          "eval_backend": None}

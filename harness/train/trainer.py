@@ -46,8 +46,10 @@ EPISODE_FIELDS = ["episode", "level", "env_steps", "updates", "wall_s", "steps",
 EVAL_FIELDS = ["episode", "level", "env_steps", "wall_s"] + [f"L{lv}_success@{k}" for lv in range(4) for k in (1, 10)]
 
 
-def level_scenario(config: TrainConfig, level: int) -> Scenario:
-    """The scenario a run trains and evaluates on at ``level``: the preset's, under the run's rules.
+def level_scenario(config: TrainConfig, level: int, randomise: bool = False) -> Scenario:
+    """The scenario a run trains and evaluates on at ``level``: the preset's, under the run's rules,
+    its observation layout and airframe; ``randomise``: with the run's reduced-order randomisation
+    (training episodes; evaluations fly the calibrated model).
 
     The terminal reward's discount is the learner's (``MADDPGConfig.gamma``): R_final discounts the
     steps left to the horizon with the critics' gamma, one value for both.
@@ -55,8 +57,12 @@ def level_scenario(config: TrainConfig, level: int) -> Scenario:
     rewards: dict = {"forms": config.reward_forms, "gamma": config.maddpg.gamma}
     if config.target_contact_cost is not None:
         rewards["target_mu_contact"] = config.target_contact_cost
-    return Scenario(preset=config.preset, level=level, capture_steps=config.capture_steps,
-                    params={"rewards": rewards, "target_kinematics": config.target_kinematics})
+    params: dict = {"rewards": rewards, "target_kinematics": config.target_kinematics}
+    if config.observation != "paper":
+        params["observation"] = config.observation
+    reduced = {"randomisation": config.randomisation} if randomise and config.randomisation else {}
+    return Scenario(preset=config.preset, level=level, capture_steps=config.capture_steps, params=params,
+                    jsbsim={"aircraft": config.aircraft}, reduced=reduced)
 
 
 def machine_description() -> str:
@@ -138,9 +144,9 @@ class Trainer:
     def _make_world(self) -> VecWorld:
         level = self.curriculum.level
         seed = TRAIN_SEED_BASE * (self.config.seed + 1) + 1_000_000 * level
-        scenario = level_scenario(self.config, level)
+        scenario = level_scenario(self.config, level, randomise=True)
         self.teacher = Teacher(resolve_params(scenario), self.config.teacher)
-        return VecWorld(scenario, self.config.n_envs, seed=seed)
+        return VecWorld(scenario, self.config.n_envs, backend=self.config.backend, seed=seed)
 
     def _pad(self, obs_uav: np.ndarray, obs_target: np.ndarray) -> np.ndarray:
         out = np.zeros((len(obs_uav), N_AGENTS, self.learner.obs_pad), np.float32)
@@ -186,10 +192,10 @@ class Trainer:
         """Fly ``imitation_episodes`` at ``level``: the scripted policies in round 0, the clone after;
         return the states reached and the scripted actions there."""
         cfg = self.config
-        scenario = level_scenario(cfg, level)
+        scenario = level_scenario(cfg, level, randomise=True)
         params = resolve_params(scenario)
         seed = TRAIN_SEED_BASE * (cfg.seed + 1) + 900_000_000 + 10_000_000 * round_index + 1_000_000 * level
-        world = VecWorld(scenario, min(256, cfg.imitation_episodes), seed=seed)
+        world = VecWorld(scenario, min(256, cfg.imitation_episodes), backend=cfg.backend, seed=seed)
         teacher = Teacher(params, cfg.teacher)
         obs_uav, obs_target = world.reset()
         started, finished = world.n_envs, 0
@@ -426,14 +432,15 @@ FINAL_EVAL_SEED = 0  # evaluation seeds 0 .. 4 * 10^6: never used by training (>
 def fly_levels(folder: Path, config: TrainConfig, episodes: int, seeds: dict[int, int], workers: int = 1,
                ) -> tuple[dict[int, dict], float]:
     """The policy folder flown on each level of ``seeds`` (level -> base seed) under the run's rules,
-    learned target, on the point mass: ({level: summary}, wall seconds). The levels' episodes share
+    learned target, on the run's evaluation backend: ({level: summary}, wall seconds). The levels' episodes share
     ``workers`` processes (the figures do not depend on it); an evaluation must be whole, so episodes
     that failed twice are an error."""
     from harness.analysis.metrics import summarise
     from harness.rollout.runs import RunRequest, RunSpec, fly_runs
 
     start = time.perf_counter()
-    outcomes = fly_runs([RunRequest(RunSpec(level_scenario(config, level), str(folder), "pointmass", seed), episodes)
+    backend = config.evaluation_backend
+    outcomes = fly_runs([RunRequest(RunSpec(level_scenario(config, level), str(folder), backend, seed), episodes)
                          for level, seed in seeds.items()], workers=workers)
     wall = time.perf_counter() - start
     summaries = {}
@@ -449,7 +456,7 @@ def evaluate_policy_folder(folder: Path, config: TrainConfig, episodes: int, see
                            workers: int = 1) -> dict:
     """success@1/5/10 on every level (learned target), beside the paper's figures; level L from seed
     ``seed + 10^6 L``, the levels' episodes on ``workers`` processes (the figures do not depend on it)."""
-    out = {"episodes_per_level": episodes, "seed": seed, "backend": "pointmass",
+    out = {"episodes_per_level": episodes, "seed": seed, "backend": config.evaluation_backend,
            "target_kinematics": config.target_kinematics, "levels": {}}
     seeds = {level: seed + 1_000_000 * level for level in config.curriculum.levels}
     summaries, _ = fly_levels(folder, config, episodes, seeds, workers)

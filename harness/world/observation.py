@@ -5,7 +5,10 @@ by name and size; the actors' fixed features read their inputs through it.
 
 Pursuer (26 with 16 lasers): own position / arena, own velocity / V_max, the two teammates'
 positions / arena (in index order), distance to the target / diagonal and its bearing / pi, the
-lasers / L_sensor. Target (23): own position / arena, own velocity / V_max, its lasers / L_sensor,
+lasers / L_sensor; with ``params.observation: paper+actuator`` (not the paper's) four more: the UAV's
+last command (a_x, a_y) and the path's mean acceleration over the last step (a_x along, a_y to the
+left), each / (ax_max, ay_max), so that an aircraft's lag behind its commands can be seen.
+Target (23): own position / arena, own velocity / V_max, its lasers / L_sensor,
 the three UAVs' distances / diagonal.
 
 Two departures from the paper's text (docs/rules.md, "Departures from the paper"): the paper lists
@@ -32,7 +35,12 @@ FIELDS: dict[str, tuple[str, tuple[float, float]]] = {
     "goal_distance_bearing": ("goal", (-1.0, 1.5)),
     "lasers": ("laser_range", (0.0, 1.0)),
     "uav_distances": ("diagonal", (0.0, 1.5)),
+    # paper+actuator: (a_x, a_y) / (ax_max, ay_max); the achieved acceleration of an aircraft can exceed
+    # its command's limits for a moment (a JSBSim reversal's overshoot)
+    "last_command": ("accel", (-1.0, 1.0)),
+    "achieved_acceleration": ("accel", (-2.0, 2.0)),
 }
+OBSERVATIONS = ("paper", "paper+actuator")  # the layouts params.observation names
 
 
 @dataclass(frozen=True)
@@ -45,9 +53,12 @@ class ObservationLayout:
     fields: tuple[tuple[str, int], ...]
 
     @classmethod
-    def pursuer(cls, laser_count: int) -> "ObservationLayout":
+    def pursuer(cls, laser_count: int, observation: str = "paper") -> "ObservationLayout":
+        if observation not in OBSERVATIONS:
+            raise ValueError(f"unknown observation {observation!r}; available: {', '.join(OBSERVATIONS)}")
+        actuator = (("last_command", 2), ("achieved_acceleration", 2)) if observation == "paper+actuator" else ()
         return cls((("own_position", 2), ("own_velocity", 2), ("teammate_positions", 4),
-                    ("goal_distance_bearing", 2), ("lasers", laser_count)))
+                    ("goal_distance_bearing", 2), ("lasers", laser_count), *actuator))
 
     @classmethod
     def target(cls, laser_count: int) -> "ObservationLayout":
@@ -76,6 +87,8 @@ class ObservationLayout:
             return np.tile(np.array([params.arena_width, params.arena_height]), size // 2)
         if kind == "goal":
             return np.array([params.diagonal, np.pi])
+        if kind == "accel":
+            return np.array([params.ax_max, params.ay_max])
         return np.full(size, float(getattr(params, kind)))
 
     def encode(self, params: Any, **parts: np.ndarray) -> np.ndarray:
@@ -105,7 +118,7 @@ class ObservationLayout:
 
 
 def pursuer_layout(params: Any) -> ObservationLayout:
-    return ObservationLayout.pursuer(params.laser_count)
+    return ObservationLayout.pursuer(params.laser_count, getattr(params, "observation", "paper"))
 
 
 def target_layout(params: Any) -> ObservationLayout:

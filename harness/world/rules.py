@@ -427,6 +427,10 @@ class VecWorld:
         self.next_episode = 0
         self._noise_rngs: list = [None] * n
         self._command_queue = np.zeros((n, self.params.command_delay_steps, N_UAVS, 2))
+        # paper+actuator's fields (m/s^2, trajectory frame): the last command and the path's mean
+        # acceleration over the last step; zero at the start (steady straight flight)
+        self.last_command = np.zeros((n, N_UAVS, 2))
+        self.achieved = np.zeros((n, N_UAVS, 2))
 
     # ---- reset ----------------------------------------------------------------------------------
 
@@ -469,6 +473,8 @@ class VecWorld:
                     self._noise_rngs[env] = np.random.default_rng([seed, 1])  # apart from the geometry's stream
             if self.params.command_delay_steps > 0:
                 self._command_queue[index] = 0.0
+            self.last_command[index] = 0.0
+            self.achieved[index] = 0.0
             self.backend.reset(index, self.uav_pos[index], self.uav_vel[index], seeds=seeds)
         return self.observe(index)
 
@@ -507,10 +513,12 @@ class VecWorld:
         delta = target_pos[:, None, :] - uav_pos
         distance = np.sqrt(delta[..., 0] ** 2 + delta[..., 1] ** 2)
         bearing = np.arctan2(delta[..., 1], delta[..., 0])
+        actuator = {} if p.observation == "paper" else {"last_command": self.last_command[sel],
+                                                         "achieved_acceleration": self.achieved[sel]}
         obs_uav = self._uav_layout.encode(
             p, own_position=uav_pos, own_velocity=uav_vel,
             teammate_positions=uav_pos[:, _TEAMMATES].reshape(-1, N_UAVS, 4),  # the other two, in index order
-            goal_distance_bearing=np.stack((distance, bearing), axis=-1), lasers=lasers[:, :N_UAVS])
+            goal_distance_bearing=np.stack((distance, bearing), axis=-1), lasers=lasers[:, :N_UAVS], **actuator)
         obs_target = self._target_layout.encode(p, own_position=target_pos, own_velocity=target_vel,
                                                 lasers=lasers[:, N_UAVS], uav_distances=distance)
         return obs_uav, obs_target
@@ -622,6 +630,9 @@ class VecWorld:
         new_tpos, new_tvel, blocked, target_accel = target_step(self.target_pos, self.target_vel, target_action,
                                                                 self.obstacles, p)
         keep = active[:, None, None]
+        if p.observation != "paper":
+            self.achieved = np.where(keep, path_acceleration(self.uav_vel, new_vel, p.dt), self.achieved)
+            self.last_command = np.where(keep, uav_action * np.array([p.ax_max, p.ay_max]), self.last_command)
         self.uav_pos = np.where(keep, new_pos, self.uav_pos)
         self.uav_vel = np.where(keep, new_vel, self.uav_vel)
         self.target_pos = np.where(active[:, None], new_tpos, self.target_pos)
@@ -662,6 +673,17 @@ class VecWorld:
         return StepResult(obs_uav, obs_target, reward_uav, reward_target, done_now, cause, capture,
                           self.capture_run.copy(), active, np.where(active[:, None], uav_codes, 0),
                           self.target_contact(distance).any(axis=1) & active, accel, target_accel)
+
+
+def path_acceleration(vel_before: np.ndarray, vel_after: np.ndarray, dt: float) -> np.ndarray:
+    """The path's mean acceleration over a step, (..., 2) m/s^2 in the trajectory frame: a_x the change of
+    speed over dt, a_y the mean speed times the heading's change (wrapped to +-pi) over dt, positive left.
+    For the point mass it is the command (within the speed limits); an aircraft's lags behind it."""
+    speed0 = np.sqrt((vel_before ** 2).sum(-1))
+    speed1 = np.sqrt((vel_after ** 2).sum(-1))
+    turn = np.arctan2(vel_after[..., 1], vel_after[..., 0]) - np.arctan2(vel_before[..., 1], vel_before[..., 0])
+    turn = (turn + np.pi) % (2.0 * np.pi) - np.pi
+    return np.stack(((speed1 - speed0) / dt, 0.5 * (speed0 + speed1) * turn / dt), axis=-1)
 
 
 def check_buildable(scenario: Scenario, episodes: int = 8) -> None:

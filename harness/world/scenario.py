@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any, Literal, Optional, Union
+from typing import Annotated, Any, Literal, Optional, Union
 
 import numpy as np
 import yaml
@@ -105,6 +105,11 @@ class WorldParams(BaseModel):
                                                                 "laser reading, m (seeded per episode)")
     command_delay_steps: int = Field(0, ge=0, le=10, description="decision steps between a UAV command and its "
                                                                 "application (straight flight before the first)")
+    # What the UAVs observe (not the paper's where not "paper"): docs/rules.md, "Observations"
+    observation: Literal["paper", "paper+actuator"] = Field(
+        "paper", description="paper: the paper's 26 values; paper+actuator: those, then the UAV's last command "
+                             "(a_x, a_y) and the path's mean acceleration over the last step (a_x, a_y), each "
+                             "/ (ax_max, ay_max): the aircraft's lag made observable (4 more)")
     rewards: RewardParams = RewardParams()
 
     @model_validator(mode="after")
@@ -272,6 +277,41 @@ class JSBSimSettings(BaseModel):
         return self
 
 
+Range = Annotated[list[float], Field(min_length=2, max_length=2)]  # [lo, hi]
+
+
+class ReducedRandomisation(BaseModel):
+    """Per-episode draws of the reduced-order model's parameters, each UAV its own, uniform in each range
+    (seeded by the episode's seed): the natural frequencies and damping ratios as multipliers of the
+    calibrated tables, the dead time as seconds added to it. docs/transfer.md says why these ranges."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
+
+    ay_omega_scale: Range = Field([1.0, 1.0], description="a_y natural frequency x U(lo, hi)")
+    ay_zeta_scale: Range = Field([1.0, 1.0], description="a_y damping ratio x U(lo, hi)")
+    ay_delay_add_s: Range = Field([0.0, 0.0], description="a_y dead time + U(lo, hi) s (the sum kept in [0, dt))")
+    speed_omega_scale: Range = Field([1.0, 1.0], description="airspeed natural frequency x U(lo, hi)")
+    speed_zeta_scale: Range = Field([1.0, 1.0], description="airspeed damping ratio x U(lo, hi)")
+
+    @model_validator(mode="after")
+    def _ordered(self) -> "ReducedRandomisation":
+        for name in type(self).model_fields:
+            low, high = getattr(self, name)
+            if low > high or (name.endswith("_scale") and low <= 0.0):
+                raise ValueError(f"{name}: [{low}, {high}] needs lo <= hi" + (" and lo > 0" if name.endswith("_scale")
+                                                                             else ""))
+        return self
+
+
+class ReducedSettings(BaseModel):
+    """The reduced-order backend (ignored by the others): its model is the airframe's (``jsbsim.aircraft``)
+    ``design/reduced-order.json``; ``randomisation`` (off by default) draws its parameters per episode."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
+
+    randomisation: Optional[ReducedRandomisation] = None
+
+
 def frames_per_step(rate_hz: int, dt: float) -> int:
     """JSBSim frames in one decision step; a rate that does not fit a whole number of them is refused."""
     frames = rate_hz * dt
@@ -300,6 +340,7 @@ class Scenario(BaseModel):
     home: HomePosition = Field(default_factory=HomePosition,
                                description="the arena's origin on the earth and the flight altitude (both backends)")
     jsbsim: JSBSimSettings = Field(default_factory=JSBSimSettings)
+    reduced: ReducedSettings = Field(default_factory=ReducedSettings)
 
     @model_validator(mode="before")
     @classmethod
