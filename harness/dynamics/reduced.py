@@ -119,6 +119,16 @@ class ReducedOrderFleet:
     def telemetry(self) -> dict[str, np.ndarray]:
         return {}
 
+    STATE = ("ay", "ay_rate", "speed_rate", "prev_ay_cmd", "ref", "prev_ref_rate", "draws")
+
+    def state_arrays(self) -> dict[str, np.ndarray]:
+        """Everything the next step depends on beyond positions and velocities (a training checkpoint)."""
+        return {name: getattr(self, name).copy() for name in self.STATE}
+
+    def load_state_arrays(self, arrays: dict[str, np.ndarray]) -> None:
+        for name in self.STATE:
+            setattr(self, name, np.array(arrays[name], dtype=float))
+
     def step(self, pos: np.ndarray, vel: np.ndarray, accel: np.ndarray,
              active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         p, dt = self.params, self.params.dt

@@ -377,7 +377,10 @@ class Trainer:
                  target_vel=w.target_vel, obstacles=w.obstacles, steps=w.steps, capture_run=w.capture_run,
                  best_run=w.best_run, success=w.success, done=w.done, cause=w.cause, episode_id=w.episode_id,
                  prev_distance=w.prev_distance, next_episode=np.array(w.next_episode), obs=self.obs,
-                 returns=self.returns)
+                 returns=self.returns, last_command=w.last_command, achieved=w.achieved,
+                 command_queue=w._command_queue,
+                 # a backend with a state of its own (the reduced-order model's lags and draws)
+                 **{f"backend_{k}": v for k, v in getattr(w.backend, "state_arrays", dict)().items()})
         state = {"env_steps": self.env_steps, "episodes": self.episodes, "updates": self.learner.updates,
                  "update_credit": self.update_credit, "wall_s": self.wall_s, "best": self.best,
                  "warm_started": self.warm_started, "buffer_cursor": self.buffer.cursor,
@@ -423,6 +426,12 @@ class Trainer:
                 setattr(w, name, data[name].copy())
             w.next_episode = int(data["next_episode"])
             self.obs, self.returns = data["obs"].copy(), data["returns"].copy()
+            if "last_command" in data:  # absent from checkpoints written before the actuator observation
+                w.last_command, w.achieved = data["last_command"].copy(), data["achieved"].copy()
+                w._command_queue = data["command_queue"].copy()
+            backend = {k[len("backend_"):]: data[k] for k in data.files if k.startswith("backend_")}
+            if backend:
+                w.backend.load_state_arrays(backend)
         self._truncate_logs(self.episodes)
 
 
