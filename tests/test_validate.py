@@ -210,3 +210,31 @@ def test_validate_on_a_fixed_start_reports_one_distinct_episode_and_no_parity_ve
     assert all(p["deterministic"] and p["parity"] is None and p["ci_low"] is None for p in entry["paired"].values())
     parity = [v for v in json.loads((out / "summary.json").read_text())["verdicts"] if "parity" in v["check"]]
     assert parity and all(v["verdict"] == "deterministic" and v["holds"] is None for v in parity)
+
+
+def test_validate_with_two_policies_writes_the_side_by_side_report(tmp_path):
+    """Each policy validated on the same episodes in a folder of its own, then together: the success table
+    per policy and backend, each one's JSBSim-minus-point-mass pairs, and the second minus the first."""
+    out = tmp_path / "both"
+    result = CliRunner().invoke(app, ["validate", "level1", "--policy", "scripted", "--policy", "policies/maddpg-cl",
+                                      "--episodes", "3", "--seed", "5", "--out", str(out), "--no-turn-sweep"])
+    assert result.exit_code == 0, result.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["policies"] == ["scripted", "maddpg-cl"]
+    for label in summary["policies"]:
+        own = json.loads((out / label / "summary.json").read_text())
+        assert own == summary["validations"][label] and own["policy"] == label
+        assert summary["parity"]["level1"][label]["success@10"] == own["scenarios"][0]["paired"]["success@10"]
+    (row,) = summary["comparison"]["level1"]
+    assert (row["a"], row["b"]) == ("scripted", "maddpg-cl")
+    for backend in ("pointmass", "jsbsim"):
+        episodes = [[json.loads(line) for line in (out / label / "level1" / backend / "episodes.jsonl").read_text()
+                     .splitlines()] for label in ("scripted", "maddpg-cl")]
+        for k in (1, 5, 10):
+            assert row[backend][f"success@{k}"] == paired_success(*episodes, k, names=("scripted", "maddpg-cl"))
+    report = (out / "report.md").read_text()
+    assert "## Success" in report and "maddpg-cl - scripted" in report and "(maddpg-cl/report.html)" in report
+    assert "level1: JSBSim success@10 maddpg-cl minus scripted" in result.stdout
+    refused = CliRunner().invoke(app, ["validate", "level1", "--policy", "scripted", "--policy", "nowhere",
+                                       "--episodes", "3", "--out", str(tmp_path / "bad")])
+    assert refused.exit_code == 2 and not (tmp_path / "bad").exists()  # the second policy checked before flying

@@ -507,3 +507,52 @@ def write_report(summary: dict, out: Path) -> dict[str, Path]:
     write_text(out / "report.md", markdown)
     write_text(out / "report.html", report_html(markdown, figures))
     return {"report_md": out / "report.md", "report_html": out / "report.html", **figures}
+
+
+def _paired_with_p(p: dict) -> str:
+    return f"{paired_cell(p)}, p " + ("-" if p["mcnemar_p"] is None else f"{p['mcnemar_p']:.3g}")
+
+
+def comparison_markdown(summary: dict) -> str:
+    """The side-by-side report of several policies' validations (``compare_policies``)."""
+    policies = summary["policies"]
+    lines = [f"# Side by side: {', '.join(policies)}", "",
+             f"{summary['episodes']} episodes per scenario, policy and backend, the same initial states for every "
+             f"policy and backend. Each policy's own report: "
+             + ", ".join(f"[{p}]({p}/report.html)" for p in policies) + ".", "", "## Success", ""]
+    rows = []
+    for scenario, by_policy in summary["success"].items():
+        for policy, by_backend in by_policy.items():
+            for backend, figures in by_backend.items():
+                rows.append([scenario, policy, backend, *(
+                    f"{figures[f'success@{k}']['rate'] * 100:.1f} [{figures[f'success@{k}']['ci_low'] * 100:.1f}, "
+                    f"{figures[f'success@{k}']['ci_high'] * 100:.1f}]" for k in SUCCESS_KS)])
+    lines += _md_table(["scenario", "policy", "backend", *(f"success@{k} (%)" for k in SUCCESS_KS)], rows)
+    lines += ["", "## JSBSim minus point mass, per policy (paired; parity: the 95 % interval inside +-5 points)", ""]
+    rows = []
+    for scenario, by_policy in summary["parity"].items():
+        for policy, paired in by_policy.items():
+            rows.append([scenario, policy, *(f"{paired_cell(paired[f'success@{k}'])} "
+                                             f"{paired[f'success@{k}']['parity'] or '-'}" for k in SUCCESS_KS)])
+    lines += _md_table(["scenario", "policy", *(f"@{k}" for k in SUCCESS_KS)], rows)
+    lines += ["", f"## Each policy minus {policies[0]}, on the same episodes (paired, points; McNemar p)", ""]
+    rows = []
+    for scenario, comparisons in summary["comparison"].items():
+        for row in comparisons:
+            for backend in (b for b in ("jsbsim", "reduced", "pointmass") if b in row):
+                paired = row[backend]
+                rows.append([scenario, f"{row['b']} - {row['a']}", backend,
+                             *(_paired_with_p(paired[f"success@{k}"]) for k in SUCCESS_KS)])
+    lines += _md_table(["scenario", "difference", "backend", *(f"@{k}" for k in SUCCESS_KS)], rows)
+    lines.append("")
+    return "\n".join(lines)
+
+
+def write_comparison_report(summary: dict, out: Path) -> dict[str, Path]:
+    """report.md and report.html of a side-by-side validation under ``out``."""
+    from harness.atomic import write_text
+
+    markdown = comparison_markdown(summary)
+    write_text(out / "report.md", markdown)
+    write_text(out / "report.html", report_html(markdown, {}))
+    return {"report_md": out / "report.md", "report_html": out / "report.html"}

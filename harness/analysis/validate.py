@@ -11,6 +11,7 @@ were the coordinated turns the paper assumes. Sinks read the records only.
 from __future__ import annotations
 
 import contextlib
+import json
 import math
 from pathlib import Path
 from typing import Optional, Sequence
@@ -509,3 +510,47 @@ def _validate(matchups, episodes, seed, out, progress, sweep, policy, workers, r
         "turn_sweep": sweep or [],
         "verdicts": verdicts(entries, sweep),
     }
+
+
+def _episodes(path: Path) -> list[dict]:
+    """A finished run's episodes.jsonl, in episode order."""
+    rows = [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines() if line.strip()]
+    return sorted(rows, key=lambda row: row["episode"])
+
+
+def compare_policies(summaries: dict[str, dict], labels: Sequence[str], out: Path) -> dict:
+    """Several policies' validations of the same scenarios and episodes, side by side.
+
+    ``summaries``: each policy's validation summary (its folder ``out/<label>``). Returns ``policies``
+    (the labels, the first the reference), ``episodes``, ``seed``, ``success`` (per scenario, policy and
+    backend: success@k with its interval), ``parity`` (per scenario and policy: the paired JSBSim-minus-
+    point-mass difference at each k and its verdict), ``comparison`` (per scenario, each later policy
+    against the first on the same episodes, per backend flown by both: ``paired_success`` with the first
+    as ``a``) and ``validations`` (the summaries themselves).
+    """
+    reference = labels[0]
+    success: dict = {}
+    parity: dict = {}
+    comparison: dict = {}
+    for entry in summaries[reference]["scenarios"]:
+        scenario = entry["scenario"]
+        success[scenario], parity[scenario], comparison[scenario] = {}, {}, []
+        for label in labels:
+            mine = next(e for e in summaries[label]["scenarios"] if e["scenario"] == scenario)
+            success[scenario][label] = {backend: {f"success@{k}": mine["backends"][backend][f"success@{k}"]
+                                                  for k in SUCCESS_KS} for backend in mine["backends"]}
+            parity[scenario][label] = {f"success@{k}": mine["paired"][f"success@{k}"] for k in SUCCESS_KS}
+        first = next(e for e in summaries[reference]["scenarios"] if e["scenario"] == scenario)
+        for label in labels[1:]:
+            other = next(e for e in summaries[label]["scenarios"] if e["scenario"] == scenario)
+            row: dict = {"a": reference, "b": label}
+            for backend in first["backends"]:
+                if backend not in other["backends"]:
+                    continue
+                a = _episodes(out / reference / scenario / backend / "episodes.jsonl")
+                b = _episodes(out / label / scenario / backend / "episodes.jsonl")
+                row[backend] = {f"success@{k}": paired_success(a, b, k, names=(reference, label)) for k in SUCCESS_KS}
+            comparison[scenario].append(row)
+    any_summary = summaries[reference]
+    return {"policies": list(labels), "episodes": any_summary["episodes"], "seed": any_summary["seed"],
+            "success": success, "parity": parity, "comparison": comparison, "validations": summaries}
