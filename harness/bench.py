@@ -396,7 +396,7 @@ def bench_policy(policy: str, scenario: Scenario, episodes: int = 200, seed: int
 
     from harness.analysis.metrics import summarise
     from harness.paths import data_dir
-    from harness.policies.actors import load_policy
+    from harness.policies.actors import load_policy, with_policy_observation
     from harness.policies.export import export_onnx
     from harness.rollout.runner import run_episodes
 
@@ -407,6 +407,7 @@ def bench_policy(policy: str, scenario: Scenario, episodes: int = 200, seed: int
         module.write_text("from harness.policies.export import torch_folder_policy\n"
                           f"make = torch_folder_policy({str(source.resolve())!r})\n")
         specs = {"numpy": str(source), "onnx": str(Path(tmp) / "onnx"), "torch": f"py:{module}:make"}
+        scenario = with_policy_observation(scenario, source)  # the three serve the folder's layout
         bundles = {kind: load_policy(spec, scenario) for kind, spec in specs.items()}
         seen = _Observations(50)
         runs = {"numpy": run_episodes(scenario, bundles["numpy"], episodes, seed=seed, hooks=[seen])}

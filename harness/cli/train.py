@@ -377,9 +377,16 @@ def policy_check(
 ) -> None:
     """Load a policy as every command that flies does, with every check, and say what flies each agent."""
     from harness.cli.common import _load_scenario
-    from harness.policies.actors import LearnedPursuers, LearnedTarget, MLPActor, PolicyError, load_policy
+    from harness.policies.actors import (
+        LearnedPursuers,
+        LearnedTarget,
+        MLPActor,
+        PolicyError,
+        load_policy,
+        with_policy_observation,
+    )
 
-    loaded = _load_scenario(scenario)
+    loaded = with_policy_observation(_load_scenario(scenario), policy)  # as the flying commands do
     try:
         bundle = load_policy(policy, loaded)
     except PolicyError as error:
@@ -392,7 +399,8 @@ def policy_check(
                     f"output{features}")
         return f"{type(actor).__name__} {getattr(actor, 'path', getattr(actor, 'spec', ''))}".rstrip()
 
-    typer.echo(f"{bundle.name}: fits {loaded.name}")
+    observed = loaded.params.observation
+    typer.echo(f"{bundle.name}: fits {loaded.name}" + (f" (observation {observed})" if observed else ""))
     pursuers = bundle.pursuers
     if isinstance(pursuers, LearnedPursuers):
         for index, actor in enumerate(pursuers.actors):
