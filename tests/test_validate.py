@@ -50,10 +50,19 @@ def test_newcombe_interval_matches_its_definition_and_covers():
 
     l1, u1 = wilson_interval(8, 10)
     l2, u2 = wilson_interval(6, 10)
-    phi = (5 * 1 - 3 * 1) / (8 * 2 * 6 * 4) ** 0.5
+    phi = 0.0  # AD - BC = 2 lies within n/2 = 5: Newcombe's correction takes it as 0
     assert low == pytest.approx(0.2 - ((0.8 - l1) ** 2 - 2 * phi * (0.8 - l1) * (u2 - 0.6) + (u2 - 0.6) ** 2) ** 0.5)
     assert high == pytest.approx(0.2 + ((u1 - 0.8) ** 2 - 2 * phi * (u1 - 0.8) * (0.6 - l2) + (0.6 - l2) ** 2) ** 0.5)
     assert newcombe_paired_interval(0, 0, 0, 30)[0] > -0.2 and newcombe_paired_interval(0, 0, 0, 30)[1] < 0.2
+    # and beyond n/2 it is AD - BC - n/2 (a = 40, b = 5, c = 2, d = 13: 514 of 60 / 2)
+    l1, u1 = wilson_interval(45, 60)
+    l2, u2 = wilson_interval(42, 60)
+    phi = (40 * 13 - 5 * 2 - 30) / (45 * 15 * 42 * 18) ** 0.5
+    assert newcombe_paired_interval(40, 5, 2, 13)[0] == pytest.approx(
+        0.05 - ((0.75 - l1) ** 2 - 2 * phi * (0.75 - l1) * (u2 - 0.7) + (u2 - 0.7) ** 2) ** 0.5)
+    # Six concordant pairs are not parity: the interval keeps a width (it had none before the correction).
+    low, high = newcombe_paired_interval(3, 0, 0, 3)
+    assert high - low > 0.3 and parity_verdict(low, high) == "inconclusive"
     assert -1.0 <= newcombe_paired_interval(0, 30, 0, 0)[0] and newcombe_paired_interval(0, 30, 0, 0)[1] <= 1.0
     # Coverage near 95 % at n = 40 for correlated outcomes (Wald's falls well below it there).
     import numpy as np

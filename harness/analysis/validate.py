@@ -33,8 +33,10 @@ def newcombe_paired_interval(both: int, b_only: int, a_only: int, neither: int,
     difference rate(b) - rate(a).
 
     The Wilson intervals of the two rates, combined with the phi correlation of the 2 x 2 table (0
-    where a margin is empty); it stays inside [-1, 1] and holds its coverage at small n, where
-    Wald's does not.
+    where a margin is empty), its numerator AD - BC reduced by n/2 where it exceeds that and taken
+    as 0 between 0 and n/2 (Newcombe's correction; without it a table with no discordant pair has
+    phi = 1 and an interval of width 0, which would read as parity from six concordant episodes); it
+    stays inside [-1, 1] and holds its coverage at small n, where Wald's does not.
     """
     from harness.analysis.metrics import wilson_interval
 
@@ -45,7 +47,9 @@ def newcombe_paired_interval(both: int, b_only: int, a_only: int, neither: int,
     l1, u1 = wilson_interval(both + b_only, n, confidence)
     l2, u2 = wilson_interval(both + a_only, n, confidence)
     margins = (both + b_only) * (a_only + neither) * (both + a_only) * (b_only + neither)
-    phi = (both * neither - b_only * a_only) / math.sqrt(margins) if margins else 0.0
+    excess = both * neither - b_only * a_only
+    excess = excess - n / 2.0 if excess > n / 2.0 else (excess if excess < 0 else 0.0)
+    phi = excess / math.sqrt(margins) if margins else 0.0
     theta = p1 - p2
     low = theta - math.sqrt(max((p1 - l1) ** 2 - 2 * phi * (p1 - l1) * (u2 - p2) + (u2 - p2) ** 2, 0.0))
     high = theta + math.sqrt(max((u1 - p1) ** 2 - 2 * phi * (u1 - p1) * (p2 - l2) + (p2 - l2) ** 2, 0.0))
