@@ -3,7 +3,17 @@ function of the package (``harness.analysis.validate.validate``, ``harness.rollo
 
 from __future__ import annotations
 
-from harness.cli import aircraft, analysis, bench, run, scenario, stream, train  # noqa: F401  (registers the commands)
+from harness.cli import (  # noqa: F401  (registers the commands)
+    aircraft,
+    analysis,
+    bench,
+    policy,
+    run,
+    scenario,
+    stream,
+    train,
+    validate,
+)
 from harness.cli.common import app, fail, parse_teacher_settings
 
 __all__ = ["app", "fail", "main", "parse_teacher_settings"]

@@ -1,4 +1,4 @@
-"""``harness train`` and ``harness policy info | export-onnx``."""
+"""``harness train``: MADDPG with the curriculum, on the point mass or the reduced-order model."""
 
 from __future__ import annotations
 
@@ -16,7 +16,6 @@ from harness.cli.common import (
     check_workers,
     fail,
     parse_teacher_settings,
-    policy_app,
     tqdm_write,
 )
 from harness.train.config import MADDPGConfig, TrainConfig, check_target_actor_hidden
@@ -355,77 +354,3 @@ def train(
             typer.echo(f"interrupted; checkpoint saved. Continue with: harness train --out {out} --resume", err=True)
             raise typer.Exit(130) from None
     finish_run(trainer, export=export, log=tqdm_write)
-
-
-@policy_app.command("info")
-def policy_info(folder: Path = typer.Argument(..., help="Policy folder.")) -> None:
-    """Print a policy's card."""
-    from harness.policies.actors import PolicyError, read_card
-
-    try:
-        read_card(folder)
-    except PolicyError as error:
-        fail(str(error))
-    typer.echo((folder / "card.yaml").read_text(encoding="utf-8").rstrip())
-
-
-@policy_app.command("check")
-def policy_check(
-    policy: str = typer.Argument(..., help="A policy folder (safetensors or ONNX actors), a .onnx file or "
-                                           "py:MODULE:ATTR."),
-    scenario: str = typer.Option("level1", "--scenario", help="The scenario whose observation it must fit."),
-) -> None:
-    """Load a policy as every command that flies does, with every check, and say what flies each agent."""
-    from harness.cli.common import _load_scenario
-    from harness.policies.actors import (
-        LearnedPursuers,
-        LearnedTarget,
-        MLPActor,
-        PolicyError,
-        load_policy,
-        with_policy_observation,
-    )
-
-    loaded = with_policy_observation(_load_scenario(scenario), policy)  # as the flying commands do
-    try:
-        bundle = load_policy(policy, loaded)
-    except PolicyError as error:
-        fail(str(error))
-
-    def describe(actor) -> str:
-        if isinstance(actor, MLPActor):
-            features = f", features {actor.features['name']}" if actor.features else ""
-            return (f"numpy MLP {actor.layers}, {actor.hidden_activation} hidden, {actor.output_activation} "
-                    f"output{features}")
-        return f"{type(actor).__name__} {getattr(actor, 'path', getattr(actor, 'spec', ''))}".rstrip()
-
-    observed = loaded.params.observation
-    typer.echo(f"{bundle.name}: fits {loaded.name}" + (f" (observation {observed})" if observed else ""))
-    pursuers = bundle.pursuers
-    if isinstance(pursuers, LearnedPursuers):
-        for index, actor in enumerate(pursuers.actors):
-            typer.echo(f"  uav_{index}: {describe(actor)}")
-    else:
-        typer.echo(f"  pursuers: {describe(pursuers)}")
-    target = bundle.target
-    if target is None:
-        typer.echo("  target: none (the scenario's target.behaviour or --target flies it)")
-    else:
-        typer.echo(f"  target: {describe(target.actor if isinstance(target, LearnedTarget) else target)}")
-
-
-@policy_app.command("export-onnx")
-def policy_export_onnx(
-    folder: Path = typer.Argument(..., help="Policy folder."),
-    out: Optional[Path] = typer.Option(None, "--out", help="Output folder (default: the policy folder)."),
-) -> None:
-    """Write each actor of a policy as an ONNX model (input: observation, output: action in [-1, 1])."""
-    from harness.policies.actors import PolicyError
-    from harness.policies.export import export_onnx
-
-    try:
-        written = export_onnx(folder, out or folder)
-    except PolicyError as error:
-        fail(str(error))
-    for path in written:
-        typer.echo(f"wrote {path}")
