@@ -86,10 +86,11 @@ def test_randomisation_is_drawn_per_episode_seeded_and_off_by_default():
 
 
 def test_training_on_the_randomised_reduced_model_resumes_bitwise(tmp_path):
-    transfer = dict(backend="reduced", randomisation=RANDOMISATION_DEFAULT, observation="paper+actuator")
+    transfer = dict(backend="reduced", randomisation=RANDOMISATION_DEFAULT, observation="paper+actuator",
+                    imitation_episodes=8, imitation_rounds=2, max_env_steps=320)
     straight = Trainer(tiny_config(**transfer), tmp_path / "a")
     straight.run()
-    first = Trainer(tiny_config(max_env_steps=320, **transfer), tmp_path / "b")
+    first = Trainer(tiny_config(**{**transfer, "max_env_steps": 160}), tmp_path / "b")
     first.run()
     resumed = Trainer(tiny_config(**transfer), tmp_path / "b", resume=True)
     resumed.run()
@@ -107,7 +108,8 @@ def test_training_on_the_randomised_reduced_model_resumes_bitwise(tmp_path):
 
 
 def test_a_policys_layout_is_taken_by_a_scenario_that_leaves_it_open_and_refused_by_one_that_does_not(tmp_path):
-    Trainer(tiny_config(max_env_steps=16, observation="paper+actuator"), tmp_path / "run").export(tmp_path / "p")
+    Trainer(tiny_config(max_env_steps=16, observation="paper+actuator", imitation_episodes=0),
+            tmp_path / "run").export(tmp_path / "p")
     policy = str(tmp_path / "p")
     runner = CliRunner()
     result = runner.invoke(app, ["evaluate", "level1", "--policy", policy, "--episodes", "2", "--json"])
@@ -139,7 +141,7 @@ def test_train_refuses_a_bad_world_in_one_line(tmp_path, args, needle):
 
 def test_a_resumed_run_keeps_its_world(tmp_path):
     run = tmp_path / "run"
-    Trainer(tiny_config(max_env_steps=16, backend="reduced"), run).run()
+    Trainer(tiny_config(max_env_steps=16, backend="reduced", imitation_episodes=0), run).run()
     (run / "config.json").write_text(json.dumps(json.loads((run / "config.json").read_text())))
     result = CliRunner().invoke(app, ["train", "--out", str(run), "--resume", "--observation", "paper+actuator"])
     assert result.exit_code == 2 and "a resumed run keeps the world recorded" in result.stderr
