@@ -226,7 +226,8 @@ def test_validate_with_two_policies_writes_the_side_by_side_report(tmp_path):
     per policy and backend, each one's JSBSim-minus-point-mass pairs, and the second minus the first."""
     out = tmp_path / "both"
     result = CliRunner().invoke(app, ["validate", "level1", "--policy", "scripted", "--policy", "policies/maddpg-cl",
-                                      "--episodes", "3", "--seed", "5", "--out", str(out), "--no-turn-sweep"])
+                                      "--episodes", "3", "--seed", "5", "--out", str(out), "--no-turn-sweep",
+                                      "--sweep", "params.command_delay_steps=0,1"])
     assert result.exit_code == 0, result.output
     summary = json.loads((out / "summary.json").read_text())
     assert summary["policies"] == ["scripted", "maddpg-cl"]
@@ -241,8 +242,14 @@ def test_validate_with_two_policies_writes_the_side_by_side_report(tmp_path):
                      .splitlines()] for label in ("scripted", "maddpg-cl")]
         for k in (1, 5, 10):
             assert row[backend][f"success@{k}"] == paired_success(*episodes, k, names=("scripted", "maddpg-cl"))
+    (swept,) = summary["sweeps"]
+    assert swept["key"] == "params.command_delay_steps" and swept["values"] == [0, 1]
+    for label in summary["policies"]:
+        assert [r["success@10"] for r in swept["policies"][label]] == \
+            [r["success@10"] for r in summary["validations"][label]["sweeps"][0]["results"]]
     report = (out / "report.md").read_text()
     assert "## Success" in report and "maddpg-cl - scripted" in report and "(maddpg-cl/report.html)" in report
+    assert "## Robustness: params.command_delay_steps" in report
     assert "level1: JSBSim success@10 maddpg-cl minus scripted" in result.stdout
     refused = CliRunner().invoke(app, ["validate", "level1", "--policy", "scripted", "--policy", "nowhere",
                                        "--episodes", "3", "--out", str(tmp_path / "bad")])

@@ -509,6 +509,10 @@ def write_report(summary: dict, out: Path) -> dict[str, Path]:
     return {"report_md": out / "report.md", "report_html": out / "report.html", **figures}
 
 
+def _rate_cell(figure: dict) -> str:
+    return f"{figure['rate'] * 100:.1f} [{figure['ci_low'] * 100:.1f}, {figure['ci_high'] * 100:.1f}]"
+
+
 def _paired_with_p(p: dict) -> str:
     return f"{paired_cell(p)}, p " + ("-" if p["mcnemar_p"] is None else f"{p['mcnemar_p']:.3g}")
 
@@ -524,9 +528,7 @@ def comparison_markdown(summary: dict) -> str:
     for scenario, by_policy in summary["success"].items():
         for policy, by_backend in by_policy.items():
             for backend, figures in by_backend.items():
-                rows.append([scenario, policy, backend, *(
-                    f"{figures[f'success@{k}']['rate'] * 100:.1f} [{figures[f'success@{k}']['ci_low'] * 100:.1f}, "
-                    f"{figures[f'success@{k}']['ci_high'] * 100:.1f}]" for k in SUCCESS_KS)])
+                rows.append([scenario, policy, backend, *(_rate_cell(figures[f"success@{k}"]) for k in SUCCESS_KS)])
     lines += _md_table(["scenario", "policy", "backend", *(f"success@{k} (%)" for k in SUCCESS_KS)], rows)
     lines += ["", "## JSBSim minus point mass, per policy (paired; parity: the 95 % interval inside +-5 points)", ""]
     rows = []
@@ -544,6 +546,12 @@ def comparison_markdown(summary: dict) -> str:
                 rows.append([scenario, f"{row['b']} - {row['a']}", backend,
                              *(_paired_with_p(paired[f"success@{k}"]) for k in SUCCESS_KS)])
     lines += _md_table(["scenario", "difference", "backend", *(f"@{k}" for k in SUCCESS_KS)], rows)
+    for result in summary.get("sweeps", []):
+        lines += ["", f"## Robustness: {result['key']} ({result['scenario']}, {result['backend']}, "
+                      f"{result['episodes']} episodes per value; success@10, %)", ""]
+        lines += _md_table(["value", *policies], [
+            [value, *(_rate_cell(result["policies"][p][i]["success@10"]) for p in policies)]
+            for i, value in enumerate(result["values"])])
     lines.append("")
     return "\n".join(lines)
 

@@ -530,7 +530,8 @@ def compare_policies(summaries: dict[str, dict], labels: Sequence[str], out: Pat
     backend: success@k with its interval), ``parity`` (per scenario and policy: the paired JSBSim-minus-
     point-mass difference at each k and its verdict), ``comparison`` (per scenario, each later policy
     against the first on the same episodes, per backend flown by both: ``paired_success`` with the first
-    as ``a``) and ``validations`` (the summaries themselves).
+    as ``a``), ``sweeps`` (each robustness sweep: its ``scenario``, ``backend``, ``key``, ``values``,
+    ``episodes`` and per policy the success@k at each value) and ``validations`` (the summaries).
     """
     reference = labels[0]
     success: dict = {}
@@ -555,6 +556,13 @@ def compare_policies(summaries: dict[str, dict], labels: Sequence[str], out: Pat
                 b = _episodes(out / label / scenario / backend / "episodes.jsonl")
                 row[backend] = {f"success@{k}": paired_success(a, b, k, names=(reference, label)) for k in SUCCESS_KS}
             comparison[scenario].append(row)
+    sweeps = []  # the robustness sweeps (the same keys and values for every policy), side by side
+    for k, first_sweep in enumerate(summaries[reference].get("sweeps", [])):
+        sweeps.append({**{key: first_sweep[key] for key in ("scenario", "backend", "key", "values", "episodes")},
+                       "policies": {label: [{f"success@{j}": row[f"success@{j}"] for j in SUCCESS_KS}
+                                            for row in summaries[label]["sweeps"][k]["results"]]
+                                    for label in labels}})
     any_summary = summaries[reference]
     return {"policies": list(labels), "episodes": any_summary["episodes"], "seed": any_summary["seed"],
-            "success": success, "parity": parity, "comparison": comparison, "validations": summaries}
+            "success": success, "parity": parity, "comparison": comparison, "sweeps": sweeps,
+            "validations": summaries}
