@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -65,8 +66,6 @@ def test_newcombe_interval_matches_its_definition_and_covers():
     assert high - low > 0.3 and parity_verdict(low, high) == "inconclusive"
     assert -1.0 <= newcombe_paired_interval(0, 30, 0, 0)[0] and newcombe_paired_interval(0, 30, 0, 0)[1] <= 1.0
     # Coverage near 95 % at n = 40 for correlated outcomes (Wald's falls well below it there).
-    import numpy as np
-
     rng = np.random.default_rng(0)
     cells = rng.multinomial(40, [0.6, 0.15, 0.05, 0.2], size=2000)  # both, b only, a only, neither
     truth = 0.15 - 0.05
@@ -113,11 +112,24 @@ def test_validate_writes_both_backends_and_its_figures_equal_evaluate(tmp_path):
         assert v["verdict"] == entry["paired"][f"success@{k}"]["parity"]
         assert v["holds"] == {"holds": True, "fails": False}.get(v["verdict"])
     assert entry["backends"]["pointmass"]["distinct_episodes"] == 4
-    assert "### Failure causes" in (out / "report.md").read_text()
+    assert "### Failure causes" in (out / "report.md").read_text() and "### How it flies" in (out / "report.md").read_text()
     html = (out / "report.html").read_text()
     assert "data:image/png;base64," in html and "<table>" in html
     assert {p.name for p in (out / "figures").iterdir()} == {"success.png", "failures.png", "tracking.png",
                                                             "open_loop_level1.png", "arena_level1.png"}
+    # Obstacle clearance from the record and the redrawn geometry: no episode that did not end on an
+    # obstacle came within r_safe (10 m) of one, and the style's figures are those clearances'.
+    import pandas as pd
+
+    from harness.analysis.validate import obstacle_clearances
+    from harness.world.scenario import load_scenario
+
+    frame = pd.read_parquet(out / "level1" / "jsbsim" / "steps.parquet")
+    least = obstacle_clearances(load_scenario("level1"), episodes["jsbsim"], frame[frame["vehicle"] != "target"])
+    assert len(least) == 4 and all(gap >= 10.0 for gap, e in zip(least, episodes["jsbsim"])
+                                   if e["failure_cause"] != "obstacle")
+    assert entry["style"]["jsbsim"]["obstacle_clearance_m"]["median"] == pytest.approx(float(np.median(least)))
+    assert set(entry["style"]) == set(entry["backends"])
     open_loop = entry["open_loop"]
     assert open_loop["backend"] == "jsbsim" and open_loop["episodes"] == 4
     assert "Open loop" in (out / "report.md").read_text()
@@ -249,7 +261,9 @@ def test_validate_with_two_policies_writes_the_side_by_side_report(tmp_path):
             [r["success@10"] for r in summary["validations"][label]["sweeps"][0]["results"]]
     report = (out / "report.md").read_text()
     assert "## Success" in report and "maddpg-cl - scripted" in report and "(maddpg-cl/report.html)" in report
-    assert "## Robustness: params.command_delay_steps" in report
+    assert "## Robustness: params.command_delay_steps" in report and "## How they fly" in report
+    assert summary["style"]["level1"]["maddpg-cl"]["jsbsim"] == summary["validations"]["maddpg-cl"]["scenarios"][0][
+        "style"]["jsbsim"]
     assert "level1: JSBSim success@10 maddpg-cl minus scripted" in result.stdout
     refused = CliRunner().invoke(app, ["validate", "level1", "--policy", "scripted", "--policy", "nowhere",
                                        "--episodes", "3", "--out", str(tmp_path / "bad")])

@@ -287,6 +287,12 @@ def report_markdown(summary: dict, figures: dict[str, Path]) -> str:
         "",
         f"![failures]({figures['failures'].relative_to(figures['failures'].parents[1])})",
         "",
+    ]
+    styled = [[s["scenario"], backend, *_style_cells(style)] for s in summary["scenarios"]
+              for backend, style in s.get("style", {}).items()]
+    if styled:
+        lines += ["### How it flies", ""] + _md_table(["scenario", "backend", *STYLE_HEADER], styled) + [""]
+    lines += [
         "## Tracking (JSBSim)",
         "",
     ]
@@ -509,6 +515,20 @@ def write_report(summary: dict, out: Path) -> dict[str, Path]:
     return {"report_md": out / "report.md", "report_html": out / "report.html", **figures}
 
 
+STYLE_HEADER = ["p95 a_y command (m/s^2)", "p95 bank needed (deg)", "hard reversals (%)",
+                "obstacle clearance median / p10 (m)", "steps to success (median)"]
+
+
+def _style_cells(style: dict) -> list[str]:
+    """A flight_style's figures as table cells."""
+    clearance = style["obstacle_clearance_m"]
+    steps = style["steps_to_success"]["median"]
+    return [f"{style['ay_command_p95']:.1f}", f"{style['bank_needed_p95_deg']:.1f}",
+            f"{style['hard_reversal_fraction'] * 100:.2f}",
+            "-" if clearance is None else f"{clearance['median']:.1f} / {clearance['p10']:.1f}",
+            "-" if steps is None else f"{steps:g}"]
+
+
 def _rate_cell(figure: dict) -> str:
     return f"{figure['rate'] * 100:.1f} [{figure['ci_low'] * 100:.1f}, {figure['ci_high'] * 100:.1f}]"
 
@@ -546,6 +566,11 @@ def comparison_markdown(summary: dict) -> str:
                 rows.append([scenario, f"{row['b']} - {row['a']}", backend,
                              *(_paired_with_p(paired[f"success@{k}"]) for k in SUCCESS_KS)])
     lines += _md_table(["scenario", "difference", "backend", *(f"@{k}" for k in SUCCESS_KS)], rows)
+    lines += ["", "## How they fly", ""]
+    lines += _md_table(["scenario", "policy", "backend", *STYLE_HEADER],
+                       [[scenario, policy, backend, *_style_cells(style)]
+                        for scenario, by_policy in summary.get("style", {}).items()
+                        for policy, by_backend in by_policy.items() for backend, style in by_backend.items()])
     for result in summary.get("sweeps", []):
         lines += ["", f"## Robustness: {result['key']} ({result['scenario']}, {result['backend']}, "
                       f"{result['episodes']} episodes per value; success@10, %)", ""]

@@ -166,6 +166,56 @@ def tracking(frame) -> dict:
     return out
 
 
+def flight_style(scenario, folder: Path) -> dict:
+    """How a policy flies on one backend, from its run in ``folder`` (episodes.jsonl and steps.parquet).
+
+    ``ay_command_p95`` (m/s^2, of |a_y| commanded) and ``bank_needed_p95_deg`` (atan(|a_y|/g) of the
+    achieved a_y: the bank a coordinated turn of it needs, comparable across backends), the share of
+    steps that reverse the a_y command's sign by more than a_y_max (``hard_reversal_fraction``), the
+    obstacles' clearance (per episode the least distance from a UAV to an obstacle surface, its
+    ``median`` and ``p10`` over the episodes, m; the obstacles are redrawn from each episode's seed;
+    null without obstacles), and the steps to success (``median`` over the successful episodes).
+    """
+    import pandas as pd
+
+    from harness.world.scenario import resolve_params
+
+    params = resolve_params(scenario)
+    frame = pd.read_parquet(folder / "steps.parquet")
+    uavs = frame[frame["vehicle"] != "target"].sort_values(["episode", "vehicle", "step"])
+    flown = uavs[uavs["ay_cmd"].notna()]
+    ay_cmd, ay = flown["ay_cmd"].to_numpy(), flown["ay_achieved"].to_numpy()
+    previous = uavs.groupby(["episode", "vehicle"], observed=True)["ay_cmd"].shift(1).loc[flown.index].to_numpy()
+    hard = (np.sign(previous) * np.sign(ay_cmd) < 0) & (np.abs(ay_cmd - previous) > params.ay_max)
+    episodes = _episodes(folder / "episodes.jsonl")
+    least = obstacle_clearances(scenario, episodes, uavs)
+    clearance = None if least is None else {"median": float(np.median(least)), "p10": float(np.percentile(least, 10))}
+    successes = [e["steps"] for e in episodes if e["outcome"] == "success"]
+    return {"ay_command_p95": float(np.nanpercentile(np.abs(ay_cmd), 95)),
+            "bank_needed_p95_deg": float(np.degrees(np.arctan(np.nanpercentile(np.abs(ay[np.isfinite(ay)]), 95) / G))),
+            "hard_reversal_fraction": float(hard.mean()), "obstacle_clearance_m": clearance,
+            "steps_to_success": {"median": float(np.median(successes)) if successes else None}}
+
+
+def obstacle_clearances(scenario, episodes: list[dict], uavs) -> Optional[list[float]]:
+    """Per episode, the least distance (m) from a UAV's recorded position to an obstacle's surface, the
+    obstacles redrawn from the episode's seed as the world drew them; None for a scenario without any."""
+    from harness.world.rules import VecWorld
+    from harness.world.scenario import resolve_params
+
+    if resolve_params(scenario).obstacle_count == 0 and not scenario.obstacles:
+        return None
+    world = VecWorld(scenario, len(episodes), seed=0)
+    world.reset(episode_ids=[e["seed"] for e in episodes])  # episode j's geometry is drawn from its seed alone
+    least = []
+    for env, episode in enumerate(episodes):
+        points = uavs.loc[uavs["episode"] == episode["episode"], ["x", "y"]].to_numpy()
+        obstacles = world.obstacles[env]
+        gaps = np.sqrt(((points[:, None, :] - obstacles[None, :, :2]) ** 2).sum(-1)) - obstacles[None, :, 2]
+        least.append(float(gaps.min()))
+    return least
+
+
 STEADY_TOLERANCE = 0.5  # m/s^2: a learned policy's command is never exactly constant
 
 
@@ -502,6 +552,7 @@ def _validate(matchups, episodes, seed, out, progress, sweep, policy, workers, r
                     else {}
                 ),
                 "tracking": tracking(frame),
+                "style": {b: flight_style(scenario, out / scenario.name / b) for b in flown},
                 "open_loop": open_loop,
             }
         )
@@ -536,15 +587,17 @@ def compare_policies(summaries: dict[str, dict], labels: Sequence[str], out: Pat
     reference = labels[0]
     success: dict = {}
     parity: dict = {}
+    style: dict = {}
     comparison: dict = {}
     for entry in summaries[reference]["scenarios"]:
         scenario = entry["scenario"]
-        success[scenario], parity[scenario], comparison[scenario] = {}, {}, []
+        success[scenario], parity[scenario], style[scenario], comparison[scenario] = {}, {}, {}, []
         for label in labels:
             mine = next(e for e in summaries[label]["scenarios"] if e["scenario"] == scenario)
             success[scenario][label] = {backend: {f"success@{k}": mine["backends"][backend][f"success@{k}"]
                                                   for k in SUCCESS_KS} for backend in mine["backends"]}
             parity[scenario][label] = {f"success@{k}": mine["paired"][f"success@{k}"] for k in SUCCESS_KS}
+            style[scenario][label] = mine.get("style", {})
         first = next(e for e in summaries[reference]["scenarios"] if e["scenario"] == scenario)
         for label in labels[1:]:
             other = next(e for e in summaries[label]["scenarios"] if e["scenario"] == scenario)
@@ -564,5 +617,5 @@ def compare_policies(summaries: dict[str, dict], labels: Sequence[str], out: Pat
                                     for label in labels}})
     any_summary = summaries[reference]
     return {"policies": list(labels), "episodes": any_summary["episodes"], "seed": any_summary["seed"],
-            "success": success, "parity": parity, "comparison": comparison, "sweeps": sweeps,
+            "success": success, "parity": parity, "style": style, "comparison": comparison, "sweeps": sweeps,
             "validations": summaries}
