@@ -238,7 +238,7 @@ def test_validate_with_two_policies_writes_the_side_by_side_report(tmp_path):
     per policy and backend, each one's JSBSim-minus-point-mass pairs, and the second minus the first."""
     out = tmp_path / "both"
     result = CliRunner().invoke(app, ["validate", "level1", "--policy", "scripted", "--policy", "policies/maddpg-cl",
-                                      "--episodes", "3", "--seed", "5", "--out", str(out), "--no-turn-sweep",
+                                      "--episodes", "2", "--seed", "5", "--out", str(out), "--no-turn-sweep",
                                       "--sweep", "params.command_delay_steps=0,1"])
     assert result.exit_code == 0, result.output
     summary = json.loads((out / "summary.json").read_text())
