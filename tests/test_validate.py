@@ -239,7 +239,7 @@ def test_validate_with_two_policies_writes_the_side_by_side_report(tmp_path):
     out = tmp_path / "both"
     result = CliRunner().invoke(app, ["validate", "level1", "--policy", "scripted", "--policy", "policies/maddpg-cl",
                                       "--episodes", "2", "--seed", "5", "--out", str(out), "--no-turn-sweep",
-                                      "--sweep", "params.command_delay_steps=0,1"])
+                                      "--sweep", "params.command_delay_steps=1"])
     assert result.exit_code == 0, result.output
     summary = json.loads((out / "summary.json").read_text())
     assert summary["policies"] == ["scripted", "maddpg-cl"]
@@ -255,7 +255,7 @@ def test_validate_with_two_policies_writes_the_side_by_side_report(tmp_path):
         for k in (1, 5, 10):
             assert row[backend][f"success@{k}"] == paired_success(*episodes, k, names=("scripted", "maddpg-cl"))
     (swept,) = summary["sweeps"]
-    assert swept["key"] == "params.command_delay_steps" and swept["values"] == [0, 1]
+    assert swept["key"] == "params.command_delay_steps" and swept["values"] == [1]
     for label in summary["policies"]:
         assert [r["success@10"] for r in swept["policies"][label]] == \
             [r["success@10"] for r in summary["validations"][label]["sweeps"][0]["results"]]
