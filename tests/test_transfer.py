@@ -145,3 +145,13 @@ def test_a_resumed_run_keeps_its_world(tmp_path):
     (run / "config.json").write_text(json.dumps(json.loads((run / "config.json").read_text())))
     result = CliRunner().invoke(app, ["train", "--out", str(run), "--resume", "--observation", "paper+actuator"])
     assert result.exit_code == 2 and "a resumed run keeps the world recorded" in result.stderr
+
+
+def test_the_env_declares_and_passes_the_api_check_with_the_actuator_observation():
+    from pettingzoo.test import parallel_api_test
+
+    import harness
+
+    env = harness.make_env({"level": 2, "params": ACTUATOR}, backend="reduced", seed=3)
+    assert env.observation_space("uav_0").shape == (30,) and env.observation_space("target").shape == (23,)
+    parallel_api_test(env, num_cycles=60)
