@@ -155,3 +155,19 @@ def test_the_env_declares_and_passes_the_api_check_with_the_actuator_observation
     env = harness.make_env({"level": 2, "params": ACTUATOR}, backend="reduced", seed=3)
     assert env.observation_space("uav_0").shape == (30,) and env.observation_space("target").shape == (23,)
     parallel_api_test(env, num_cycles=60)
+
+
+def test_a_run_on_the_reduced_model_is_evaluated_on_jsbsim_when_asked(tmp_path):
+    from harness.train.curriculum import CurriculumConfig
+    from harness.train.trainer import finish_run
+
+    two_levels = CurriculumConfig(levels=(0, 1), rule="project", window=10, threshold=0.5, min_episodes=10,
+                                  min_steps=100)
+    config = tiny_config(max_env_steps=16, imitation_episodes=0, backend="reduced", eval_backend="jsbsim",
+                         final_eval_episodes=2, curriculum=two_levels)
+    trainer = Trainer(config, tmp_path / "run")
+    trainer.run()
+    finish_run(trainer, log=lambda m: None)
+    card = yaml.safe_load((tmp_path / "run" / "policies" / "maddpg-cl" / "card.yaml").read_text())
+    assert card["evaluation"]["backend"] == "jsbsim" and card["training"]["config"]["eval_backend"] == "jsbsim"
+    assert card["evaluation"]["levels"]["level1"]["success@10"]["n"] == 2
