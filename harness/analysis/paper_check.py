@@ -315,7 +315,7 @@ def harness_measurements(policy: str, episodes: int, jsbsim_episodes: int) -> Ca
     (seeds 10^6 L; ``episodes`` on the point mass, ``jsbsim_episodes`` on JSBSim), at level 3 with
     another laser range, and one steady JSBSim turn beside the airframe's envelope."""
     from harness.analysis.metrics import summarise
-    from harness.policies.actors import load_policy
+    from harness.policies.actors import load_policy, with_policy_observation
     from harness.rollout.runner import run_episodes
     from harness.world.scenario import load_scenario
 
@@ -339,6 +339,7 @@ def harness_measurements(policy: str, episodes: int, jsbsim_episodes: int) -> Ca
                                           "params": {**scenario.params.model_dump(exclude_none=True),
                                                      "target_kinematics": options["target_kinematics"]}})
             n = episodes if backend == "pointmass" else jsbsim_episodes
+        scenario = with_policy_observation(scenario, policy)  # a transfer policy's layout, as every command
         summary = summarise(run_episodes(scenario, load_policy(policy, scenario), n, seed=1_000_000 * level,
                                          backend=backend), 1.0)
         return {"episodes": n, **{f"success@{k}": summary[f"success@{k}"]["rate"] * 100 for k in (1, 5, 10)}}
