@@ -171,3 +171,20 @@ def test_a_run_on_the_reduced_model_is_evaluated_on_jsbsim_when_asked(tmp_path):
     card = yaml.safe_load((tmp_path / "run" / "policies" / "maddpg-cl" / "card.yaml").read_text())
     assert card["evaluation"]["backend"] == "jsbsim" and card["training"]["config"]["eval_backend"] == "jsbsim"
     assert card["evaluation"]["levels"]["level1"]["success@10"]["n"] == 2
+
+
+def test_the_exported_policies_take_the_runs_name(tmp_path):
+    from harness.train.trainer import export_name, finish_run
+
+    assert export_name("maddpg-cl") == "maddpg-cl" and export_name("level2") == "level2"
+    assert export_name("maddpg-cl", "maddpg-cl-transfer") == "maddpg-cl-transfer"
+    assert export_name("level2", "maddpg-cl-transfer") == "maddpg-cl-transfer-level2"
+    trainer = Trainer(tiny_config(max_env_steps=16, imitation_episodes=0), tmp_path / "run")
+    trainer.run()
+    trainer.export(tmp_path / "run" / "policies" / "level0")
+    finish_run(trainer, export=tmp_path / "shipped", log=lambda m: None, name="transfer")
+    assert sorted(p.name for p in (tmp_path / "shipped").iterdir()) == ["transfer", "transfer-level0"]
+    for folder in ("transfer", "transfer-level0"):
+        assert yaml.safe_load((tmp_path / "shipped" / folder / "card.yaml").read_text())["name"] == folder
+    bad = CliRunner().invoke(app, ["train", "--out", str(tmp_path / "r"), "--name", "../x"])
+    assert bad.exit_code == 2 and "--name: '../x'" in bad.stderr

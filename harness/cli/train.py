@@ -185,6 +185,9 @@ def train(
         None, "--eval-backend", help="Backend of the evaluations during and after training: pointmass, reduced "
                                      "or jsbsim (on the workers). [default: --backend]"),
     export: Optional[Path] = typer.Option(None, "--export", help="Copy the final policies here (e.g. policies/)."),
+    name: str = typer.Option("maddpg-cl", "--name",
+                             help="The exported final policy's name (its level snapshots NAME-levelL; for "
+                                  "maddpg-cl they stay levelL). May change on --resume."),
     workers: Optional[int] = typer.Option(None, "--workers",
                                           help="Processes for the evaluations' episodes (default: the cores; "
                                                "evaluations smaller than a shard stay in one; figures do not "
@@ -243,9 +246,13 @@ def train(
         fail(f"--actor-features: {error}")
     command = "harness " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     resumes: list[str] = []
+    import re
+
     from harness.dynamics import BACKENDS
     from harness.world.observation import OBSERVATIONS
 
+    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9._-]*", name):
+        fail(f"--name: {name!r}: a folder name (letters, digits, '.', '_', '-')")
     if backend not in (None, "pointmass", "reduced"):
         fail(f"--backend: {backend!r}: train on pointmass or reduced (JSBSim trains too slowly; evaluate on it "
              "with --eval-backend jsbsim)")
@@ -353,4 +360,4 @@ def train(
             trainer.save_checkpoint()
             typer.echo(f"interrupted; checkpoint saved. Continue with: harness train --out {out} --resume", err=True)
             raise typer.Exit(130) from None
-    finish_run(trainer, export=export, log=tqdm_write)
+    finish_run(trainer, export=export, log=tqdm_write, name=name)

@@ -480,8 +480,19 @@ def evaluate_policy_folder(folder: Path, config: TrainConfig, episodes: int, see
     return out
 
 
-def finish_run(trainer: Trainer, export: Optional[Path] = None, log: Callable[[str], None] = print) -> None:
-    """Plot, make sure a final policy exists, evaluate every exported policy on fresh seeds, copy out."""
+def export_name(folder: str, name: str = "maddpg-cl") -> str:
+    """What a run's policy folder is called when exported under the run's policy ``name``: the final
+    policy ``name`` itself, a level snapshot ``NAME-levelL`` (``levelL`` for the default maddpg-cl,
+    the shipped point-mass policy's snapshots)."""
+    if name == "maddpg-cl":
+        return folder
+    return name if folder == "maddpg-cl" else f"{name}-{folder}"
+
+
+def finish_run(trainer: Trainer, export: Optional[Path] = None, log: Callable[[str], None] = print,
+               name: str = "maddpg-cl") -> None:
+    """Plot, make sure a final policy exists, evaluate every exported policy on fresh seeds, copy out
+    (named by :func:`export_name` under ``name``)."""
     import yaml
 
     from harness.train.plots import plot_training
@@ -495,18 +506,24 @@ def finish_run(trainer: Trainer, export: Optional[Path] = None, log: Callable[[s
         trainer.export(policies / "maddpg-cl")
     for folder in sorted(p for p in policies.iterdir() if p.is_dir() and not p.name.startswith(".")):
         if folder.name == "maddpg-cl":  # the final policy ships with the run's curves (Figure 9) and evaluations
-            for name in ("training.png", "evaluations.csv"):
-                shutil.copy2(run_dir / name, folder / name)
+            for file in ("training.png", "evaluations.csv"):
+                shutil.copy2(run_dir / file, folder / file)
         if config.final_eval_episodes > 0:
             evaluation = evaluate_policy_folder(folder, config, config.final_eval_episodes, workers=trainer.workers)
             card_path = folder / "card.yaml"
             card = yaml.safe_load(card_path.read_text())
             card["evaluation"] = evaluation
             write_text(card_path, yaml.safe_dump(card, sort_keys=False, width=100))
-            rates = " ".join(f"{name} {v['success@10']['rate'] * 100:.1f}%" for name, v in evaluation["levels"].items())
+            rates = " ".join(f"{lv} {v['success@10']['rate'] * 100:.1f}%" for lv, v in evaluation["levels"].items())
             log(f"{folder.name}: success@10 {rates}")
         if export is not None:
-            target = Path(export) / folder.name
+            shipped = export_name(folder.name, name)
+            target = Path(export) / shipped
             shutil.rmtree(target, ignore_errors=True)
             shutil.copytree(folder, target)
+            if shipped != folder.name:  # the card names the policy as its folder does
+                card_path = target / "card.yaml"
+                card = yaml.safe_load(card_path.read_text())
+                card["name"] = shipped
+                write_text(card_path, yaml.safe_dump(card, sort_keys=False, width=100))
             log(f"exported {target}")
