@@ -28,8 +28,8 @@ def _turning(world: VecWorld, steps: int, ay: float = 0.6, ax: float = 0.25) -> 
 
 def test_paper_actuator_observes_the_last_command_and_the_paths_achieved_acceleration():
     """Four more values after the paper's 26, which stay bitwise what they were: the command as given
-    (/ (ax_max, ay_max)) and the path's mean acceleration over the step, which on the point mass is the
-    command (a_y to within the integration's arc) and on the reduced-order aircraft lags it."""
+    (/ (ax_max, ay_max)) and the path's mean acceleration over the step (the run record's ax/ay_achieved),
+    which on the point mass is the command exactly and on the reduced-order aircraft lags it."""
     paper, actuator = VecWorld(Scenario(level=1), 4), VecWorld(Scenario(level=1, params=ACTUATOR), 4)
     first_paper, _ = paper.reset()
     first, _ = actuator.reset()
@@ -38,15 +38,16 @@ def test_paper_actuator_observes_the_last_command_and_the_paths_achieved_acceler
     ran_paper, ran = _turning(paper, 3)[-1], _turning(actuator, 3)[-1]
     assert np.array_equal(ran.obs_uav[..., :26], ran_paper.obs_uav)
     np.testing.assert_allclose(ran.obs_uav[..., 26:28], np.broadcast_to([0.25, 0.6], (4, 3, 2)), atol=1e-7)
-    assert np.allclose(ran.obs_uav[..., 29], 0.6, rtol=0.02)  # the point mass turns as commanded
+    np.testing.assert_allclose(ran.obs_uav[..., 28:30], ran.obs_uav[..., 26:28], atol=1e-6)  # the point mass: exactly
     lagging = VecWorld(Scenario(level=1, params=ACTUATOR), 4, backend="reduced")
     lagging.reset()
     achieved = np.array([r.obs_uav[..., 29] for r in _turning(lagging, 3)])  # a_y / ay_max after each step
     assert (achieved[0] < 0.8 * 0.6).all() and (achieved[2] > achieved[0]).all()  # rolling in, one step late
-    # the same quantity from velocities alone: a quarter turn at 25 m/s in pi s is 25 * 0.5 m/s^2
-    before = np.array([[25.0, 0.0]])
-    after = 25.0 * np.array([[np.cos(np.pi / 8), np.sin(np.pi / 8)]])
-    np.testing.assert_allclose(path_acceleration(before, after, np.pi / 4), [[0.0, 12.5]], atol=1e-9)
+    # the point mass's own update, v(t) = v(t-1) + (a_x t + a_y n) dt, read back exactly from velocities
+    before = np.array([[18.0, 24.0]])
+    t, n = before / 30.0, np.array([[-0.8, 0.6]])
+    after = before + (1.5 * t + (-7.0) * n) * 0.5
+    np.testing.assert_allclose(path_acceleration(before, after, 0.5), [[1.5, -7.0]], atol=1e-12)
 
 
 def _positions(world: VecWorld, steps: int) -> list:

@@ -22,7 +22,7 @@ import numpy as np
 from harness.dynamics import TELEMETRY_COLUMNS
 from harness.errors import InputError
 from harness.rollout.runner import EpisodeHook
-from harness.world.rules import CAUSE, CAUSES, N_UAVS, StepResult, VecWorld
+from harness.world.rules import CAUSE, CAUSES, N_UAVS, StepResult, VecWorld, path_acceleration
 from harness.world.scenario import AGENT_NAMES
 
 SCHEMA = "harness-record/1"  # in the file's metadata; readers refuse another
@@ -150,17 +150,17 @@ class StepRecorder(EpisodeHook):
         pos = np.concatenate((raw["uav_pos"], raw["target_pos"][:, None]), axis=1)  # (n, 4, 2)
         vel = np.concatenate((raw["uav_vel"], raw["target_vel"][:, None]), axis=1)
         speed = np.sqrt(vel[..., 0] ** 2 + vel[..., 1] ** 2)
-        # The step's mean acceleration in the trajectory frame of the previous velocity: one
-        # definition for both backends and for the target. Entries are sorted by episode then step,
-        # so the previous state of an entry is the one before it in the same episode.
+        # The step's mean acceleration in the trajectory frame of the previous velocity (the world's
+        # path_acceleration, what the paper+actuator observation shows): one definition for both
+        # backends and for the target. Entries are sorted by episode then step, so the previous state
+        # of an entry is the one before it in the same episode.
         prev = np.roll(vel, 1, axis=0)
         prev_speed = np.roll(speed, 1, axis=0)
         has_prev = (raw["step"] > 0)[:, None] & (prev_speed > 1e-9)
-        delta = (vel - prev) / dt
+        achieved = path_acceleration(prev, vel, dt)
+        along = np.where(has_prev, achieved[..., 0], np.nan)
+        left = np.where(has_prev, achieved[..., 1], np.nan)
         with np.errstate(invalid="ignore", divide="ignore"):
-            tx, ty = prev[..., 0] / prev_speed, prev[..., 1] / prev_speed
-            along = np.where(has_prev, delta[..., 0] * tx + delta[..., 1] * ty, np.nan)
-            left = np.where(has_prev, -delta[..., 0] * ty + delta[..., 1] * tx, np.nan)
             heading = np.where(speed > 1e-9, np.degrees(np.arctan2(vel[..., 1], vel[..., 0])), np.nan)
         columns = {"episode": np.repeat(raw["episode"], v), "seed": np.repeat(raw["episode"] + base_seed, v),
                    "step": np.repeat(raw["step"], v).astype(np.int32), "time_s": np.repeat(raw["step"] * dt, v),

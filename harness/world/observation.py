@@ -6,8 +6,9 @@ by name and size; the actors' fixed features read their inputs through it.
 Pursuer (26 with 16 lasers): own position / arena, own velocity / V_max, the two teammates'
 positions / arena (in index order), distance to the target / diagonal and its bearing / pi, the
 lasers / L_sensor; with ``params.observation: paper+actuator`` (not the paper's) four more: the UAV's
-last command (a_x, a_y) and the path's mean acceleration over the last step (a_x along, a_y to the
-left), each / (ax_max, ay_max), so that an aircraft's lag behind its commands can be seen.
+last command (a_x, a_y) and the last step's mean acceleration, (v(t) - v(t-1)) / dt along v(t-1) and
+its left normal (the run record's ax/ay_achieved), each / (ax_max, ay_max), so that an aircraft's lag
+behind its commands can be seen.
 Target (23): own position / arena, own velocity / V_max, its lasers / L_sensor,
 the three UAVs' distances / diagonal.
 

@@ -676,14 +676,16 @@ class VecWorld:
 
 
 def path_acceleration(vel_before: np.ndarray, vel_after: np.ndarray, dt: float) -> np.ndarray:
-    """The path's mean acceleration over a step, (..., 2) m/s^2 in the trajectory frame: a_x the change of
-    speed over dt, a_y the mean speed times the heading's change (wrapped to +-pi) over dt, positive left.
-    For the point mass it is the command (within the speed limits); an aircraft's lags behind it."""
-    speed0 = np.sqrt((vel_before ** 2).sum(-1))
-    speed1 = np.sqrt((vel_after ** 2).sum(-1))
-    turn = np.arctan2(vel_after[..., 1], vel_after[..., 0]) - np.arctan2(vel_before[..., 1], vel_before[..., 0])
-    turn = (turn + np.pi) % (2.0 * np.pi) - np.pi
-    return np.stack(((speed1 - speed0) / dt, 0.5 * (speed0 + speed1) * turn / dt), axis=-1)
+    """The step's mean acceleration in the trajectory frame of the earlier velocity, (..., 2) m/s^2:
+    (v(t) - v(t-1)) / dt along v(t-1) and along its left normal. The point mass's update is
+    v(t) = v(t-1) + (a_x t + a_y n) dt, so there it is the command exactly (where the speed limits do not
+    bite); an aircraft's lags behind it. The run record's ax_achieved and ay_achieved are the same
+    quantity. NaN where v(t-1) is zero."""
+    delta = (vel_after - vel_before) / dt
+    speed = np.sqrt((vel_before ** 2).sum(-1))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        tx, ty = vel_before[..., 0] / speed, vel_before[..., 1] / speed
+    return np.stack((delta[..., 0] * tx + delta[..., 1] * ty, -delta[..., 0] * ty + delta[..., 1] * tx), axis=-1)
 
 
 def check_buildable(scenario: Scenario, episodes: int = 8) -> None:

@@ -108,8 +108,8 @@ class WorldParams(BaseModel):
     # What the UAVs observe (not the paper's where not "paper"): docs/rules.md, "Observations"
     observation: Literal["paper", "paper+actuator"] = Field(
         "paper", description="paper: the paper's 26 values; paper+actuator: those, then the UAV's last command "
-                             "(a_x, a_y) and the path's mean acceleration over the last step (a_x, a_y), each "
-                             "/ (ax_max, ay_max): the aircraft's lag made observable (4 more)")
+                             "(a_x, a_y) and the step's mean acceleration (v(t) - v(t-1)) / dt in the trajectory "
+                             "frame of v(t-1), each / (ax_max, ay_max): the aircraft's lag made observable (4 more)")
     rewards: RewardParams = RewardParams()
 
     @model_validator(mode="after")
