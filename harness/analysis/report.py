@@ -12,7 +12,7 @@ import numpy as np
 
 from harness.airframe.model import coordinated_roll_deg
 from harness.analysis.metrics import SUCCESS_KS
-from harness.analysis.validate import PARITY_POINTS
+from harness.analysis.validate import PARITY_POINTS, read_episodes
 from harness.world.rules import FAILURE_CAUSES
 
 
@@ -132,12 +132,9 @@ def _figures(summary: dict, out: Path) -> dict[str, Path]:
 def _picked_episodes(out: Path, scenario: str, count: int = 4) -> list[tuple[int, str]]:
     """Up to ``count`` episodes of a scenario, discordant ones first (JSBSim only, point mass only),
     then one success on both and one failure on both: (episode, cell)."""
-    import json
-
-    outcome = {}
-    for backend in ("pointmass", "jsbsim"):
-        lines = (out / scenario / backend / "episodes.jsonl").read_text().splitlines()
-        outcome[backend] = {e["episode"]: e["success@10"] for e in map(json.loads, lines)}
+    outcome = {backend: {e["episode"]: e["success@10"]
+                         for e in read_episodes(out / scenario / backend / "episodes.jsonl")}
+               for backend in ("pointmass", "jsbsim")}
     cells = {"JSBSim only": [], "point mass only": [], "both": [], "neither": []}
     for episode, pm in outcome["pointmass"].items():
         js = outcome["jsbsim"][episode]

@@ -187,7 +187,7 @@ def flight_style(scenario, folder: Path) -> dict:
     ay_cmd, ay = flown["ay_cmd"].to_numpy(), flown["ay_achieved"].to_numpy()
     previous = uavs.groupby(["episode", "vehicle"], observed=True)["ay_cmd"].shift(1).loc[flown.index].to_numpy()
     hard = (np.sign(previous) * np.sign(ay_cmd) < 0) & (np.abs(ay_cmd - previous) > params.ay_max)
-    episodes = _episodes(folder / "episodes.jsonl")
+    episodes = read_episodes(folder / "episodes.jsonl")
     least = obstacle_clearances(scenario, episodes, uavs)
     clearance = None if least is None else {"median": float(np.median(least)), "p10": float(np.percentile(least, 10))}
     successes = [e["steps"] for e in episodes if e["outcome"] == "success"]
@@ -200,6 +200,7 @@ def flight_style(scenario, folder: Path) -> dict:
 def obstacle_clearances(scenario, episodes: list[dict], uavs) -> Optional[list[float]]:
     """Per episode, the least distance (m) from a UAV's recorded position to an obstacle's surface, the
     obstacles redrawn from the episode's seed as the world drew them; None for a scenario without any."""
+    from harness.world.proximity import obstacle_gaps
     from harness.world.rules import VecWorld
     from harness.world.scenario import resolve_params
 
@@ -210,9 +211,7 @@ def obstacle_clearances(scenario, episodes: list[dict], uavs) -> Optional[list[f
     least = []
     for env, episode in enumerate(episodes):
         points = uavs.loc[uavs["episode"] == episode["episode"], ["x", "y"]].to_numpy()
-        obstacles = world.obstacles[env]
-        gaps = np.sqrt(((points[:, None, :] - obstacles[None, :, :2]) ** 2).sum(-1)) - obstacles[None, :, 2]
-        least.append(float(gaps.min()))
+        least.append(float(obstacle_gaps(points[None], world.obstacles[env][None]).min()))  # the world's rule
     return least
 
 
@@ -567,7 +566,7 @@ def _validate(matchups, episodes, seed, out, progress, sweep, policy, workers, r
     }
 
 
-def _episodes(path: Path) -> list[dict]:
+def read_episodes(path: Path) -> list[dict]:
     """A finished run's episodes.jsonl, in episode order."""
     rows = [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines() if line.strip()]
     return sorted(rows, key=lambda row: row["episode"])
@@ -605,8 +604,8 @@ def compare_policies(summaries: dict[str, dict], labels: Sequence[str], out: Pat
             for backend in first["backends"]:
                 if backend not in other["backends"]:
                     continue
-                a = _episodes(out / reference / scenario / backend / "episodes.jsonl")
-                b = _episodes(out / label / scenario / backend / "episodes.jsonl")
+                a = read_episodes(out / reference / scenario / backend / "episodes.jsonl")
+                b = read_episodes(out / label / scenario / backend / "episodes.jsonl")
                 row[backend] = {f"success@{k}": paired_success(a, b, k, names=(reference, label)) for k in SUCCESS_KS}
             comparison[scenario].append(row)
     sweeps = []  # the robustness sweeps (the same keys and values for every policy), side by side

@@ -21,8 +21,13 @@ def near_walls_or_obstacles(pos: np.ndarray, obstacles: np.ndarray, params: Any
                 | (pos[..., 1] < r_safe) | (pos[..., 1] > params.arena_height - r_safe))
     if obstacles.shape[1] == 0:
         return hit_wall, np.zeros_like(hit_wall)
-    gap = (np.sqrt(((pos[:, :, None, :] - obstacles[:, None, :, :2]) ** 2).sum(-1)) - obstacles[:, None, :, 2])
-    return hit_wall, (gap < r_safe).any(axis=2)
+    return hit_wall, (obstacle_gaps(pos, obstacles) < r_safe).any(axis=2)
+
+
+def obstacle_gaps(pos: np.ndarray, obstacles: np.ndarray) -> np.ndarray:
+    """Each point's distance to each obstacle's surface (negative inside): ``pos`` (N, A, 2), ``obstacles``
+    (N, M, 3) as (x, y, radius); returns (N, A, M)."""
+    return np.sqrt(((pos[:, :, None, :] - obstacles[:, None, :, :2]) ** 2).sum(-1)) - obstacles[:, None, :, 2]
 
 
 def pairs_within(pos: np.ndarray, radius: float) -> np.ndarray:
