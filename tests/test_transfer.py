@@ -189,3 +189,29 @@ def test_the_exported_policies_take_the_runs_name(tmp_path):
         assert yaml.safe_load((tmp_path / "shipped" / folder / "card.yaml").read_text())["name"] == folder
     bad = CliRunner().invoke(app, ["train", "--out", str(tmp_path / "r"), "--name", "../x"])
     assert bad.exit_code == 2 and "--name: '../x'" in bad.stderr
+
+
+def test_the_shipped_transfer_policy_says_how_it_was_trained_and_flies_every_backend():
+    """policies/maddpg-cl-transfer: its card records the world it trained in (the reduced model,
+    randomised, the paper+actuator layout) and its final evaluation's backend; the shipped scenarios
+    take its layout, so it flies the point mass, the reduced model and JSBSim from them."""
+    from harness.paths import data_dir
+
+    folder = data_dir("policies") / "maddpg-cl-transfer"
+    card = yaml.safe_load((folder / "card.yaml").read_text())
+    config = card["training"]["config"]
+    assert (config["backend"], config["aircraft"], config["observation"]) == ("reduced", "aerosonde-uav",
+                                                                               "paper+actuator")
+    assert config["randomisation"] == RANDOMISATION_DEFAULT and card["evaluation"]["backend"] == "reduced"
+    paper = yaml.safe_load((folder.parent / "maddpg-cl" / "card.yaml").read_text())
+    assert card["networks"]["pursuer"]["layers"][0] == paper["networks"]["pursuer"]["layers"][0] + 4  # 4 more values
+    assert "--backend reduced" in card["training"]["command"] and card["training"]["machine"]
+    assert {f"level{L}" for L in range(4)} <= set(card["evaluation"]["levels"])
+    for snapshot in ("maddpg-cl-transfer-level0", "maddpg-cl-transfer-level3"):
+        assert yaml.safe_load((folder.parent / snapshot / "card.yaml").read_text())["name"] == snapshot
+    runner = CliRunner()
+    for backend in ("pointmass", "reduced", "jsbsim"):
+        result = runner.invoke(app, ["evaluate", "level1", "--policy", str(folder), "--backend", backend,
+                                     "--episodes", "1", "--seed", "1000000", "--json", "--workers", "1"])
+        assert result.exit_code == 0, result.output
+        assert json.loads(result.stdout)["episodes"] == 1
