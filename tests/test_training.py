@@ -23,7 +23,7 @@ def tiny_config(**overrides) -> TrainConfig:
     # depend on the shipped recipe's options.
     base = dict(teacher=scripted_pursuer_settings(), target_contact_cost=None, last_level_eval_every_episodes=None,
                 n_envs=8, warmup_env_steps=0, max_env_steps=640, max_minutes=10.0, imitation_episodes=16,
-                imitation_epochs=2, critic_warmup_updates=5, eval_every_episodes=0, checkpoint_minutes=100.0,
+                imitation_epochs=2, imitation_rounds=2, critic_warmup_updates=5, eval_every_episodes=0, checkpoint_minutes=100.0,
                 final_eval_episodes=0, threads=1, updates_per_env_step=0.125,
                 maddpg=MADDPGConfig(hidden=(16, 16), batch_size=32, buffer_size=4000, anchor_weight=1.0),
                 curriculum=CurriculumConfig(rule="project", window=10, threshold=0.5, min_episodes=10,
@@ -56,9 +56,9 @@ def test_resume_continues_bitwise(tmp_path):
 
 
 def test_periodic_evaluations_choose_snapshots_without_changing_the_training(tmp_path):
-    quiet = Trainer(tiny_config(), tmp_path / "a")
+    quiet = Trainer(tiny_config(imitation_episodes=0), tmp_path / "a")  # no warm start: not what is tested
     quiet.run()
-    watched = Trainer(tiny_config(eval_every_episodes=3, eval_episodes=4), tmp_path / "b")
+    watched = Trainer(tiny_config(imitation_episodes=0, eval_every_episodes=3, eval_episodes=4), tmp_path / "b")
     watched.run()
     with open(tmp_path / "b" / "evaluations.csv", newline="") as handle:
         assert len(list(csv.reader(handle))) > 3  # header and several evaluations
@@ -71,8 +71,8 @@ def test_periodic_evaluations_choose_snapshots_without_changing_the_training(tmp
 def test_the_last_level_has_its_own_evaluation_interval(tmp_path):
     curriculum = CurriculumConfig(levels=(0, 1), window=10, threshold=0.0, min_episodes=10, min_steps=50,
                                   max_episodes=10, rule="project")
-    trainer = Trainer(tiny_config(curriculum=curriculum, max_env_steps=2000, eval_every_episodes=1000,
-                                  last_level_eval_every_episodes=4,
+    trainer = Trainer(tiny_config(curriculum=curriculum, max_env_steps=1200, eval_every_episodes=1000,
+                                  last_level_eval_every_episodes=4, imitation_episodes=0,
                                   eval_episodes=2), tmp_path / "run")
     trainer.run()
     with open(tmp_path / "run" / "evaluations.csv", newline="") as handle:
@@ -143,7 +143,7 @@ def test_finish_run_plots_evaluates_and_exports(tmp_path):
 
 def test_short_training_beats_the_untrained_policy(tmp_path):
     """A one-minute run at level 0 must fly better than the same learner before training."""
-    config = tiny_config(max_env_steps=6400, n_envs=32, imitation_episodes=200, imitation_epochs=6,
+    config = tiny_config(max_env_steps=6400, n_envs=32, imitation_episodes=200, imitation_epochs=6, imitation_rounds=3,
                          critic_warmup_updates=200, maddpg=MADDPGConfig(hidden=(64, 64), anchor_weight=1.0),
                          curriculum=CurriculumConfig(levels=(0,)))
     untrained = Trainer(config, tmp_path / "untrained")
