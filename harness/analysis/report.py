@@ -133,7 +133,7 @@ def _picked_episodes(out: Path, scenario: str, count: int = 4) -> list[tuple[int
     """Up to ``count`` episodes of a scenario, discordant ones first (JSBSim only, point mass only),
     then one success on both and one failure on both: (episode, cell)."""
     outcome = {backend: {e["episode"]: e["success@10"]
-                         for e in read_episodes(out / scenario / backend / "episodes.jsonl")}
+                         for e in read_episodes(out / scenario / backend)}
                for backend in ("pointmass", "jsbsim")}
     cells = {"JSBSim only": [], "point mass only": [], "both": [], "neither": []}
     for episode, pm in outcome["pointmass"].items():
@@ -240,15 +240,13 @@ def report_markdown(summary: dict, figures: dict[str, Path]) -> str:
                 [
                     s["scenario"],
                     f"@{k}",
-                    f"{pm['rate'] * 100:.1f} [{pm['ci_low'] * 100:.1f}, {pm['ci_high'] * 100:.1f}]",
-                    f"{js['rate'] * 100:.1f} [{js['ci_low'] * 100:.1f}, {js['ci_high'] * 100:.1f}]",
+                    _rate_cell(pm),
+                    _rate_cell(js),
                     paired_cell(p),
                     f"{p['both']} / {p['a_only']} / {p['b_only']} / {p['neither']}",
                     "-" if p["mcnemar_p"] is None else f"{p['mcnemar_p']:.3g}",
                     p["parity"] or "deterministic",
-                    "-"
-                    if red is None
-                    else f"{red['rate'] * 100:.1f} [{red['ci_low'] * 100:.1f}, {red['ci_high'] * 100:.1f}]",
+                    "-" if red is None else _rate_cell(red),
                     "-" if "paired_reduced" not in s else paired_cell(s["paired_reduced"][key]),
                 ]
             )
@@ -416,12 +414,7 @@ def report_markdown(summary: dict, figures: dict[str, Path]) -> str:
             [
                 [
                     row["value"],
-                    *(
-                        f"{row[f'success@{j}']['rate'] * 100:.1f} "
-                        f"[{row[f'success@{j}']['ci_low'] * 100:.1f}, "
-                        f"{row[f'success@{j}']['ci_high'] * 100:.1f}]"
-                        for j in SUCCESS_KS
-                    ),
+                    *(_rate_cell(row[f"success@{j}"]) for j in SUCCESS_KS),
                 ]
                 for row in result["results"]
             ],
@@ -523,10 +516,11 @@ def _style_cells(style: dict) -> list[str]:
     return [f"{style['ay_command_p95']:.1f}", f"{style['bank_needed_p95_deg']:.1f}",
             f"{style['hard_reversal_fraction'] * 100:.2f}",
             "-" if clearance is None else f"{clearance['median']:.1f} / {clearance['p10']:.1f}",
-            "-" if steps is None else f"{steps:g}"]
+            _or_dash(steps, "g")]
 
 
 def _rate_cell(figure: dict) -> str:
+    """A success rate with its Wilson interval, in %."""
     return f"{figure['rate'] * 100:.1f} [{figure['ci_low'] * 100:.1f}, {figure['ci_high'] * 100:.1f}]"
 
 

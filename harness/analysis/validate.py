@@ -11,7 +11,6 @@ were the coordinated turns the paper assumes. Sinks read the records only.
 from __future__ import annotations
 
 import contextlib
-import json
 import math
 from pathlib import Path
 from typing import Optional, Sequence
@@ -126,8 +125,7 @@ def tracking(frame) -> dict:
     ``ay_at_limit_fraction``
     and ``ay_reversal_fraction`` (the commands' share at the a_y limit and of sign reversals).
     """
-    uavs = frame[(frame["vehicle"] != "target")].sort_values(["episode", "vehicle", "step"])
-    flown = uavs[uavs["ay_cmd"].notna()]
+    flown, previous = commanded_rows(frame)
     out: dict = {"steps": int(len(flown))}
     for axis in ("ay", "ax"):
         cmd, ach = flown[f"{axis}_cmd"].to_numpy(), flown[f"{axis}_achieved"].to_numpy()
@@ -160,10 +158,18 @@ def tracking(frame) -> dict:
     out["saturated_fraction"] = float((flown["saturated"].fillna("") != "").mean())
     limit = np.abs(flown["ay_cmd"].to_numpy()) >= 0.999 * np.nanmax(np.abs(flown["ay_cmd"].to_numpy()))
     out["ay_at_limit_fraction"] = float(limit.mean())
-    previous = uavs.groupby(["episode", "vehicle"], observed=True)["ay_cmd"].shift(1).loc[flown.index]
-    reversal = (np.sign(previous) * np.sign(flown["ay_cmd"]) < 0).to_numpy()
+    reversal = np.sign(previous) * np.sign(flown["ay_cmd"].to_numpy()) < 0
     out["ay_reversal_fraction"] = float(reversal.mean())
     return out
+
+
+def commanded_rows(frame):
+    """A record's UAV rows that carry a command, sorted by episode, vehicle and step, and each one's
+    previous a_y command in its episode (NaN on the first): what the tracking and style figures read."""
+    uavs = frame[frame["vehicle"] != "target"].sort_values(["episode", "vehicle", "step"])
+    flown = uavs[uavs["ay_cmd"].notna()]
+    previous = uavs.groupby(["episode", "vehicle"], observed=True)["ay_cmd"].shift(1).loc[flown.index].to_numpy()
+    return flown, previous
 
 
 def flight_style(scenario, folder: Path) -> dict:
@@ -182,12 +188,11 @@ def flight_style(scenario, folder: Path) -> dict:
 
     params = resolve_params(scenario)
     frame = pd.read_parquet(folder / "steps.parquet")
-    uavs = frame[frame["vehicle"] != "target"].sort_values(["episode", "vehicle", "step"])
-    flown = uavs[uavs["ay_cmd"].notna()]
+    flown, previous = commanded_rows(frame)
+    uavs = frame[frame["vehicle"] != "target"]
     ay_cmd, ay = flown["ay_cmd"].to_numpy(), flown["ay_achieved"].to_numpy()
-    previous = uavs.groupby(["episode", "vehicle"], observed=True)["ay_cmd"].shift(1).loc[flown.index].to_numpy()
     hard = (np.sign(previous) * np.sign(ay_cmd) < 0) & (np.abs(ay_cmd - previous) > params.ay_max)
-    episodes = read_episodes(folder / "episodes.jsonl")
+    episodes = read_episodes(folder)
     least = obstacle_clearances(scenario, episodes, uavs)
     clearance = None if least is None else {"median": float(np.median(least)), "p10": float(np.percentile(least, 10))}
     successes = [e["steps"] for e in episodes if e["outcome"] == "success"]
@@ -566,10 +571,11 @@ def _validate(matchups, episodes, seed, out, progress, sweep, policy, workers, r
     }
 
 
-def read_episodes(path: Path) -> list[dict]:
-    """A finished run's episodes.jsonl, in episode order."""
-    rows = [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines() if line.strip()]
-    return sorted(rows, key=lambda row: row["episode"])
+def read_episodes(folder: Path) -> list[dict]:
+    """A finished run's episodes (its folder's episodes.jsonl, read as a resume reads it), in episode order."""
+    from harness.rollout.runs import read_journal
+
+    return [entry for _, entry in sorted(read_journal(folder).items())]
 
 
 def compare_policies(summaries: dict[str, dict], labels: Sequence[str], out: Path) -> dict:
@@ -604,8 +610,8 @@ def compare_policies(summaries: dict[str, dict], labels: Sequence[str], out: Pat
             for backend in first["backends"]:
                 if backend not in other["backends"]:
                     continue
-                a = read_episodes(out / reference / scenario / backend / "episodes.jsonl")
-                b = read_episodes(out / label / scenario / backend / "episodes.jsonl")
+                a = read_episodes(out / reference / scenario / backend)
+                b = read_episodes(out / label / scenario / backend)
                 row[backend] = {f"success@{k}": paired_success(a, b, k, names=(reference, label)) for k in SUCCESS_KS}
             comparison[scenario].append(row)
     sweeps = []  # the robustness sweeps (the same keys and values for every policy), side by side

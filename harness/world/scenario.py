@@ -20,6 +20,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 
 from harness.errors import InputError
 from harness.paths import data_dir
+from harness.world.observation import OBSERVATIONS
 
 PresetName = Literal["paper-data", "paper-table"]
 UAV_NAMES = ("uav_0", "uav_1", "uav_2")
@@ -106,7 +107,7 @@ class WorldParams(BaseModel):
     command_delay_steps: int = Field(0, ge=0, le=10, description="decision steps between a UAV command and its "
                                                                 "application (straight flight before the first)")
     # What the UAVs observe (not the paper's where not "paper"): docs/rules.md, "Observations"
-    observation: Literal["paper", "paper+actuator"] = Field(
+    observation: Literal[OBSERVATIONS] = Field(  # the layouts the world encodes (harness.world.observation)
         "paper", description="paper: the paper's 26 values; paper+actuator: those, then the UAV's last command "
                              "(a_x, a_y) and the step's mean acceleration (v(t) - v(t-1)) / dt in the trajectory "
                              "frame of v(t-1), each / (ax_max, ay_max): the aircraft's lag made observable (4 more)")
