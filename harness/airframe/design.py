@@ -69,105 +69,278 @@ def lateral_model(lin: Linearisation) -> control.StateSpace:
     return control.ss(lin.A[np.ix_(idx, idx)], lin.B[np.ix_(idx, inputs)], np.eye(4), np.zeros((4, 2)))
 
 
-def design_roll(lin: Linearisation, speed: float, omega: float = 12.0, zeta: float = 0.8,
-                min_omega: float = 2.0) -> LoopDesign:
-    """PD roll-attitude loop with rate feedback: da = kp (phi_c - phi) - kd p.
+def roll_mode(lin: Linearisation) -> tuple[float, float]:
+    """The roll's dominant model p' = -a1 p + a2 da from the lateral model: (a1 in 1/s, a2 in rad/s^2
+    per unit aileron). a2 / a1 is the steady roll rate of full aileron, 1 / a1 the roll mode's lag."""
+    model = lateral_model(lin)
+    i_p = LATERAL_STATES.index("P")
+    return float(-model.A[i_p, i_p]), float(model.B[i_p, 0])
 
-    Pole placement on p' = -a1 p + a2 da: kp = omega^2 / a2, kd = (2 zeta omega - a1) / a2 (clipped
-    at 0: this airframe's own roll damping a1, 16-27 /s, already exceeds 2 zeta omega at most
-    speeds, so the rate term is small). The design is checked on the full lateral model (rudder
-    held) with servo lag and delay; omega is lowered in 10 % steps until GM >= 6 dB and PM >= 45 deg.
+
+ROLL_ZERO_MULTIPLES = (1.0, 1.25, 1.5, 1.75, 2.0, 2.5)  # the law's zero kp / kd, in units of 1 / roll_stop_lag
+# Phase the roll law keeps above MIN_PHASE_MARGIN_DEG with the rudder held: the aileron-rudder
+# interconnect takes phase from the roll loop, and the sideslip design may use this much. Flown on
+# aerosonde-uav (0 -> 10 m/s^2 step and reversal, 20-32 m/s): with no reserve the margins allowed
+# k_da 0.15-0.25, the full-aileron roll slipped 3-4 deg, the alpha it cost delayed the a_y (step 1.14-1.30x
+# its bound, 16-31 % overshoot); with 10 deg, k_da 0.5-0.75, 1.3-2.2 deg, 1.03-1.06x, 8-11 %.
+ROLL_PM_RESERVE_DEG = 10.0
+
+
+def roll_stop_lag(lin: Linearisation) -> float:
+    """The lag (s) a roll at full rate is stopped with: the servo's, the roll mode's (1 / a1) and one
+    sample. Full aileron reversed at (kd / kp) p from the target brakes a roll over about this time."""
+    a1, _ = roll_mode(lin)
+    return SERVO_TAU + 1.0 / a1 + SAMPLE_DELAY
+
+
+def _roll_loop(plant: control.StateSpace, kp: float, kd: float) -> control.StateSpace:
+    i_phi, i_p = LATERAL_STATES.index("Phi"), LATERAL_STATES.index("P")
+    gain = np.zeros((1, 4))
+    gain[0, i_phi], gain[0, i_p] = kp, kd
+    return control.series(plant, control.ss([], [], [], gain))
+
+
+def _meets(loop, w=None, reserve_deg: float = 0.0) -> bool:
+    gm_db, pm, _ = margins(loop, w)
+    return gm_db >= MIN_GAIN_MARGIN_DB and pm >= MIN_PHASE_MARGIN_DEG + reserve_deg
+
+
+COARSE_W = np.logspace(-2, 3, 4000)  # rad/s: the gain searches' grid (each result re-checked on margins' own)
+
+
+def design_roll(lin: Linearisation, speed: float, zero_multiples=ROLL_ZERO_MULTIPLES,
+                reserve_deg: float = ROLL_PM_RESERVE_DEG) -> LoopDesign:
+    """PD roll-attitude law da = kp (phi_c - phi) - kd p with its zero kp / kd near the roll mode.
+
+    A large bank change saturates the aileron toward the target until phi_c - phi = (1 + kd p) / kp,
+    then brakes: a time-optimal roll (bang-bang with one switch, Workman's proximate time-optimal
+    servomechanism in its linear form) switches where the servo, the roll mode and a sample stop
+    the roll (``roll_stop_lag``), so the zero z = kp / kd is tried at ``zero_multiples`` of
+    1 / roll_stop_lag. At each the rate gain kd is raised by bisection until the loop, broken at the
+    aileron command on the full lateral model (rudder held) with the servo lag and one sample of
+    delay, just meets GM >= 6 dB and PM >= 45 + ``reserve_deg`` deg (``ROLL_PM_RESERVE_DEG``: the phase
+    the aileron-rudder interconnect will take); the pair with the largest kp is kept: the
+    narrowest band in which the aileron leaves saturation, hence the latest braking the margins allow.
+    (The previous law, kd from pole placement at 12 rad/s and zeta 0.8 and kd = 0 wherever the roll
+    damping exceeded it, braked from 14-35 deg before the target, a time constant of 0.11-0.2 s.)
     """
     model = lateral_model(lin)
-    i_p, i_phi = LATERAL_STATES.index("P"), LATERAL_STATES.index("Phi")
-    a1 = -model.A[i_p, i_p]
-    a2 = model.B[i_p, 0]
+    i_phi = LATERAL_STATES.index("Phi")
     plant = control.ss(model.A, model.B[:, [0]], model.C, model.D[:, [0]]) * actuator()
-    while omega >= min_omega:
-        kp = omega**2 / a2
-        kd = max((2 * zeta * omega - a1) / a2, 0.0)
-        # Loop broken at the aileron command: L = K * act * G with K y = kp phi + kd p.
-        feedback_gain = np.zeros((1, 4))
-        feedback_gain[0, i_phi], feedback_gain[0, i_p] = kp, kd
-        loop = control.series(plant, control.ss([], [], [], feedback_gain))
-        gm_db, pm, _ = margins(loop)
-        if gm_db >= MIN_GAIN_MARGIN_DB and pm >= MIN_PHASE_MARGIN_DEG:
-            break
-        omega *= 0.9
+    stop = roll_stop_lag(lin)
+    best = None
+    for multiple in zero_multiples:
+        z = multiple / stop
+        low, high = 0.0, 0.05
+        while _meets(_roll_loop(plant, z * high, high), COARSE_W, reserve_deg) and high < 100.0:
+            low, high = high, high * 2.0
+        for _ in range(30):
+            mid = 0.5 * (low + high)
+            low, high = (mid, high) if _meets(_roll_loop(plant, z * mid, mid), COARSE_W, reserve_deg) else (low, mid)
+        kd = low
+        while kd > 0 and not _meets(_roll_loop(plant, z * kd, kd), None, reserve_deg):  # the full grid's verdict
+            kd *= 0.98
+        if kd > 0 and (best is None or z * kd > best[0]):
+            best = (z * kd, kd, multiple)
+    if best is None:
+        raise RuntimeError(f"no roll law meets the margins at {speed} m/s")
+    kp, kd, multiple = best
+    loop = _roll_loop(plant, kp, kd)
+    gm_db, pm, _ = margins(loop)
+    feedback_gain = np.zeros((1, 4))
+    feedback_gain[0, i_phi], feedback_gain[0, LATERAL_STATES.index("P")] = kp, kd
     closed = control.feedback(plant, control.ss([], [], [], feedback_gain))  # phi_c enters scaled by kp
     phi_response = control.ss2tf(closed)[i_phi, 0] * kp
-    info = control.step_info(phi_response, T=np.linspace(0, 4, 2001))
-    bandwidth = float(control.bandwidth(phi_response))
-    return LoopDesign("roll", speed, {"kp": float(kp), "kd": float(kd), "omega": float(omega), "zeta": zeta},
-                      gm_db, pm, bandwidth, float(info["RiseTime"]), float(info["Overshoot"]), loop, phi_response)
+    rise, overshoot = step_figures(phi_response, 4.0)
+    return LoopDesign("roll", speed, {"kp": float(kp), "kd": float(kd), "zero_rad_s": float(kp / kd),
+                                      "stop_lag_s": float(stop), "zero_multiple": float(multiple)},
+                      gm_db, pm, float(control.bandwidth(phi_response)), rise, overshoot, loop, phi_response)
+
+
+def coordinated_yaw_rate_row(lin: Linearisation, speed: float) -> np.ndarray:
+    """The linearised yaw rate of a coordinated roll and turn over (beta, phi, p, r): p tan(alpha) +
+    (g / V) phi cos(theta) / cos(alpha), autopilot.xml's ap/r-coordinated-rad_sec at level trim
+    (theta = alpha)."""
+    row = np.zeros(4)
+    row[LATERAL_STATES.index("P")] = np.tan(lin.alpha_rad)
+    row[LATERAL_STATES.index("Phi")] = G / speed
+    return row
+
+
+def rudder_feedback(lin: Linearisation, speed: float, roll_gains: dict, yaw_gains: dict) -> np.ndarray:
+    """The rudder law as a state feedback dr = -K x over (beta, phi, p, r, int(beta)) with phi_c = 0:
+    k_beta beta + k_int int(beta) + k_r (r - r_coordinated) + k_da da_c, da_c = -(kp phi + kd p)."""
+    k = np.zeros(5)
+    k[0] = yaw_gains["k_beta"]
+    k[4] = yaw_gains["k_int"]
+    k[3] = yaw_gains["k_r"]
+    k[:4] -= yaw_gains["k_r"] * coordinated_yaw_rate_row(lin, speed)
+    k[LATERAL_STATES.index("Phi")] -= yaw_gains["k_da"] * roll_gains["kp"]
+    k[LATERAL_STATES.index("P")] -= yaw_gains["k_da"] * roll_gains["kd"]
+    return k
+
+
+def lateral_laws(lin: Linearisation, speed: float, roll_gains: dict, yaw_gains: dict):
+    """The lateral model (beta, phi, p, r, int(beta)) with both actuators appended and the roll and
+    rudder laws closed: (A, B from phi_c, the actuator feed matrix, the plant's state count). phi_c
+    enters the aileron command as kp phi_c, and the rudder through the interconnect as k_da kp phi_c."""
+    model = lateral_model(lin)
+    a_aug = np.zeros((5, 5))
+    a_aug[:4, :4] = model.A
+    a_aug[4, 0] = 1.0
+    b_aug = np.vstack((model.B, np.zeros((1, 2))))
+    a, feed, n = _with_actuators(a_aug, b_aug)
+    aileron = np.zeros(a.shape[0])
+    aileron[LATERAL_STATES.index("Phi")] = -roll_gains["kp"]
+    aileron[LATERAL_STATES.index("P")] = -roll_gains["kd"]
+    rudder = np.zeros(a.shape[0])
+    rudder[:5] = -rudder_feedback(lin, speed, roll_gains, yaw_gains)
+    closed = a + feed[:, [0]] @ aileron[None, :] + feed[:, [1]] @ rudder[None, :]
+    b = feed[:, [0]] * roll_gains["kp"] - feed[:, [1]] * yaw_gains["k_da"] * roll_gains["kp"]
+    return closed, b, feed, n
+
+
+def sideslip_response(lin: Linearisation, speed: float, roll_gains: dict, yaw_gains: dict,
+                      bank_rad: float = 1.0) -> float:
+    """Peak |beta| (rad) of a full-aileron roll on the linear lateral model, the rudder law closed and
+    fed the same aileron through the interconnect, until the bank reaches ``bank_rad``: the sideslip
+    of a large bank change, which a roll law saturates the aileron for."""
+    model = lateral_model(lin)
+    a_aug = np.zeros((5, 5))
+    a_aug[:4, :4] = model.A
+    a_aug[4, 0] = 1.0
+    b_aug = np.vstack((model.B, np.zeros((1, 2))))
+    a, feed, n = _with_actuators(a_aug, b_aug)
+    k = rudder_feedback(lin, speed, roll_gains, {**yaw_gains, "k_da": 0.0})
+    rudder = np.zeros(a.shape[0])
+    rudder[:5] = -k
+    closed = a + feed[:, [1]] @ rudder[None, :]
+    b = feed[:, [0]] - feed[:, [1]] * yaw_gains["k_da"]
+    c = np.zeros((2, closed.shape[0]))
+    c[0, 0], c[1, LATERAL_STATES.index("Phi")] = 1.0, 1.0
+    t = np.linspace(0.0, 2.0, 2001)
+    beta, phi = np.squeeze(control.step_response(control.ss(closed, b, c, np.zeros((2, 1))), t).outputs)
+    inside = np.abs(phi) <= bank_rad
+    return float(np.abs(beta[inside]).max())
+
+
+ARI_GRID = np.round(np.arange(0.0, 2.0 + 1e-9, 0.05), 2)  # the interconnect gains tried
 
 
 def design_sideslip(lin: Linearisation, speed: float, roll: LoopDesign, beta_deg: float = 2.0,
                     integral_deg_s: float = 2.0, rate_deg_s: float = 10.0, rudder: float = 0.5,
-                    max_tries: int = 30, coordinate: bool = True) -> LoopDesign:
-    """Rudder loop holding sideslip at zero: dr = -(k_beta beta + k_int int(beta) + k_r r).
+                    max_tries: int = 30) -> LoopDesign:
+    """Rudder law dr = -(k_beta beta + k_int int(beta) + k_r (r - r_coordinated) + k_da da_c).
 
-    LQR (python-control ``lqr``) on the lateral model with the roll loop closed (phi_c = 0) and an
-    integrator of beta appended, Bryson's rule for the weights: ``beta_deg`` of sideslip,
-    ``integral_deg_s`` of its integral, ``rate_deg_s`` of yaw rate away from a coordinated roll and
-    turn (``coordinate``: r - p tan(alpha) - (g/V) phi; else r itself) and ``rudder`` of rudder cost
-    the same. LQR rather than pole placement because the sideslip dynamics couple yaw, roll and side
-    force and have no dominant scalar model.
-    The integrator is what holds beta at zero in a steady turn, where the yaw rate term alone
-    would oppose the turn. Margins are checked with the loop broken at the rudder command, servo and
-    delay included (LQR's own guarantees ignore both); while they miss GM >= 6 dB or PM >= 45 deg the
-    rudder's cost is raised by 40 % and the design redone.
+    r_coordinated = p tan(alpha) + (g / V) sin(phi) cos(theta) / cos(alpha) is the yaw rate that rolls
+    the aircraft about its velocity and turns it at the bank's rate: the rate terms track it instead
+    of damping r (a yaw damper on r resists every turn, and the roll slips). k_beta, k_int and k_r
+    come from LQR (python-control ``lqr``) on the lateral model with the roll loop closed, an integrator
+    of beta appended and the yaw rate weighed as its departure from r_coordinated; Bryson's rule for
+    the weights (``beta_deg`` of sideslip, ``integral_deg_s`` of its integral, ``rate_deg_s`` of yaw
+    rate, ``rudder`` of rudder cost the same). The LQR's own phi and p gains are replaced by the
+    structure above, which the flight code computes in full (nonlinear) form. k_da, the
+    aileron-rudder interconnect (Stevens & Lewis), feeds the aileron command to the rudder against
+    the aileron's and the roll rate's yaw: the value on ``ARI_GRID`` with the smallest peak sideslip
+    of a full-aileron roll on the linear model (``sideslip_response``). Over the rudder costs and
+    ``ARI_GRID`` the pair with the smallest such sideslip is kept among those that meet GM >= 6 dB
+    and PM >= 45 deg both with the loop broken at the rudder command and with the roll law broken at
+    the aileron command, the other law closed (servos and delay included): the interconnect couples
+    the two loops and takes phase from both.
+    (Flown on aerosonde-uav, the 0 -> 10 m/s^2 step and its reversal: the previous law, an LQR yaw
+    damper with p and phi terms, slipped 3.3-7.4 and 4.3-10.6 deg; the coordinated yaw rate and the
+    interconnect hold it within about 1.5.)
     """
     model = lateral_model(lin)
     i_beta, i_phi, i_p, i_r = (LATERAL_STATES.index(n) for n in LATERAL_STATES)
     roll_gain = np.zeros((1, 4))
     roll_gain[0, i_phi], roll_gain[0, i_p] = roll.gains["kp"], roll.gains["kd"]
     a = model.A - model.B[:, [0]] @ roll_gain  # aileron closes the roll loop
-    b = model.B[:, [1]]
-    # Augment with the integral of beta.
     a_aug = np.zeros((5, 5))
     a_aug[:4, :4] = a
     a_aug[4, i_beta] = 1.0
-    b_aug = np.vstack((b, [[0.0]]))
+    b_aug = np.vstack((model.B[:, [1]], [[0.0]]))
     weights = np.zeros(5)
     weights[i_beta] = 1.0 / np.radians(beta_deg) ** 2
     weights[4] = 1.0 / np.radians(integral_deg_s) ** 2
-    # The yaw rate is weighed as its departure from a coordinated roll and turn: r_c = p tan(alpha)
-    # (rolling about the velocity, not the body's x axis, leaves the sideslip alone) + (g / V) phi (the
-    # steady turn's yaw rate). Weighing r itself makes the rudder resist both.
     coordinated = np.zeros(5)
     coordinated[i_r] = 1.0
-    if coordinate:
-        coordinated[i_p] = -np.tan(lin.alpha_rad)
-        coordinated[i_phi] = -G / speed
+    coordinated[:4] -= coordinated_yaw_rate_row(lin, speed)
     q = np.diag(weights) + np.outer(coordinated, coordinated) / np.radians(rate_deg_s) ** 2
     plant = control.ss(a_aug, b_aug, np.eye(5), np.zeros((5, 1))) * actuator()
     rudder_cost = 1.0 / rudder**2
+    best = None  # (peak sideslip, rudder cost, gains)
     for _ in range(max_tries):
-        gain, _, _ = control.lqr(a_aug, b_aug, q, np.array([[rudder_cost]]))
-        gain = np.asarray(gain)
-        # Loop broken at the rudder command, with the actuator: L = K (sI - A)^-1 B * act.
-        loop = control.series(plant, control.ss([], [], [], gain))
-        gm_db, pm, _ = margins(loop)
-        if gm_db >= MIN_GAIN_MARGIN_DB and pm >= MIN_PHASE_MARGIN_DEG:
-            break
+        gain = np.asarray(control.lqr(a_aug, b_aug, q, np.array([[rudder_cost]]))[0])
+        base = {"k_beta": float(gain[0, i_beta]), "k_int": float(gain[0, 4]), "k_r": float(gain[0, i_r])}
+        for k_da in ARI_GRID:
+            gains = {**base, "k_da": float(k_da)}
+            feedback = rudder_feedback(lin, speed, roll.gains, gains)[None, :]
+            loop = control.series(plant, control.ss([], [], [], feedback))
+            if not _meets(loop, COARSE_W):
+                break  # the interconnect only takes margin away: larger k_da miss too
+            if min(aileron_margins(lin, speed, roll, gains, COARSE_W)[i] - bound for i, bound in
+                   enumerate((MIN_GAIN_MARGIN_DB, MIN_PHASE_MARGIN_DEG))) < 0.0:
+                break
+            peak = sideslip_response(lin, speed, roll.gains, gains)
+            if best is None or peak < best[0] - 1e-12:
+                best = (peak, gains)
         rudder_cost *= 1.4
+    if best is None:
+        raise RuntimeError(f"no rudder law meets the margins at {speed} m/s")
+    gains = best[1]
+    loop = control.series(plant, control.ss([], [], [], rudder_feedback(lin, speed, roll.gains, gains)[None, :]))
+    gm_db, pm, _ = margins(loop)
     # Step of a sideslip command entering the integrator (int(beta - beta_c)), servo lag neglected.
+    k = rudder_feedback(lin, speed, roll.gains, gains)[None, :]
     reference = np.zeros((5, 1))
     reference[4, 0] = -1.0
-    tracking = control.ss(a_aug - b_aug @ gain, reference, np.eye(5)[[i_beta]], [[0.0]])
-    info = control.step_info(tracking, T=np.linspace(0, 10, 4001))
-    bandwidth = float(control.bandwidth(tracking))
-    return LoopDesign("sideslip", speed, {"k_beta": float(gain[0, i_beta]), "k_int": float(gain[0, 4]),
-                                          "k_r": float(gain[0, i_r]), "k_phi": float(gain[0, i_phi]),
-                                          "k_p": float(gain[0, i_p])},
-                      gm_db, pm, bandwidth, float(info["RiseTime"]), float(info["Overshoot"]), loop, tracking)
+    tracking = control.ss(a_aug - b_aug @ k, reference, np.eye(5)[[i_beta]], [[0.0]])
+    rise, overshoot = step_figures(tracking, 10.0)
+    gains["peak_sideslip_per_bank"] = sideslip_response(lin, speed, roll.gains, gains)
+    return LoopDesign("sideslip", speed, gains, gm_db, pm, float(control.bandwidth(tracking)), rise, overshoot,
+                      loop, tracking)
+
+
+def aileron_margins(lin: Linearisation, speed: float, roll: LoopDesign, yaw_gains: dict,
+                    w: np.ndarray | None = None) -> tuple[float, float]:
+    """GM (dB) and PM (deg) of the roll law broken at the aileron command with the rudder law closed."""
+    model = lateral_model(lin)
+    a_aug = np.zeros((5, 5))
+    a_aug[:4, :4] = model.A
+    a_aug[4, 0] = 1.0
+    b_aug = np.vstack((model.B, np.zeros((1, 2))))
+    a, feed, n = _with_actuators(a_aug, b_aug)
+    rudder = np.zeros(a.shape[0])
+    rudder[:5] = -rudder_feedback(lin, speed, roll.gains, yaw_gains)
+    a = a + feed[:, [1]] @ rudder[None, :]
+    k = np.zeros((1, a.shape[0]))
+    k[0, LATERAL_STATES.index("Phi")], k[0, LATERAL_STATES.index("P")] = roll.gains["kp"], roll.gains["kd"]
+    gm_db, pm, _ = margins(control.ss(a, feed[:, [0]], k, [[0.0]]), w)
+    return gm_db, pm
 
 
 # --------------------------------------------------------------------------------------------------
 # Margins from the frequency response (robust at the model orders of the outer loops, where
 # transfer-function algebra loses precision)
 # --------------------------------------------------------------------------------------------------
+
+def siso_frequency_response(system, w: np.ndarray, chunk: int = 2048) -> np.ndarray:
+    """H(jw) of a SISO system at the frequencies ``w`` (rad/s): C (jw I - A)^-1 B + D, solved for all
+    frequencies at once in chunks (python-control's own evaluation, one solve per frequency in Python
+    without slycot, took 0.2 s a call on 30,000 points; the designs' gain searches make hundreds)."""
+    sys = control.ss(system)
+    a, b, c, d = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
+    if a.shape[0] == 0:
+        return np.full(len(w), complex(d[0, 0]))
+    eye = np.eye(a.shape[0])
+    out = np.empty(len(w), dtype=complex)
+    for start in range(0, len(w), chunk):
+        s = 1j * np.asarray(w[start:start + chunk])[:, None, None]
+        x = np.linalg.solve(s * eye - a, np.broadcast_to(b, (len(s),) + b.shape))
+        out[start:start + chunk] = (c @ x)[:, 0, 0] + d[0, 0]
+    return out
+
 
 def margins(loop: control.StateSpace, w: np.ndarray | None = None) -> tuple[float, float, float]:
     """Upper gain margin (dB), phase margin (deg) and crossover frequency (rad/s) of a SISO loop.
@@ -177,7 +350,7 @@ def margins(loop: control.StateSpace, w: np.ndarray | None = None) -> tuple[floa
     much the gain may rise). Closed-loop stability is checked separately by the callers.
     """
     w = np.logspace(-3, 3, 30000) if w is None else w
-    response = np.squeeze(control.frequency_response(loop, w).complex)
+    response = siso_frequency_response(loop, w)
     mag, phase = np.abs(response), np.degrees(np.unwrap(np.angle(response)))
     pm, crossover = float("inf"), float("nan")
     for k in np.flatnonzero((mag[:-1] - 1.0) * (mag[1:] - 1.0) < 0):
@@ -190,18 +363,6 @@ def margins(loop: control.StateSpace, w: np.ndarray | None = None) -> tuple[floa
         if mag[k] < 1.0:
             gm = min(gm, float(-20.0 * np.log10(mag[k])))
     return gm, pm, crossover
-
-
-def closed_loop_bandwidth(system: control.StateSpace) -> float:
-    """First frequency (rad/s) where |T(jw)| falls 3 dB below |T(0)|."""
-    w = np.logspace(-3, 3, 30000)
-    mag = np.abs(np.squeeze(control.frequency_response(system, w).complex))
-    below = np.flatnonzero(mag < mag[0] / np.sqrt(2.0))
-    return float(w[below[0]]) if len(below) else float("inf")
-
-
-def _actuator_ss() -> control.StateSpace:
-    return control.tf2ss(actuator())
 
 
 def _with_actuators(a: np.ndarray, b: np.ndarray, lags: Sequence[float] = ()) -> tuple[np.ndarray, np.ndarray, int]:
@@ -228,24 +389,12 @@ def _with_actuators(a: np.ndarray, b: np.ndarray, lags: Sequence[float] = ()) ->
     return big, feed, n
 
 
-def _step_metrics(system: control.StateSpace, horizon: float) -> tuple[float, float, float]:
-    """10-90 % rise time, overshoot (% of the final value) and final value of a unit step."""
-    t = np.linspace(0.0, horizon, 4001)
-    y = np.squeeze(control.step_response(system, t).outputs)
-    final = float(y[-1])
-    if not np.isfinite(final) or abs(final) < 1e-9:
-        return float("nan"), float("nan"), final
-    rise = float(t[np.argmax(y >= 0.9 * final)] - t[np.argmax(y >= 0.1 * final)])
-    return rise, float(max(0.0, (y.max() - final) / abs(final) * 100.0)), final
-
-
 # --------------------------------------------------------------------------------------------------
 # Lateral acceleration: bank feed-forward atan(a_y / g) plus an integral correction
 # --------------------------------------------------------------------------------------------------
-
 def lateral_closed_loop(lin: Linearisation, speed: float, roll: LoopDesign,
                         sideslip: LoopDesign) -> control.StateSpace:
-    """phi_c -> a_y with the roll and sideslip loops closed through their actuators.
+    """phi_c -> a_y with the roll and rudder laws closed through their actuators.
 
     a_y is the lateral acceleration of the ground track the autopilot feeds back, V times the course
     rate: V (beta' + r cos(alpha) - p sin(alpha)) in level flight, the wind axes' yaw rate (a roll
@@ -253,42 +402,49 @@ def lateral_closed_loop(lin: Linearisation, speed: float, roll: LoopDesign,
     yaw rate alone first swings against a roll-in, adverse yaw).
     States: beta, phi, p, r, int(beta), then the actuators.
     """
-    model = lateral_model(lin)
-    a_aug = np.zeros((5, 5))
-    a_aug[:4, :4] = model.A
-    a_aug[4, 0] = 1.0
-    b_aug = np.vstack((model.B, np.zeros((1, 2))))
-    a, feed, n = _with_actuators(a_aug, b_aug)
-    i_beta, i_phi, i_p, i_r = range(4)
-    kp, kd = roll.gains["kp"], roll.gains["kd"]
-    aileron = np.zeros(a.shape[0])
-    aileron[i_phi], aileron[i_p] = -kp, -kd
-    rudder = np.zeros(a.shape[0])
-    rudder[:5] = [-sideslip.gains[k] for k in ("k_beta", "k_phi", "k_p", "k_r", "k_int")]
-    a = a + feed[:, [0]] @ aileron[None, :] + feed[:, [1]] @ rudder[None, :]
-    b = feed[:, [0]] * kp
+    a, b, _, _ = lateral_laws(lin, speed, roll.gains, sideslip.gains)
+    i_beta, _, i_p, i_r = range(4)
     c = speed * a[[i_beta], :]  # V (beta' ...
     c[0, i_r] += speed * np.cos(lin.alpha_rad)  # ... + r cos(alpha) ...
     c[0, i_p] -= speed * np.sin(lin.alpha_rad)  # ... - p sin(alpha))
     return control.ss(a, b, c, speed * b[[i_beta], :])
 
 
+AY_HOLD_ROLL_RATE = 1.0  # rad/s: the a_y integral holds while |p| exceeds it (autopilot.xml's trigger)
+TURN_COMPENSATION_LEAD_S = 0.1  # s: the turn compensation's bank is phi + lead p (the lift builds ahead)
+
+
+def equivalent_lag(system: control.StateSpace, horizon: float = 10.0) -> float:
+    """T_eq of a stable system's step response normalised by its DC gain: the integral of (1 - y / y_ss)."""
+    t = np.linspace(0.0, horizon, 20001)
+    y = np.squeeze(control.step_response(system, t).outputs)
+    final = float(np.squeeze(control.dcgain(system)))
+    return float(np.trapezoid(1.0 - y / final, t))
+
+
 def design_lateral_accel(lin: Linearisation, speed: float, roll: LoopDesign, sideslip: LoopDesign,
                          start: float = 1.0, min_scale: float = 0.05) -> LoopDesign:
-    """Integral correction of the bank command: phi_c = atan(a_y,c / g) + k_i int(a_y,c - a_y).
+    """Integral correction of the bank command: phi_c = atan(a_y,c / g) + k_i int(M a_y,c - a_y).
 
     Integral only: the feed-forward already gives the bank of a coordinated turn, the integrator
-    removes what the roll loop's proportional law and the sideslip leave. A proportional term was
-    tried and rejected: the yaw rate answers the roll loop within 0.1 s (adverse yaw and the rudder's
-    response), and any phi_c gain on it destabilises the loop (closed-loop poles at +0.4 /s for
-    k_p = 0.3 / DC gain). k_i starts at ``start`` / DC gain (crossover near 1 rad/s, a third of the
-    roll bandwidth) and is lowered by 20 % until GM >= 6 dB and PM >= 45 deg with the loop broken
-    at phi_c and the closed loop stable. The integral runs at half rate in the flight code: its hold,
-    half the update period, is a delay in series with it (``AY_INTEGRAL_HOLD_DELAY``).
+    removes what the roll law and the lift leave. It integrates against a reference model M of the
+    command, a first-order lag with the feed-forward path's own equivalent lag (``ay_ref_c1`` =
+    1 / T_eq of (a_y / phi_c) / g): the lag any bank change has is then no error (integrating it wound
+    the integral up by degrees of bank on every large step, which then overshot for seconds). The
+    flight code also holds it while the aircraft rolls faster than ``AY_HOLD_ROLL_RATE`` (the large
+    steps a policy commands; a small step, as the flown check's, stays linear).
+    A proportional term was tried and rejected: the yaw rate answers the roll loop within 0.1 s
+    (adverse yaw and the rudder's response), and any phi_c gain on it destabilises the loop. k_i starts
+    at ``start`` / DC gain (crossover near 1 rad/s) and is lowered by 20 % until GM >= 6 dB and
+    PM >= 45 deg with the loop broken at phi_c and the closed loop stable. The integral runs at half
+    rate in the flight code: its hold, half the update period, is a delay in series with it
+    (``AY_INTEGRAL_HOLD_DELAY``).
     """
     plant = lateral_closed_loop(lin, speed, roll, sideslip)
     dc = float(np.squeeze(control.dcgain(plant)))
     hold = control.ss(control.tf(*control.pade(AY_INTEGRAL_HOLD_DELAY, 2)))  # the integral's update rate
+    ref_lag = equivalent_lag(plant)
+    reference = control.ss(control.tf([1.0], [ref_lag, 1.0]))
 
     def integral(ki: float) -> control.StateSpace:
         return control.series(control.ss([[0.0]], [[1.0]], [[ki]], [[0.0]]), hold)
@@ -302,12 +458,44 @@ def design_lateral_accel(lin: Linearisation, speed: float, roll: LoopDesign, sid
         if (stable and gm_db >= MIN_GAIN_MARGIN_DB and pm >= MIN_PHASE_MARGIN_DEG) or scale * 0.8 < min_scale:
             break
         scale *= 0.8
-    # Command response with the feed-forward: a_y / a_y,c = G (1/g + C) / (1 + G C) (small angles).
-    controller = control.parallel(control.ss([], [], [], [[1.0 / G]]), integral(ki))
-    tracking = control.series(controller, control.feedback(plant, integral(ki)))
-    rise, overshoot, _ = _step_metrics(tracking, 10.0)
-    return LoopDesign("lateral_accel", speed, {"ki": float(ki), "dc_gain": dc}, gm_db, pm,
-                      closed_loop_bandwidth(tracking), rise, overshoot, loop, tracking)
+    tracking = two_degree_tracking(plant, integral(ki), reference, 1.0 / G)
+    rise, overshoot = step_figures(tracking, 10.0)
+    return LoopDesign("lateral_accel", speed, {"ki": float(ki), "dc_gain": dc, "ay_ref_c1": float(1.0 / ref_lag),
+                                               "hold_roll_rate": AY_HOLD_ROLL_RATE,
+                                               "turn_compensation_lead_s": TURN_COMPENSATION_LEAD_S},
+                      gm_db, pm, float(control.bandwidth(tracking)), rise, overshoot, loop, tracking)
+
+
+def two_degree_tracking(plant, controller, reference, feedforward: float) -> control.StateSpace:
+    """The command response of u = feedforward r + C (M r - y), y = G u, as one minimal state space
+    (a_y / a_y,c = G (feedforward + C M) / (1 + G C); built from its parts rather than as a product,
+    which would hold the integrator twice and no finite DC gain). C must have no direct feed-through."""
+    g, c, m = (control.ss(x) for x in (plant, controller, reference))
+    if abs(float(c.D[0, 0])) > 0.0:
+        raise ValueError("the controller must have no direct feed-through")
+    ng, nc, nm = g.nstates, c.nstates, m.nstates
+    a = np.zeros((ng + nc + nm, ng + nc + nm))
+    b = np.zeros((ng + nc + nm, 1))
+    # u = f r + Cc xc; e = Cm xm + Dm r - Cg xg - Dg u
+    u_x = np.hstack((np.zeros((1, ng)), c.C, np.zeros((1, nm))))
+    u_r = np.array([[feedforward]])
+    e_x = np.hstack((-g.C, np.zeros((1, nc)), m.C)) - g.D @ u_x
+    e_r = m.D - g.D @ u_r
+    a[:ng] = np.hstack((g.A, np.zeros((ng, nc + nm)))) + g.B @ u_x
+    b[:ng] = g.B @ u_r
+    a[ng:ng + nc] = np.hstack((np.zeros((nc, ng)), c.A, np.zeros((nc, nm)))) + c.B @ e_x
+    b[ng:ng + nc] = c.B @ e_r
+    a[ng + nc:, ng + nc:] = m.A
+    b[ng + nc:] = m.B
+    y_x = np.hstack((g.C, np.zeros((1, nc + nm)))) + g.D @ u_x
+    return control.ss(a, b, y_x, g.D @ u_r)
+
+
+def step_figures(system, horizon: float) -> tuple[float, float]:
+    """10-90 % rise time (s) and overshoot (% of the final value) of a unit step, python-control's
+    ``step_info`` (the one definition of both for every linear design)."""
+    info = control.step_info(system, T=np.linspace(0.0, horizon, 4001))
+    return float(info["RiseTime"]), float(info["Overshoot"])
 
 
 # --------------------------------------------------------------------------------------------------
@@ -382,9 +570,9 @@ def design_longitudinal(lin: Linearisation, speed: float, speed_err: float = 0.5
             raise RuntimeError(f"longitudinal design unstable at {speed} m/s")
     designs = []
     for name, (gm_db, pm, _, loop) in (("speed", results[0]), ("altitude", results[1])):
-        rise, overshoot, _ = _step_metrics(tracking[name], 30.0)
+        rise, overshoot = step_figures(tracking[name], 30.0)
         designs.append(LoopDesign(name, speed, gains if name == "speed" else {}, gm_db, pm,
-                                  closed_loop_bandwidth(tracking[name]), rise, overshoot, loop, tracking[name]))
+                                  float(control.bandwidth(tracking[name])), rise, overshoot, loop, tracking[name]))
     return designs
 
 
@@ -458,7 +646,8 @@ def design_copy(aircraft: str):
 
 def neutral_gains_xml() -> str:
     """A gains file with every property the laws read, all zero."""
-    keys = (["roll-kp", "roll-kd", "yaw-k-beta", "yaw-k-int", "yaw-k-r", "yaw-k-phi", "yaw-k-p", "ay-ki"]
+    keys = (["roll-kp", "roll-kd", "yaw-k-beta", "yaw-k-int", "yaw-k-r", "yaw-k-da", "ay-ki", "ay-ref-c1",
+             "ay-hold-roll-rate", "turn-lead-s"]
             + [f"{u}-{x.replace('_', '-')}" for u in ("throttle", "elevator") for x in LONGITUDINAL_AUGMENTED])
     zeros = [0.0, 0.0]
     feedforward = {"speeds": [20.0, 32.0], "throttle_per_ax": zeros,
@@ -596,7 +785,8 @@ def alpha_secant(fdm, lin: Linearisation, delta_deg: float = ALPHA_SECANT_DEG) -
     return Linearisation(a, lin.B, lin.C, lin.D, lin.x_names, lin.u_names, lin.alpha_rad), change
 
 
-def design_speed(aircraft: str, speed: float, root=None, feedforward: dict | None = None) -> list[LoopDesign]:
+def design_speed(aircraft: str, speed: float, root=None, feedforward: dict | None = None,
+                 roll_reserve_deg: float = ROLL_PM_RESERVE_DEG) -> list[LoopDesign]:
     """Every loop at one trimmed speed, inner to outer (``feedforward``: the trim tables, whose
     slopes with the speed reference enter the speed loop's predicted response)."""
     from harness.airframe.model import load_aircraft, trim
@@ -604,8 +794,12 @@ def design_speed(aircraft: str, speed: float, root=None, feedforward: dict | Non
     fdm = load_aircraft(aircraft, root=root)
     trim(fdm, speed, aircraft=aircraft)
     lin, _ = alpha_secant(fdm, linearise(fdm))
-    roll = design_roll(lin, speed)
+    roll = design_roll(lin, speed, reserve_deg=roll_reserve_deg)
     sideslip = design_sideslip(lin, speed, roll)
+    # the roll law's margins with the rudder law closed (its interconnect included) are the roll loop's
+    gm_db, pm = aileron_margins(lin, speed, roll, sideslip.gains)
+    roll.gains["rudder_open_margins"] = [roll.gain_margin_db, roll.phase_margin_deg]
+    roll.gain_margin_db, roll.phase_margin_deg = min(gm_db, roll.gain_margin_db), min(pm, roll.phase_margin_deg)
     lateral = design_lateral_accel(lin, speed, roll, sideslip)
     slopes = feedforward_slopes(feedforward, speed) if feedforward is not None else None
     lag = thrust_lag(aircraft, speed, root=root)
@@ -678,11 +872,12 @@ def thrust_lag(aircraft: str, speed: float, root=None, step: float = 0.1, window
     return float(round(max(np.sum(1.0 - response) * dt, 0.0), 4))  # to 0.1 ms: no rounding noise of a zero lag
 
 
-def design_aircraft(aircraft: str, speeds=DESIGN_SPEEDS) -> dict:
+def design_aircraft(aircraft: str, speeds=DESIGN_SPEEDS, roll_reserve_deg: float = ROLL_PM_RESERVE_DEG) -> dict:
     """The full design: loops per speed, the gain schedule and the feed-forward tables."""
     with design_copy(aircraft) as root:
         feedforward = feedforward_tables(aircraft, speeds=feedforward_speeds(speeds), root=root, required=speeds)
-        loops = [loop for speed in speeds for loop in design_speed(aircraft, float(speed), root, feedforward)]
+        loops = [loop for speed in speeds for loop in design_speed(aircraft, float(speed), root, feedforward,
+                                                                   roll_reserve_deg)]
     schedule: dict[str, list[float]] = {}
     for loop in loops:
         for key, value in _schedule_entries(loop).items():
@@ -699,10 +894,10 @@ def _schedule_entries(loop: LoopDesign) -> dict[str, float]:
     if loop.loop == "roll":
         return {"roll-kp": g["kp"], "roll-kd": g["kd"]}
     if loop.loop == "sideslip":
-        return {"yaw-k-beta": g["k_beta"], "yaw-k-int": g["k_int"], "yaw-k-r": g["k_r"], "yaw-k-phi": g["k_phi"],
-                "yaw-k-p": g["k_p"]}
+        return {"yaw-k-beta": g["k_beta"], "yaw-k-int": g["k_int"], "yaw-k-r": g["k_r"], "yaw-k-da": g["k_da"]}
     if loop.loop == "lateral_accel":
-        return {"ay-ki": g["ki"]}
+        return {"ay-ki": g["ki"], "ay-ref-c1": g["ay_ref_c1"], "ay-hold-roll-rate": g["hold_roll_rate"],
+                "turn-lead-s": g["turn_compensation_lead_s"]}
     if loop.loop == "speed":
         return {f"{u}-{x.replace('_', '-')}": g[f"k_{u}_{x}"] for u in ("throttle", "elevator")
                 for x in LONGITUDINAL_AUGMENTED}
@@ -746,15 +941,23 @@ def gains_xml(design: dict, command: str) -> str:
         # (on the airspeed the tables' slopes would close a speed loop the design does not have).
         parts.append(_table(f"ap/ff/{name}-level", ff_fps, ff[key]["level"], on=SPEED_REFERENCE_FPS))
         parts.append(_table(f"ap/ff/{name}-per-load", ff_fps, ff[key]["per_load"], on=SPEED_REFERENCE_FPS))
-        # Turn compensation: value(V, n) = level(V) + per_load(V) (1 / cos(phi) - 1)
+    parts.append(_table("ap/ff/throttle-per-ax", ff_fps, ff["throttle_per_ax"], on=SPEED_REFERENCE_FPS))
+    parts.append("  </channel>\n"
+                 "  <!-- Turn compensation, every frame:\n"
+                 "       value(V, n) = level(V) + per_load(V) (1 / cos(phi_lead) - 1),\n"
+                 "       phi_lead = phi + ap/gain/turn-lead-s p, so that the lift builds with the bank, not after it\n"
+                 "       (at 5 Hz the path's a_y lagged the bank by up to 0.2 s more). -->\n"
+                 '  <channel name="turn compensation">\n')
+    for key in ("throttle", "elevator", "alpha_rad", "theta_rad"):
+        name = key.replace("_", "-")
         parts.append(
             f'    <fcs_function name="ap/ff/{name}">\n      <function>\n        <sum>\n'
             f'          <property> ap/ff/{name}-level </property>\n'
             f'          <product>\n            <property> ap/ff/{name}-per-load </property>\n'
-            f'            <difference>\n              <quotient> <value> 1 </value> <cos> <property> '
-            f'attitude/phi-rad </property> </cos> </quotient>\n              <value> 1 </value>\n'
+            f'            <difference>\n              <quotient> <value> 1 </value> <cos> <sum> <property> '
+            f'attitude/phi-rad </property> <product> <property> ap/gain/turn-lead-s </property> <property> '
+            f'velocities/p-rad_sec </property> </product> </sum> </cos> </quotient>\n              <value> 1 </value>\n'
             f'            </difference>\n          </product>\n        </sum>\n      </function>\n'
             f'    </fcs_function>\n')
-    parts.append(_table("ap/ff/throttle-per-ax", ff_fps, ff["throttle_per_ax"], on=SPEED_REFERENCE_FPS))
     parts.append("  </channel>\n</system>\n")
     return "".join(parts)

@@ -23,12 +23,19 @@ from pathlib import Path
 
 import numpy as np
 
-from harness.airframe.design import MIN_GAIN_MARGIN_DB, MIN_PHASE_MARGIN_DEG, SAMPLE_DELAY, SERVO_TAU, gains_xml
+from harness.airframe.design import (
+    MIN_GAIN_MARGIN_DB,
+    MIN_PHASE_MARGIN_DEG,
+    SAMPLE_DELAY,
+    SERVO_TAU,
+    gains_xml,
+    siso_frequency_response,
+)
 
 LOOP_TITLES = {
-    "roll": "Roll attitude (aileron; pole placement, PD)",
-    "sideslip": "Sideslip (rudder; LQR with a sideslip integrator)",
-    "lateral_accel": "Lateral acceleration (bank command; atan(a_y/g) feed-forward + integral)",
+    "roll": "Roll attitude (aileron; PD with its zero near the roll mode, gain at the margins)",
+    "sideslip": "Sideslip (rudder; coordinated yaw rate, LQR with a sideslip integrator, interconnect)",
+    "lateral_accel": "Lateral acceleration (bank command; atan(a_y/g) feed-forward + integral on a reference model)",
     "speed": "Speed (throttle; coupled LQR servo, broken at the throttle)",
     "altitude": "Altitude (elevator; coupled LQR servo, broken at the elevator)",
 }
@@ -68,7 +75,7 @@ def _plots(design: dict, folder: Path) -> None:
     fig, axes = plt.subplots(2, len(names), figsize=(4 * len(names), 6), sharex=True)
     for col, name in enumerate(names):
         for loop in (d for d in design["loops"] if d.loop == name):
-            response = np.squeeze(control.frequency_response(loop.loop_system, w).complex)
+            response = siso_frequency_response(loop.loop_system, w)
             axes[0, col].semilogx(w, 20 * np.log10(np.abs(response)), label=f"{loop.speed:g} m/s")
             axes[1, col].semilogx(w, np.degrees(np.unwrap(np.angle(response))))
         axes[0, col].axhline(0.0, color="grey", lw=0.5)
@@ -115,19 +122,29 @@ def _flown_markdown(flown: dict) -> list[str]:
                      f"{f['settling_time_s']:.2f} | {'yes' if c['agrees'] else 'NO'} |")
     lines += ["", "Lateral acceleration of the ground track, as flown: the equivalent lag T_eq = integral of "
               "(1 - y/y_final) dt of a 0 -> 10 m/s^2 step and of a +10 -> -10 reversal, the largest sideslip "
-              "during each, and the airframe's bounds on both (full aileron, a_y = g tan(bank) of a perfectly "
-              "coordinated turn at each instant; flown / bound is how far the autopilot is from what the roll "
-              "authority allows):", "",
-              "| speed (m/s) | step T_eq (s) | step bound T_eq (s) | step rise (s) | step overshoot (%) | "
-              "step max beta (deg) | reversal T_eq (s) | reversal bound T_eq (s) | reversal max beta (deg) |",
-              "|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+              "during each, and the airframe's bounds on both: the time-optimal coordinated roll (full aileron "
+              "toward the new bank, full aileron against it from the switch that stops the bank on target, "
+              "rudder and elevator by the autopilot's laws), a_y = g tan(bank) of a level coordinated turn at "
+              "each instant. flown / bound is how far the autopilot is from what the roll authority allows; "
+              "below 1 the flown path beat the level-turn relation by keeping its load factor through the "
+              "roll (a_y = n g sin(bank) with n > 1/cos(bank)), which the bound does not:", "",
+              "| speed (m/s) | step T_eq (s) | step bound (s) | step / bound | step overshoot (%) | "
+              "step max beta (deg) | reversal T_eq (s) | reversal bound (s) | reversal / bound | "
+              "reversal max beta (deg) |", "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for row in flown["lateral"]:
-        st, rv, rb = row["step"], row["reversal"], row["reversal_bound"]
-        sb = row.get("step_bound")  # designs written before the step bound was measured lack it
-        step_bound = f"{sb['equivalent_lag_s']:.2f}" if sb else "-"
-        lines.append(f"| {row['speed']:g} | {st['equivalent_lag_s']:.2f} | {step_bound} | {st['rise_time_s']:.2f} | "
-                     f"{st['overshoot_pct']:.0f} | {st['max_sideslip_deg']:.1f} | {rv['equivalent_lag_s']:.2f} | "
-                     f"{rb['equivalent_lag_s']:.2f} | {rv['max_sideslip_deg']:.1f} |")
+        st, rv, sb, rb = row["step"], row["reversal"], row["step_bound"], row["reversal_bound"]
+        lines.append(f"| {row['speed']:g} | {st['equivalent_lag_s']:.3f} | {sb['equivalent_lag_s']:.3f} | "
+                     f"{st['equivalent_lag_s'] / sb['equivalent_lag_s']:.2f} | {st['overshoot_pct']:.0f} | "
+                     f"{st['max_sideslip_deg']:.1f} | {rv['equivalent_lag_s']:.3f} | {rb['equivalent_lag_s']:.3f} | "
+                     f"{rv['equivalent_lag_s'] / rb['equivalent_lag_s']:.2f} | {rv['max_sideslip_deg']:.1f} |")
+    authority = flown.get("roll_authority")
+    if authority:
+        lines += ["", "Roll authority (a full-aileron coordinated roll from level flight; `airframe.json` "
+                  "`roll_authority`, what the ideal aircraft of `harness validate`'s budget rolls with):", "",
+                  "| speed (m/s) | roll rate (deg/s) | time constant (s) | roll acceleration (deg/s^2) |",
+                  "|---:|---:|---:|---:|"]
+        lines += [f"| {r['speed']:g} | {r['roll_rate_deg_s']:.0f} | {r['time_constant_s']:.3f} | "
+                  f"{r['roll_accel_deg_s2']:.0f} |" for r in authority]
     return lines + [""]
 
 
@@ -139,20 +156,28 @@ def design_markdown(design: dict, command: str) -> str:
              f"{SAMPLE_DELAY * 1000:.1f} ms sample delay (2nd-order Pade) against GM >= {MIN_GAIN_MARGIN_DB:g} dB "
              f"and PM >= {MIN_PHASE_MARGIN_DEG:g} deg, with the loop broken at its actuator input.", "",
              "## Structure and methods", "",
-             "- **Roll** (aileron): PD on bank and roll rate, pole placement on the roll-subsidence model "
-             "p' = -a1 p + a2 da, scheduled on airspeed (a2 grows with dynamic pressure).",
-             "- **Sideslip** (rudder): LQR on the lateral model with the roll loop closed and an integrator "
-             "of sideslip appended (it holds beta at zero in steady turns); Bryson weights, rudder cost "
-             "raised until the margins hold.",
+             "- **Roll** (aileron): da = kp (phi_c - phi) - kd p, its zero kp / kd at a multiple of 1 / (the "
+             "lag a full-rate roll is stopped with: servo + roll mode + one sample) and kd raised until the "
+             "margins just hold (with a reserve of phase for the interconnect): a large bank change saturates "
+             "the aileron toward the target and brakes on the line phi_c - phi = (kd / kp) p, as late as the "
+             "margins allow.",
+             "- **Sideslip** (rudder): dr = -(k_beta beta + k_int int(beta) + k_r (r - r_c) + k_da da_c), r_c = "
+             "p tan(alpha) + (g/V) sin(phi) cos(theta) / cos(alpha) the yaw rate of a roll about the velocity "
+             "and of the coordinated turn; k_beta, k_int, k_r by LQR on the lateral model with the roll loop "
+             "closed and an integrator of sideslip appended (Bryson weights); k_da, the aileron-rudder "
+             "interconnect, the value with the least sideslip in a full-aileron roll on the linear model among "
+             "those that keep both loops' margins.",
              "- **Lateral acceleration**: bank command atan(a_y,c / g) as feed-forward plus an integral of "
-             "(a_y,c - a_y), a_y the ground track's lateral acceleration (the horizontal specific force "
-             "perpendicular to the ground velocity; V (r + beta') in the linear model); integral only. "
-             "Anti-windup: the integrator holds "
-             "while the bank limit clips and the error pushes further into it.",
+             "(M a_y,c - a_y), M a first-order reference model with the feed-forward path's own equivalent lag, "
+             "a_y the ground track's lateral acceleration (the horizontal specific force perpendicular to the "
+             "ground velocity; V (r + beta') in the linear model); integral only. The integrator holds while "
+             "the aircraft rolls faster than the design's hold rate, and while the bank limit clips and the "
+             "error pushes further into it.",
              "- **Speed and altitude** (throttle and elevator together): one LQR servo with speed and altitude "
              "integrators, the TECS idea in state-feedback form; feed-forward of throttle, elevator, alpha "
-             "and theta from trims, with turn compensation a + b (1/cos(phi) - 1) fitted on level and "
-             "turning trims, and a throttle-per-acceleration term for the a_x command.",
+             "and theta from trims, with turn compensation a + b (1/cos(phi + T p) - 1) fitted on level and "
+             "turning trims (every frame, T the design's lead), the pitch-rate terms on q less the coordinated "
+             "turn's Omega sin(phi) cos(theta), and a throttle-per-acceleration term for the a_x command.",
              "", "`bandwidth_rad_s` is the closed-loop -3 dB bandwidth of each loop's command response.", "",
              "## Margins at every grid point", "",
              "| loop | speed (m/s) | GM (dB) | PM (deg) | bandwidth (rad/s) | rise (s) | overshoot (%) | met |",

@@ -8,11 +8,9 @@ speed) and with the autopilot's bank limit, and says what the airframe cannot fl
 
 from __future__ import annotations
 
-import math
-
 from harness.airframe.facts import FACTS_FILE, read_facts
 from harness.airframe.folder import aircraft_folder
-from harness.airframe.model import G
+from harness.airframe.model import coordinated_bank_deg
 from harness.errors import InputError
 
 
@@ -39,7 +37,7 @@ def envelope_exceedances(scenario) -> list[str]:
             where = "nowhere in the speeds tried" if span is None else f"from {span[0]:g} to {span[1]:g} m/s"
             problems.append(f"aircraft {settings.aircraft}: no level trim at {label} {speed:g} m/s (it trims "
                             f"{where}; {FACTS_FILE})")
-    needed = math.degrees(math.atan(params.ay_max / G))
+    needed = coordinated_bank_deg(params.ay_max)
     if needed > settings.bank_limit_deg:
         problems.append(f"aircraft {settings.aircraft}: a_y_max {params.ay_max:g} m/s^2 needs {needed:.1f} deg of "
                         f"bank, beyond the autopilot's bank limit jsbsim.bank_limit_deg {settings.bank_limit_deg:g}")

@@ -5,7 +5,11 @@ Keys (schema ``harness-airframe/1``): ``name``; ``stall`` (``alpha_deg``: the an
 lift coefficient's first maximum in a JSBSim alpha sweep, ``cl_max``, the sweep's ``speed`` and
 ``alphas_deg`` / ``cl``); ``level_trim`` (per speed tried: ``speed``, ``trimmed``, ``alpha_deg``,
 ``throttle``); ``turns`` (per trimmed speed: the largest steady level-turn ``max_bank_deg``,
-``load_factor``, ``radius_min``); ``engine`` (``kinds``: JSBSim's engine types, ``started``: how).
+``load_factor``, ``radius_min``); ``roll_authority`` (per design speed, a full-aileron coordinated
+roll from level flight flown with the designed autopilot's rudder and elevator laws: ``speed``,
+``roll_rate_deg_s`` the peak rate of the lift's bank, ``time_constant_s`` the time to 63 % of it,
+``roll_accel_deg_s2`` their ratio; written by ``prepare`` and ``autopilot design`` after the design);
+``engine`` (``kinds``: JSBSim's engine types, ``started``: how).
 Nothing here is typed in for one airframe: a folder without ``airframe.json`` has no stall angle
 (NaN), and the commands that need one say so.
 """
@@ -82,3 +86,30 @@ def _flight_facts(path: str, stamp: Optional[int]) -> tuple[float, Optional[tupl
     if span is not None and not valid:
         raise AircraftError(f"{path}: level_trim_range: expected [lowest, highest] speeds in m/s or null, got {span!r}")
     return float(facts["stall"]["alpha_deg"]), (float(span[0]), float(span[1])) if valid else None
+
+
+def roll_authority(aircraft: AircraftRef) -> list[dict]:
+    """The airframe's measured roll authority (``airframe.json``'s ``roll_authority``): rows of
+    ``speed``, ``roll_rate_deg_s``, ``roll_accel_deg_s2`` (m/s, deg/s, deg/s^2), sorted by speed.
+
+    Raises
+    ------
+    AircraftError
+        No such key (a folder prepared before it was measured) or a malformed row (one line naming
+        the file and field).
+    """
+    path = facts_path(aircraft)
+    rows = read_facts(aircraft).get("roll_authority")
+    if not rows:
+        raise AircraftError(f"{path}: roll_authority: missing; `harness aircraft prepare` measures it (the ideal "
+                            "aircraft needs the airframe's roll rate and acceleration)")
+    out = []
+    for k, row in enumerate(rows):
+        values = {}
+        for key in ("speed", "roll_rate_deg_s", "roll_accel_deg_s2"):
+            value = row.get(key) if isinstance(row, dict) else None
+            if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value) or value <= 0:
+                raise AircraftError(f"{path}: roll_authority[{k}].{key}: expected a positive number, got {value!r}")
+            values[key] = float(value)
+        out.append(values)
+    return sorted(out, key=lambda r: r["speed"])

@@ -29,7 +29,7 @@ from harness.airframe.design import (
     gains_xml,
     longitudinal_tracking,
 )
-from harness.airframe.model import G, measured_ay
+from harness.airframe.model import coordinated_ay, coordinated_bank_deg, measured_ay
 
 
 def step_metrics(t: np.ndarray, y: np.ndarray, start: float, target: float, band: float = 0.05) -> dict:
@@ -130,31 +130,28 @@ def ay_step_figures(settings, speed: float, before: float, after: float, duratio
     return figures
 
 
-def coordinated_ay(bank_deg: np.ndarray) -> np.ndarray:
-    """The lateral acceleration of a coordinated level turn at each bank: g tan(bank)."""
-    return G * np.tan(np.radians(bank_deg))
 
 
 def reversal_bound(settings, speed: float, ay: float = 10.0, window_s: float = 4.0, home=None, root=None) -> dict:
-    """The airframe's physical bound on an a_y reversal from +``ay`` to -``ay`` (m/s^2, positive right).
-
-    The aircraft settles in the autopilot's +``ay`` turn; then the autopilot lets go, the aileron goes
-    to full deflection against the bank (rudder, elevator and throttle at their trim settings) and the
-    a_y a perfectly coordinated turn would have at each instant, g tan(bank), is taken as the
-    response, held at -``ay`` once the bank gets there. Its ``step_metrics`` over ``window_s`` say how
-    fast any autopilot could reverse on this airframe with this roll authority.
-    """
-    return _roll_bound(settings, speed, ay, -ay, window_s, home, root)
+    """The airframe's bound on an a_y reversal from +``ay`` to -``ay`` (m/s^2, positive right): the
+    fastest coordinated roll its aileron allows (:func:`time_optimal_roll`), from the autopilot's
+    +``ay`` turn. Its ``step_metrics`` over ``window_s`` say how fast any autopilot could reverse."""
+    return time_optimal_roll(settings, speed, ay, -ay, window_s, home, root)[0]
 
 
 def step_bound(settings, speed: float, ay: float = 10.0, window_s: float = 4.0, home=None, root=None) -> dict:
-    """The airframe's physical bound on a 0 -> ``ay`` step (m/s^2, positive right), as
-    :func:`reversal_bound` from wings-level flight: full aileron into the turn, the response the
-    coordinated turn's g tan(bank), held at ``ay`` once the bank gets there."""
-    return _roll_bound(settings, speed, 0.0, ay, window_s, home, root)
+    """The airframe's bound on a 0 -> ``ay`` step (m/s^2, positive right), as :func:`reversal_bound`
+    from wings-level flight."""
+    return time_optimal_roll(settings, speed, 0.0, ay, window_s, home, root)[0]
 
 
-def _roll_bound(settings, speed: float, before: float, after: float, window_s: float, home, root) -> dict:
+def _bank_after_full_aileron(settings, speed: float, before: float, after: float, switch_s: float, window_s: float,
+                             home, root) -> tuple[np.ndarray, np.ndarray]:
+    """Fly the aircraft at ``before`` (the autopilot's turn, or 1 s level), then full aileron toward
+    ``after`` for ``switch_s`` seconds and full aileron against it until the bank stops: every law but
+    the roll's engaged (the rudder coordinating, the elevator holding the height), the a_y command
+    ``after``. Returns the time from the first full-aileron frame and the lift's bank (deg, the
+    velocity bank of ``FlyingAircraft.read``), one sample a frame over ``window_s``."""
     from harness.dynamics.jsbsim_fleet import FlyingAircraft
     from harness.world.geodetic import ArenaFrame
     from harness.world.scenario import HomePosition
@@ -167,21 +164,72 @@ def _roll_bound(settings, speed: float, before: float, after: float, window_s: f
     craft.command(0.0, -before, 8.0)  # the arena's a_y is positive left
     for _ in range(int((8.0 if before else 1.0) * rate)):
         fdm.run()
-    for name in ("throttle", "elevator", "rudder"):  # the trim path holds the surfaces where they are
-        fdm[f"fcs/{name}-cmd-norm"] = fdm[f"ap/{name}-servo"]
-    fdm["fcs/pitch-trim-cmd-norm"] = 0.0
-    fdm["ap/engage"] = 0
-    right = after > before
-    fdm["fcs/aileron-cmd-norm"] = 1.0 if right else -1.0
-    target_bank = math.degrees(math.atan(after / G))
-    banks, reached = [], False
-    for _ in range(int(window_s * rate)):
+    craft.command(0.0, -after, window_s)
+    sign = 1.0 if after > before else -1.0
+    banks, stopped = [], False
+    for k in range(int(round(window_s * rate))):
+        braking = k >= switch_s * rate
+        fdm["ap/aileron-test-bias"] = 0.0 if stopped else (-100.0 if braking else 100.0) * sign
         fdm.run()
-        bank = math.degrees(fdm["attitude/phi-rad"])
-        reached = reached or (bank >= target_bank if right else bank <= target_bank)
-        banks.append(target_bank if reached else bank)
-    t = np.arange(1, len(banks) + 1) / rate
-    return step_metrics(t, coordinated_ay(np.array(banks)), before, after)
+        banks.append(craft.read()["bank_deg"])
+        if braking and not stopped and len(banks) > 1 and (banks[-1] - banks[-2]) * sign <= 0.0:
+            stopped = True  # the bank has stopped: the roll law takes over (the bound holds the target)
+    return np.arange(1, len(banks) + 1) / rate, np.array(banks)
+
+
+def time_optimal_roll(settings, speed: float, before: float, after: float, window_s: float = 4.0, home=None,
+                      root=None, tolerance_deg: float = 0.05) -> tuple[dict, dict]:
+    """The fastest coordinated roll from the a_y ``before`` to ``after`` (m/s^2) the airframe's aileron
+    allows, and the a_y figures of merit it would give.
+
+    Bang-bang with one switch, the time-optimal control of a rate- and acceleration-limited roll:
+    full aileron toward the new bank, then full aileron against it from the switch time that stops
+    the bank at atan(after / g) (found by bisection to ``tolerance_deg``); the servo, the roll mode
+    and the airframe's yaw are flown by JSBSim, the rudder and elevator by the autopilot's own laws
+    (coordinated: with the rudder held at its trim, the adverse sideslip's dihedral effect slowed the
+    aerosonde-uav's roll by 20-30 %, and a coordinating autopilot beat that "bound"). The response
+    is the a_y of a level coordinated turn at the lift's bank, g tan(bank), held at ``after`` once the
+    bank stops: the path's own a_y also waits for the lift, which this bound does not.
+    Returns the ``step_metrics`` of that response over ``window_s`` and
+    ``{"switch_s", "stop_bank_deg"}``.
+    """
+    target = coordinated_bank_deg(after)
+    sign = 1.0 if after > before else -1.0
+
+    def peak(switch: float) -> tuple[float, np.ndarray, np.ndarray]:
+        t, banks = _bank_after_full_aileron(settings, speed, before, after, switch, window_s, None if home is None
+                                            else home, root)
+        return float((banks * sign).max() * sign), t, banks
+
+    low, high = 0.0, window_s / 2.0
+    for _ in range(40):
+        mid = 0.5 * (low + high)
+        reached, t, banks = peak(mid)
+        if abs(reached - target) <= tolerance_deg:
+            break
+        low, high = (mid, high) if (reached - target) * sign < 0.0 else (low, mid)
+    stop = int(np.argmax(banks * sign))
+    held = banks.copy()
+    held[stop:] = target
+    figures = step_metrics(t, coordinated_ay(held), before, after)
+    return figures, {"switch_s": float(mid), "stop_bank_deg": float(banks[stop])}
+
+
+def roll_authority(settings, speed: float, window_s: float = 1.5, bank_limit_deg: float = 75.0, home=None,
+                   root=None) -> dict:
+    """The airframe's coordinated roll authority at ``speed``, from a full-aileron roll out of level
+    flight (the rudder and elevator laws engaged, as :func:`time_optimal_roll` flies it): the peak rate
+    of the lift's bank before it reaches ``bank_limit_deg`` (``roll_rate_deg_s``), the time it takes to
+    reach 63 % of it (``time_constant_s``, the servo's and the roll mode's lag together) and the roll
+    acceleration that reaches the peak rate in that time (``roll_accel_deg_s2`` = rate / time
+    constant): what an ideal aircraft of this airframe rolls with (``harness.dynamics.ideal``)."""
+    t, banks = _bank_after_full_aileron(settings, speed, 0.0, 10.0, window_s, window_s, home, root)
+    rate = np.gradient(banks, t)
+    inside = np.flatnonzero(banks <= bank_limit_deg)
+    rate = rate[: inside[-1] + 1] if len(inside) else rate
+    peak = float(rate.max())
+    tau = float(t[np.argmax(rate >= 0.63 * peak)])
+    return {"speed": float(speed), "roll_rate_deg_s": peak, "time_constant_s": tau, "roll_accel_deg_s2": peak / tau}
 
 
 # Small steps compared with the design's linear prediction: (loop, command, size, seconds). Small
@@ -256,18 +304,28 @@ def flown_checks(settings, loops, speeds, home=None, root=None, feedforward: dic
 
 def lateral_figures(settings, speeds, ay: float = 10.0, home=None, root=None) -> list[dict]:
     """The figures of merit of a_y tracking per speed: the 0 -> ``ay`` step and the +``ay`` -> -``ay``
-    reversal as flown, and the airframe's bounds on both (``step_bound``, ``reversal_bound``)."""
-    return [{"speed": float(speed), "step": ay_step_figures(settings, speed, 0.0, ay, home=home, root=root),
-             "reversal": ay_step_figures(settings, speed, ay, -ay, home=home, root=root),
-             "step_bound": step_bound(settings, speed, ay, home=home, root=root),
-             "reversal_bound": reversal_bound(settings, speed, ay, home=home, root=root)} for speed in speeds]
+    reversal as flown, the airframe's bounds on both (``step_bound``, ``reversal_bound``: the
+    time-optimal coordinated roll), and each flown T_eq over its bound's (``step_ratio``,
+    ``reversal_ratio``)."""
+    rows = []
+    for speed in speeds:
+        row = {"speed": float(speed), "step": ay_step_figures(settings, speed, 0.0, ay, home=home, root=root),
+               "reversal": ay_step_figures(settings, speed, ay, -ay, home=home, root=root),
+               "step_bound": step_bound(settings, speed, ay, home=home, root=root),
+               "reversal_bound": reversal_bound(settings, speed, ay, home=home, root=root)}
+        for name in ("step", "reversal"):
+            row[f"{name}_ratio"] = row[name]["equivalent_lag_s"] / row[f"{name}_bound"]["equivalent_lag_s"]
+        rows.append(row)
+    return rows
 
 
 def fly_design(design: dict, command: str, settings=None) -> dict:
     """Fly the design's gains in JSBSim (a copy of the aircraft with the new gains file) and return
     the ``flown`` section of design.json: ``checks`` (small steps of each commanded loop at the
     lowest and highest design speeds, flown beside the linear prediction, ``agrees``), ``lateral``
-    (the a_y figures of merit at every design speed) and ``all_agree``."""
+    (the a_y figures of merit at every design speed), ``roll_authority`` (per design speed, the
+    coordinated full-aileron roll: ``roll_authority``; ``aircraft prepare`` copies it into
+    airframe.json) and ``all_agree``."""
     from harness.airframe.folder import aircraft_folder
     from harness.world.scenario import JSBSimSettings
 
@@ -281,5 +339,6 @@ def fly_design(design: dict, command: str, settings=None) -> dict:
         checks = flown_checks(settings, design["loops"], (speeds[0], speeds[-1]), root=Path(tmp),
                               feedforward=design["feedforward"])
         lateral = lateral_figures(settings, speeds, root=Path(tmp))
+        authority = [roll_authority(settings, speed, root=Path(tmp)) for speed in speeds]
     return {"rate_hz": settings.rate_hz, "checks": checks, "all_agree": all(c["agrees"] for c in checks),
-            "lateral": lateral}
+            "lateral": lateral, "roll_authority": authority}

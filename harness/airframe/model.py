@@ -26,13 +26,30 @@ FT = 0.3048
 G = 9.80665
 
 
+def coordinated_bank_deg(ay):
+    """The bank (deg) of a coordinated level turn at the lateral acceleration ``ay`` (m/s^2), same sign:
+    atan(a_y / g), the one place the harness writes it."""
+    import numpy as np
+
+    value = np.degrees(np.arctan(np.asarray(ay, dtype=float) / G))
+    return float(value) if np.ndim(value) == 0 else value
+
+
+def coordinated_ay(bank_deg):
+    """The lateral acceleration (m/s^2) of a coordinated level turn at the bank ``bank_deg``: g tan(bank)."""
+    import numpy as np
+
+    value = G * np.tan(np.radians(np.asarray(bank_deg, dtype=float)))
+    return float(value) if np.ndim(value) == 0 else value
+
+
 def coordinated_roll_deg(ay):
     """The bank of a coordinated level turn at the arena's lateral acceleration ``ay`` (m/s^2,
     positive left), in the aircraft's convention (positive right wing down): -atan(a_y / g). What
     the point mass's accelerations imply for an attitude, and what JSBSim's bank is checked against."""
     import numpy as np
 
-    return -np.degrees(np.arctan(np.asarray(ay, dtype=float) / G))
+    return -np.asarray(coordinated_bank_deg(ay))
 
 
 GROUND_TRACK_AY_PROPERTIES = ("velocities/u-fps", "velocities/v-fps", "velocities/w-fps", "accelerations/Nx",
@@ -338,7 +355,7 @@ def turn_envelope(aircraft: str, speeds: Sequence[float], bank_step: float = 1.0
             rows.append({"speed": speed, "max_bank_deg": 0.0, "load_factor": 1.0, "radius_min": math.inf,
                          "alpha_deg": math.nan, "stall_margin_deg": math.nan})
             continue
-        radius = speed**2 / (G * math.tan(math.radians(best.bank_deg)))
+        radius = speed**2 / coordinated_ay(best.bank_deg)
         rows.append({"speed": speed, "max_bank_deg": best.bank_deg, "load_factor": best.load_factor,
                      "radius_min": radius, "alpha_deg": best.alpha_deg, "stall_margin_deg": best.stall_margin_deg})
     return rows

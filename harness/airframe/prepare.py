@@ -11,7 +11,8 @@ it writes ``DIR``, a self-contained aircraft folder:
    gains), ``harness-bridge.xml`` (the autopilot's servo outputs into the airframe's
    ``fcs/*-cmd-norm`` commands, unless its flight control already switches on ``ap/engage``) and
    ``harness-defaults.xml`` (properties the airframe reads that only FlightGear defines, at 0);
-3. ``airframe.json``, what the harness needs to know, measured (``harness.airframe.facts``);
+3. ``airframe.json``, what the harness needs to know, measured (``harness.airframe.facts``; its roll
+   authority flown with the designed autopilot, after step 4's design);
 4. ``design/``: the autopilot design (design.json, design.md, plots) and the reduced-order model.
 
 Nothing is written into ``SRC``; ``DIR`` appears whole at the end or not at all.
@@ -298,6 +299,8 @@ def prepare(src: str, out: Path, speeds: Sequence[float] = DEFAULT_SPEEDS,
         design["flown"] = fly_design(design, command)
         design["aircraft"] = name
         write_design(design, stage, command)
+        facts["roll_authority"] = design["flown"]["roll_authority"]  # flown with the design's own laws
+        write_json(stage / FACTS_FILE, null_if_not_finite(facts))
         log("reduced-order model")
         model = calibrate(str(stage), speeds=speeds)
         model["aircraft"] = name

@@ -17,7 +17,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from harness.airframe.model import G
+from harness.airframe.model import coordinated_bank_deg
 from harness.analysis.metrics import PAPER_SUCCESS
 from harness.errors import InputError
 
@@ -194,7 +194,7 @@ def check(folder: Path, measure: Optional[Callable[[str, dict], dict]] = None,
         needed.append(np.abs(np.diff(heading, axis=0)) / 0.5 * speed[1:])
     ay = np.concatenate([n.ravel() for n in needed])
     ay_max, ay_p99 = float(ay.max()), float(np.percentile(ay, 99))
-    bank = math.degrees(math.atan(ay_max / G))
+    bank = coordinated_bank_deg(ay_max)
     turn = measure("turn", {"speed": 20.0, "ay": 10.0}) if measure is not None else None
     claims.append({"claim": "a_y_max (Table 1) and its coordinated turn (14.3 deg, n 1.03)",
                    "paper": "2.5 m/s^2: bank 14.3 deg, n 1.03",

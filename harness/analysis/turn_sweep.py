@@ -6,7 +6,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from harness.airframe.model import G, measured_ay
+from harness.airframe.model import coordinated_bank_deg, measured_ay
 from harness.analysis.metrics import fit_circle
 from harness.dynamics.pointmass import hold_speed_ax
 from harness.world.scenario import WorldParams
@@ -116,7 +116,7 @@ def jsbsim_turn_sweep(settings, speeds: Sequence[float], lateral: Sequence[float
             results.append({
                 "speed": float(speed), "ay": float(ay), "radius": float(radius), "radius_theory": theory,
                 "radius_error": (radius - theory) / theory, "bank_deg": bank,
-                "bank_theory_deg": math.degrees(math.atan(ay / G)), "roll_deg": abs(mean["roll_deg"]),
+                "bank_theory_deg": coordinated_bank_deg(ay), "roll_deg": abs(mean["roll_deg"]),
                 "load_factor": mean["load_factor"], "load_factor_theory": 1.0 / math.cos(math.radians(bank)),
                 "sideslip_deg": mean["sideslip_deg"], "altitude_error_m": float(altitude_error),
                 "speed_flown": mean["airspeed"], "alpha_deg": mean["alpha_deg"],

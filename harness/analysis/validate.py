@@ -17,7 +17,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from harness.airframe.model import G, coordinated_roll_deg
+from harness.airframe.model import coordinated_bank_deg, coordinated_roll_deg
 from harness.analysis.metrics import SUCCESS_KS
 
 VALIDATION_BACKENDS = ("pointmass", "jsbsim")  # always flown; "reduced" too where the aircraft has a model
@@ -197,7 +197,7 @@ def flight_style(scenario, folder: Path) -> dict:
     clearance = None if least is None else {"median": float(np.median(least)), "p10": float(np.percentile(least, 10))}
     successes = [e["steps"] for e in episodes if e["outcome"] == "success"]
     return {"ay_command_p95": float(np.nanpercentile(np.abs(ay_cmd), 95)),
-            "bank_needed_p95_deg": float(np.degrees(np.arctan(np.nanpercentile(np.abs(ay[np.isfinite(ay)]), 95) / G))),
+            "bank_needed_p95_deg": coordinated_bank_deg(np.nanpercentile(np.abs(ay[np.isfinite(ay)]), 95)),
             "hard_reversal_fraction": float(hard.mean()), "obstacle_clearance_m": clearance,
             "steps_to_success": {"median": float(np.median(successes)) if successes else None}}
 
@@ -384,7 +384,7 @@ def backends_for(scenario) -> tuple[str, ...]:
 def envelope_verdicts(envelope: list[dict], ay_max: float) -> list[dict]:
     """The turn envelope: a_y_max reachable in a steady level turn at every speed, with stall margin."""
     rows = []
-    need = math.degrees(math.atan(ay_max / G))
+    need = coordinated_bank_deg(ay_max)
     for row in envelope:
         rows.append(
             {

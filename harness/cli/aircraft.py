@@ -43,6 +43,8 @@ def autopilot_design(
     """Design every autopilot loop from JSBSim's linearisation; write gains, design.json and a report."""
     from harness.airframe.design import design_aircraft
     from harness.airframe.design_report import all_margins_met, design_json, flown_agrees, write_design
+    from harness.airframe.facts import FACTS_FILE
+    from harness.atomic import write_json
     from harness.airframe.flight_tests import fly_design
     from harness.airframe.model import AircraftError, TrimError
 
@@ -57,6 +59,12 @@ def autopilot_design(
     command = f"harness autopilot design --aircraft {aircraft} --speeds {','.join(f'{v:g}' for v in grid)}"
     design["flown"] = fly_design(design, command)  # the gains as JSBSim flies them, beside the prediction
     written = write_design(design, folder, command)
+    facts_file = folder / FACTS_FILE
+    if facts_file.is_file():  # the roll authority is flown with the design's laws: it changes with them
+        facts = json.loads(facts_file.read_text(encoding="utf-8"))
+        facts["roll_authority"] = design["flown"]["roll_authority"]
+        write_json(facts_file, facts)
+        written["facts"] = facts_file
     if as_json:
         typer.echo(json.dumps(design_json(design), indent=2))
         return

@@ -10,6 +10,8 @@
     ap/speed-cmd-mps       airspeed reference at time ap/ramp-start-sec ...
     ap/speed-rate-cmd-mps2 ... and its rate (the a_x command) from then on
     ap/altitude-cmd-m      altitude to hold
+    ap/aileron-test-bias   added to the roll law's aileron command before its clip (0 in flight; the
+                           flight tests set +-100 to hold full aileron with every other law engaged)
   Outputs: ap/aileron-servo, ap/elevator-servo, ap/rudder-servo, ap/throttle-servo (FlightControl.xml
   switches to them when engaged). A limit clips each command: the bank command before its limit
   (ap/bank-cmd-raw-rad) and the clipped surface and throttle commands (ap/aileron-cmd-raw,
@@ -24,6 +26,7 @@
 <system name="autopilot">
   <property value="0"> ap/engage </property>
   <property value="0"> ap/ay-cmd-mps2 </property>
+  <property value="0"> ap/aileron-test-bias </property>
   <property value="20"> ap/speed-cmd-mps </property>
   <property value="0"> ap/speed-rate-cmd-mps2 </property>
   <property value="0"> ap/ramp-start-sec </property>
@@ -45,15 +48,20 @@
         <ifthen>
           <lt> <property> ap/engage </property> <value> 0.5 </value> </lt>
           <value> -1 </value>
-          <!-- hold only while the bank command is clipped and the error would drive it further in -->
-          <and>
-            <gt> <abs> <property> ap/bank-cmd-raw-rad </property> </abs>
-                 <toradians> <property> ap/limit/bank-deg </property> </toradians> </gt>
-            <gt>
-              <product> <property> ap/ay-error </property> <property> ap/bank-cmd-raw-rad </property> </product>
-              <value> 0 </value>
-            </gt>
-          </and>
+          <or>
+            <!-- hold while the aircraft rolls: a roll is the bank feed-forward's work, and the path's
+                 a_y lags it while the lift builds (the integral would wind up on that lag) -->
+            <gt> <abs> <property> velocities/p-rad_sec </property> </abs> <property> ap/gain/ay-hold-roll-rate </property> </gt>
+            <!-- and while the bank command is clipped and the error would drive it further in -->
+            <and>
+              <gt> <abs> <property> ap/bank-cmd-raw-rad </property> </abs>
+                   <toradians> <property> ap/limit/bank-deg </property> </toradians> </gt>
+              <gt>
+                <product> <property> ap/ay-error </property> <property> ap/bank-cmd-raw-rad </property> </product>
+                <value> 0 </value>
+              </gt>
+            </and>
+          </or>
         </ifthen>
       </function>
     </fcs_function>
@@ -133,8 +141,15 @@
         </quotient>
       </function>
     </fcs_function>
+    <!-- The integral corrects the a_y against a reference model of the command (a first-order lag
+         with the feed-forward path's own equivalent lag, ap/gain/ay-ref-c1 = 1 / T_eq), not against
+         the command itself: the lag every bank change has is no error to integrate. -->
+    <lag_filter name="ap/ay-ref-mps2">
+      <input> ap/ay-cmd-mps2 </input>
+      <c1> ap/gain/ay-ref-c1 </c1>
+    </lag_filter>
     <fcs_function name="ap/ay-error">
-      <function> <difference> <property> ap/ay-cmd-mps2 </property> <property> ap/ay-mps2 </property> </difference> </function>
+      <function> <difference> <property> ap/ay-ref-mps2 </property> <property> ap/ay-mps2 </property> </difference> </function>
     </fcs_function>
     <pid name="ap/ay-integral">
       <input> ap/ay-error </input>
@@ -153,9 +168,13 @@
         </sum>
       </function>
     </fcs_function>
-    <!-- Roll attitude: da = kp (phi_c - phi) - kd p, phi_c the bank command within the bank limit -->
+    <!-- Roll attitude: da = kp (phi_c - phi) - kd p, phi_c the bank command within the bank limit. The
+         design puts the law's zero kp / kd near the roll mode, so a large bank change saturates the
+         aileron toward the target and brakes on the line phi_c - phi = (kd / kp) p. -->
     <fcs_function name="ap/aileron-cmd-raw">
       <function>
+        <sum>
+        <property> ap/aileron-test-bias </property>
         <difference>
           <product>
             <property> ap/gain/roll-kp </property>
@@ -169,6 +188,7 @@
           </product>
           <product> <property> ap/gain/roll-kd </property> <property> velocities/p-rad_sec </property> </product>
         </difference>
+        </sum>
       </function>
       <clipto> <min> -1 </min> <max> 1 </max> </clipto>
     </fcs_function>
@@ -176,7 +196,26 @@
       <input> ap/aileron-cmd-raw </input>
       <c1> 20.0 </c1>
     </lag_filter>
-    <!-- Sideslip held at zero: dr = -(k_beta beta + k_int int(beta) + k_r r + k_phi phi + k_p p) -->
+    <!-- The yaw rate that keeps the sideslip where it is: the roll about the velocity (p tan alpha)
+         and the coordinated turn's (g / V) sin(phi) cos(theta) / cos(alpha) (beta' = 0 in the
+         side-force equation without the aerodynamic side force). A yaw damper on r itself would
+         resist both, and the roll would slip. -->
+    <fcs_function name="ap/r-coordinated-rad_sec">
+      <function>
+        <sum>
+          <product> <property> velocities/p-rad_sec </property> <tan> <property> aero/alpha-rad </property> </tan> </product>
+          <quotient>
+            <product> <value> 32.174 </value> <sin> <property> attitude/phi-rad </property> </sin>
+                      <cos> <property> attitude/theta-rad </property> </cos> </product>
+            <product> <max> <property> velocities/vt-fps </property> <value> 1 </value> </max>
+                      <cos> <property> aero/alpha-rad </property> </cos> </product>
+          </quotient>
+        </sum>
+      </function>
+    </fcs_function>
+    <!-- Sideslip held at zero: dr = -(k_beta beta + k_int int(beta) + k_r (r - r_coordinated) + k_da da_c),
+         the last term the aileron-rudder interconnect against the aileron's and the roll rate's
+         yaw (on the clipped aileron command, so that both servos move together). -->
     <pid name="ap/beta-integral">
       <input> aero/beta-rad </input>
       <kp> 0 </kp> <ki> 1 </ki> <kd> 0 </kd>
@@ -189,9 +228,9 @@
           <sum>
             <product> <property> ap/gain/yaw-k-beta </property> <property> aero/beta-rad </property> </product>
             <product> <property> ap/gain/yaw-k-int </property> <property> ap/beta-integral </property> </product>
-            <product> <property> ap/gain/yaw-k-r </property> <property> velocities/r-rad_sec </property> </product>
-            <product> <property> ap/gain/yaw-k-phi </property> <property> attitude/phi-rad </property> </product>
-            <product> <property> ap/gain/yaw-k-p </property> <property> velocities/p-rad_sec </property> </product>
+            <product> <property> ap/gain/yaw-k-r </property>
+                      <difference> <property> velocities/r-rad_sec </property> <property> ap/r-coordinated-rad_sec </property> </difference> </product>
+            <product> <property> ap/gain/yaw-k-da </property> <property> ap/aileron-cmd-raw </property> </product>
           </sum>
         </product>
       </function>
@@ -239,6 +278,19 @@
         </difference>
       </function>
     </fcs_function>
+    <!-- The body pitch rate of a level coordinated turn at this bank, Omega sin(phi) cos(theta) with
+         Omega = g tan(phi) / V: the pitch-rate terms damp departures from it (damping q itself
+         would push the nose down in every turn, the lift short by a degree of alpha). -->
+    <fcs_function name="ap/q-turn-rad_sec">
+      <function>
+        <product>
+          <quotient> <value> 32.174 </value> <max> <property> velocities/vt-fps </property> <value> 1 </value> </max> </quotient>
+          <sin> <property> attitude/phi-rad </property> </sin>
+          <tan> <property> attitude/phi-rad </property> </tan>
+          <cos> <property> attitude/theta-rad </property> </cos>
+        </product>
+      </function>
+    </fcs_function>
     <pid name="ap/speed-integral">
       <input> ap/speed-error </input>
       <kp> 0 </kp> <ki> 1 </ki> <kd> 0 </kd>
@@ -264,7 +316,8 @@
                       <difference> <property> aero/alpha-rad </property> <property> ap/ff/alpha-rad </property> </difference> </product>
             <product> <property> ap/gain/throttle-theta </property>
                       <difference> <property> attitude/theta-rad </property> <property> ap/ff/theta-rad </property> </difference> </product>
-            <product> <property> ap/gain/throttle-q </property> <property> velocities/q-rad_sec </property> </product>
+            <product> <property> ap/gain/throttle-q </property>
+                      <difference> <property> velocities/q-rad_sec </property> <property> ap/q-turn-rad_sec </property> </difference> </product>
             <product> <property> ap/gain/throttle-altitude </property> <property> ap/altitude-error </property> </product>
             <product> <property> ap/gain/throttle-speed-integral </property> <property> ap/speed-integral </property> </product>
             <product> <property> ap/gain/throttle-altitude-integral </property> <property> ap/altitude-integral </property> </product>
@@ -283,7 +336,8 @@
                       <difference> <property> aero/alpha-rad </property> <property> ap/ff/alpha-rad </property> </difference> </product>
             <product> <property> ap/gain/elevator-theta </property>
                       <difference> <property> attitude/theta-rad </property> <property> ap/ff/theta-rad </property> </difference> </product>
-            <product> <property> ap/gain/elevator-q </property> <property> velocities/q-rad_sec </property> </product>
+            <product> <property> ap/gain/elevator-q </property>
+                      <difference> <property> velocities/q-rad_sec </property> <property> ap/q-turn-rad_sec </property> </difference> </product>
             <product> <property> ap/gain/elevator-altitude </property> <property> ap/altitude-error </property> </product>
             <product> <property> ap/gain/elevator-speed-integral </property> <property> ap/speed-integral </property> </product>
             <product> <property> ap/gain/elevator-altitude-integral </property> <property> ap/altitude-integral </property> </product>
