@@ -44,9 +44,9 @@ def autopilot_design(
     from harness.airframe.design import design_aircraft
     from harness.airframe.design_report import all_margins_met, design_json, flown_agrees, write_design
     from harness.airframe.facts import FACTS_FILE
-    from harness.atomic import write_json
     from harness.airframe.flight_tests import fly_design
     from harness.airframe.model import AircraftError, TrimError
+    from harness.atomic import write_json
 
     grid = _floats(speeds, "--speeds", 5.0, 100.0)
     if len(grid) < 2 or sorted(grid) != grid or len(set(grid)) != len(grid):
