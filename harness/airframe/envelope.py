@@ -50,6 +50,27 @@ def envelope_exceedances(scenario) -> list[str]:
     return problems
 
 
+def envelope_speeds(scenario) -> list[float]:
+    """The speeds (m/s) at which a scenario's envelope is checked on its airframe, the one rule every
+    check uses: the airframe's measured speeds (``airframe.json``'s ``turns``, its design speeds) inside
+    the scenario's [V_min, V_max], with V_min and V_max themselves."""
+    from harness.world.scenario import resolve_params
+
+    params = resolve_params(scenario)
+    facts = read_facts(scenario.jsbsim.aircraft)
+    inside = {float(t["speed"]) for t in facts.get("turns", [])
+              if params.v_min - 1e-6 <= t["speed"] <= params.v_max + 1e-6}
+    return sorted(inside | {float(params.v_min), float(params.v_max)})
+
+
+def sweep_speeds(scenario) -> list[float]:
+    """The turn sweep's speeds: V_min, the middle of the scenario's range and V_max."""
+    from harness.world.scenario import resolve_params
+
+    params = resolve_params(scenario)
+    return sorted({float(params.v_min), round(0.5 * (params.v_min + params.v_max), 3), float(params.v_max)})
+
+
 def check_envelope(scenario, allow: bool = False) -> list[str]:
     """Raise :class:`EnvelopeError` with the first exceedance unless ``allow``; returns them all."""
     problems = envelope_exceedances(scenario)

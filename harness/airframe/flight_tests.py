@@ -18,6 +18,7 @@ import shutil
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
@@ -36,24 +37,30 @@ def step_metrics(t: np.ndarray, y: np.ndarray, start: float, target: float, band
     """Metrics of a step from ``start`` to ``target`` sampled at times ``t`` (from the step).
 
     ``rise_time_s``: 10-90 % of the step; ``overshoot_pct``: beyond the target, % of the step;
-    ``settling_time_s``: last time outside +-``band`` of the step around the target;
-    ``equivalent_lag_s``: T_eq = integral of (1 - (y - start) / (target - start)) dt, the delay a
-    pure time shift would need to leave the same area (for a first-order lag, its time constant).
+    ``settling_time_s``: the end of the last excursion outside +-``band`` of the step around the target
+    (python-control's ``step_info`` on the normalised response, the definition the linear designs'
+    figures use too: ``harness.airframe.design.step_figures``); ``equivalent_lag_s``: T_eq = integral
+    of (1 - (y - start) / (target - start)) dt, the delay a pure time shift would need to leave the
+    same area (for a first-order lag, its time constant). A response that never reaches 90 % has an
+    infinite rise and settling time.
     """
+    import control
+
     size = target - start
     if abs(size) < 1e-12:
         raise ValueError("a step needs target != start")
     x = (np.asarray(y, dtype=float) - start) / size  # 0 -> 1
     t = np.asarray(t, dtype=float)
-    reached_10 = np.flatnonzero(x >= 0.1)
-    reached_90 = np.flatnonzero(x >= 0.9)
-    rise = float(t[reached_90[0]] - t[reached_10[0]]) if len(reached_90) and len(reached_10) else math.inf
-    outside = np.flatnonzero(np.abs(x - 1.0) > band)
-    settling = float(t[outside[-1] + 1]) if len(outside) and outside[-1] + 1 < len(t) else (
-        0.0 if not len(outside) else math.inf)
     lag = float(np.sum((1.0 - x[:-1]) * np.diff(t)))
-    return {"rise_time_s": rise, "overshoot_pct": float(max(0.0, (x.max() - 1.0) * 100.0)),
-            "settling_time_s": settling, "equivalent_lag_s": lag}
+    overshoot = float(max(0.0, (x.max() - 1.0) * 100.0))
+    if not (x >= 0.9).any():
+        return {"rise_time_s": math.inf, "overshoot_pct": overshoot, "settling_time_s": math.inf,
+                "equivalent_lag_s": lag}
+    info = control.step_info(x, T=t, yfinal=1.0, SettlingTimeThreshold=band)
+    settled = np.abs(x - 1.0) <= band
+    settling = float(info["SettlingTime"]) if settled[-1] else math.inf  # still outside at the end: never
+    return {"rise_time_s": float(info["RiseTime"]), "overshoot_pct": overshoot, "settling_time_s": settling,
+            "equivalent_lag_s": lag}
 
 
 @dataclass
@@ -255,21 +262,50 @@ def predicted_step(system, seconds: float, rate_hz: int) -> dict:
     return step_metrics(t, y, 0.0, 1.0)
 
 
+def _longitudinal_prediction(settings, speed: float, name: str, gains: dict, feedforward, root,
+                             excursion_deg: Optional[float]):
+    """The speed or altitude command response (``name``) of the design's ``gains`` on the airframe's model
+    at ``speed``, the angle-of-attack column the secant over +-``excursion_deg`` (None: the design's
+    own secant, ``ALPHA_SECANT_DEG``), and the alpha (deg per unit command) that model predicts."""
+    from harness.airframe.model import linearise, load_aircraft, trim
+
+    fdm = load_aircraft(settings.aircraft, root=root)
+    fdm["ap/engage"] = 0
+    trim(fdm, speed, aircraft=settings.aircraft)
+    lin = linearise(fdm)
+    lin, _ = alpha_secant(fdm, lin) if excursion_deg is None else alpha_secant(fdm, lin,
+                                                                               delta_deg=max(excursion_deg, 1e-3))
+    lag = gains.get("engine_lag_s", 0.0)
+    system = longitudinal_tracking(lin, gains, feedforward_slopes(feedforward, speed) if feedforward is not None
+                                   else None, lag if lag >= ENGINE_LAG_MIN_S else 0.0)[name]
+    return system, lin
+
+
+def _alpha_excursion_deg(system, seconds: float, size: float) -> float:
+    """The largest |alpha| (deg) of a longitudinal tracking system's step of ``size`` (its state 1 is alpha)."""
+    import control
+
+    alpha = control.ss(system.A, system.B, np.eye(system.A.shape[0])[[1]], [[0.0]])
+    t = np.linspace(0.0, seconds, 3001)
+    return float(np.degrees(np.abs(np.squeeze(control.step_response(alpha, t).outputs)).max()) * abs(size))
+
+
 def flown_checks(settings, loops, speeds, home=None, root=None, feedforward: dict | None = None) -> list[dict]:
     """For each loop with a command of its own and each design speed: the flown small-step response
     (the stepped flight minus its unstepped twin, both after ``CHECK_SETTLE_S`` at the trim command)
-    against the linear design's, and whether they agree (rise time within 25 %, overshoot within 10
-    points). ``loops`` are the design's ``LoopDesign`` objects (with their step systems).
+    against the linear design's prediction, and whether they agree (rise time within 25 %, overshoot
+    within 10 points). ``loops`` are the design's ``LoopDesign`` objects (with their step systems).
 
-    The speed and altitude predictions are the design's gains on the airframe's model at the step's own
-    amplitude: the angle-of-attack column as the secant over the alpha excursion the step flew
-    (``alpha_excursion_deg``, :func:`harness.airframe.design.alpha_secant`), the feed-forward's slopes
-    from ``feedforward`` (the design's tables). The design is made on the secant over a degree, what the
-    policies' turns and speed changes move alpha by; a 0.3 m/s speed step moves it by hundredths of a
-    degree, where an airframe with a bend in its lift table (the c172p at 30 m/s) flies its tangent.
+    The predictions are a priori: nothing of the flight they judge enters them. For the lateral loop it
+    is the design's own step system; for speed and altitude, the design's gains on the airframe's model
+    with the angle-of-attack column the secant over the alpha excursion that model itself predicts for
+    the step (``predicted_alpha_excursion_deg``; :func:`harness.airframe.design.alpha_secant`; the
+    design is made on the secant over a degree, what the policies' turns and speed changes move alpha
+    by, while a 0.3 m/s speed step moves it by hundredths of a degree, where an airframe with a bend in
+    its lift table flies its tangent), the feed-forward's slopes from ``feedforward`` (the design's
+    tables). Beside each, as a diagnosis only, ``corrected``: the same prediction at the alpha
+    excursion the flight showed (``alpha_excursion_deg``).
     """
-    from harness.airframe.model import linearise, load_aircraft, trim
-
     by_key = {(loop.loop, loop.speed): loop for loop in loops}
     rows = []
     for speed in speeds:
@@ -282,23 +318,22 @@ def flown_checks(settings, loops, speeds, home=None, root=None, feedforward: dic
                         "altitude": trace.altitude - twin.altitude}
             excursion = float(np.max(np.abs(trace.alpha_deg - twin.alpha_deg)))
             flown = step_metrics(trace.t, measured[command], 0.0, size)
-            system = design.step_system
+            row = {"loop": name, "speed": float(speed), "command": command, "step": size,
+                   "alpha_excursion_deg": excursion}
             if name in ("speed", "altitude"):
                 gains = by_key[("speed", float(speed))].gains
-                fdm = load_aircraft(settings.aircraft, root=root)
-                fdm["ap/engage"] = 0
-                trim(fdm, speed, aircraft=settings.aircraft)
-                lin, _ = alpha_secant(fdm, linearise(fdm), delta_deg=max(excursion, 1e-3))
-                lag = gains.get("engine_lag_s", 0.0)
-                system = longitudinal_tracking(
-                    lin, gains, feedforward_slopes(feedforward, speed) if feedforward is not None else None,
-                    lag if lag >= ENGINE_LAG_MIN_S else 0.0)[name]
+                model, _ = _longitudinal_prediction(settings, speed, name, gains, feedforward, root, None)
+                expected = _alpha_excursion_deg(model, seconds, size)
+                system, _ = _longitudinal_prediction(settings, speed, name, gains, feedforward, root, expected)
+                corrected, _ = _longitudinal_prediction(settings, speed, name, gains, feedforward, root, excursion)
+                row["predicted_alpha_excursion_deg"] = expected
+                row["corrected"] = predicted_step(corrected, seconds, settings.rate_hz)
+            else:
+                system = design.step_system
             predicted = predicted_step(system, seconds, settings.rate_hz)
             agrees = (abs(flown["rise_time_s"] - predicted["rise_time_s"]) <= RISE_TOLERANCE * predicted["rise_time_s"]
                       and abs(flown["overshoot_pct"] - predicted["overshoot_pct"]) <= OVERSHOOT_TOLERANCE_PCT)
-            rows.append({"loop": name, "speed": float(speed), "command": command, "step": size,
-                         "alpha_excursion_deg": excursion, "predicted": predicted, "flown": flown,
-                         "agrees": bool(agrees)})
+            rows.append({**row, "predicted": predicted, "flown": flown, "agrees": bool(agrees)})
     return rows
 
 

@@ -203,13 +203,15 @@ def attach_defaults(stage: Path, name: str, speed: float) -> list[str]:
     return missing
 
 
-def measure_airframe(folder: Path, speeds: Sequence[float], trim_speeds: Sequence[float]) -> dict:
-    """The measured part of airframe.json: stall from the lift, level trims, steady turns."""
+def measure_airframe(folder: Path, speeds: Sequence[float], trim_speeds: Sequence[float],
+                     stall: Optional[dict] = None) -> dict:
+    """The measured part of airframe.json: stall from the lift (``stall``, when already measured),
+    level trims, steady turns."""
     from harness.airframe.measure import measure_stall
     from harness.airframe.model import TrimError, load_aircraft, trim, turn_envelope
 
-    middle = float(speeds[len(speeds) // 2])
-    stall = measure_stall(folder, middle)
+    if stall is None:
+        stall = measure_stall(folder, float(speeds[len(speeds) // 2]))
     level = []
     for speed in trim_speeds:
         try:
@@ -281,7 +283,8 @@ def prepare(src: str, out: Path, speeds: Sequence[float] = DEFAULT_SPEEDS,
         stall = measure_stall(stage, speeds[len(speeds) // 2])
         write_json(stage / FACTS_FILE, {"schema": FACTS_SCHEMA, "name": name, "stall": stall})
         log("level trims and steady turns")
-        facts = null_if_not_finite(facts_document(name, staged, measure_airframe(stage, speeds, trim_speeds), defaults))
+        facts = null_if_not_finite(facts_document(name, staged, measure_airframe(stage, speeds, trim_speeds, stall),
+                                                    defaults))
         write_json(stage / FACTS_FILE, facts)  # strict JSON: a speed with no steady turn has no alpha (null)
         untrimmed = [row["speed"] for row in facts["level_trim"] if not row["trimmed"] and row["speed"] in speeds]
         if untrimmed:

@@ -100,6 +100,8 @@ def _figures(summary: dict, out: Path) -> dict[str, Path]:
     plt.close(fig)
     for entry in scenarios:
         written[f"arena_{entry['scenario']}"] = _arena_plot(entry, out, folder / f"arena_{entry['scenario']}.png")
+    if all("budget" in entry for entry in scenarios):
+        written["budget"] = _budget_plot(scenarios, folder / "budget.png")
     if summary.get("turn_sweep_steps"):
         fig, ax = plt.subplots(figsize=(6, 3.4))
         for step in summary["turn_sweep_steps"]:
@@ -201,6 +203,80 @@ def _arena_plot(entry: dict, out: Path, path: Path) -> Path:
     return path
 
 
+BUDGET_LABELS = {"pointmass": "point mass", "continuous": "continuous time", "ideal": "ideal aircraft",
+                 "reduced": "reduced-order", "jsbsim": "JSBSim"}
+
+
+def _budget_plot(scenarios: list[dict], path: Path, k: int = 10) -> Path:
+    """The loss budget as a waterfall per scenario: the point mass's success@k, each step of the chain
+    as a floating bar of its paired difference (whisker: its 95 % interval), and JSBSim's at the end."""
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(scenarios), figsize=(3.6 * len(scenarios), 3.6), sharey=True, squeeze=False)
+    key = f"success@{k}"
+    for ax, entry in zip(axes[0], scenarios):
+        budget = entry["budget"]
+        chain = budget["chain"]
+        start = entry["backends"][chain[0]][key]["rate"] * 100
+        level = start
+        ax.bar(0, start, color="tab:blue")
+        for j, step in enumerate(budget["steps"], start=1):
+            p = step[key]
+            d = p["difference"] * 100
+            ax.bar(j, d, bottom=level, color="tab:green" if d >= 0 else "tab:red")
+            if p["ci_low"] is not None:
+                ax.errorbar(j, level + d, yerr=[[d - p["ci_low"] * 100], [p["ci_high"] * 100 - d]], color="k",
+                            capsize=3, lw=0.8)
+            level += d
+        end = len(chain)
+        ax.bar(end, level, color="tab:blue")
+        ax.set_xticks(range(end + 1), [BUDGET_LABELS.get(chain[0], chain[0])]
+                      + [f"-> {BUDGET_LABELS.get(st['to'], st['to'])}" for st in budget["steps"]]
+                      + [BUDGET_LABELS.get(chain[-1], chain[-1])], rotation=40, ha="right", fontsize=7)
+        low = min(start, level) - 15
+        ax.set_ylim(max(0.0, low), 100)
+        ax.set_title(f"{entry['scenario']}: {key}", fontsize=9)
+    axes[0, 0].set_ylabel("% (paired steps, 95 % whiskers)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def budget_markdown(summary: dict, figures: dict[str, Path]) -> list[str]:
+    """The loss budget section: per scenario and k, each step's paired difference and interval."""
+    if not all("budget" in s for s in summary["scenarios"]):
+        return []
+    from harness.analysis.validate import BUDGET_STEPS
+
+    lines = ["## Loss budget", "",
+             "The same episodes flown by each backend of the chain, from the paper's point mass to JSBSim; each "
+             "step's paired difference (points of success, Newcombe 95 %) is what that step of realism costs "
+             "(docs/validation.md, \"The loss budget\"). The steps add up to the total.", ""]
+    chain_steps = {}
+    rows = []
+    for s in summary["scenarios"]:
+        for k in SUCCESS_KS:
+            key = f"success@{k}"
+            cells = [s["scenario"], f"@{k}", _rate_cell(s["backends"][s["budget"]["chain"][0]][key])]
+            for step in s["budget"]["steps"]:
+                chain_steps[(step["from"], step["to"])] = step["meaning"]
+                cells.append(paired_cell(step[key]))
+            cells += [paired_cell(s["budget"]["total"][key]),
+                      _rate_cell(s["backends"][s["budget"]["chain"][-1]][key])]
+            rows.append(cells)
+    first = summary["scenarios"][0]["budget"]
+    header = ["scenario", "k", BUDGET_LABELS.get(first["chain"][0], first["chain"][0]) + " %"]
+    header += [f"-> {BUDGET_LABELS.get(st['to'], st['to'])}" for st in first["steps"]]
+    header += ["total", BUDGET_LABELS.get(first["chain"][-1], first["chain"][-1]) + " %"]
+    lines += _md_table(header, rows) + [""]
+    lines += [f"- **{BUDGET_LABELS.get(a, a)} -> {BUDGET_LABELS.get(b, b)}**: {BUDGET_STEPS.get((a, b), m)}"
+              for (a, b), m in chain_steps.items()]
+    if "budget" in figures:
+        lines += ["", f"![budget]({figures['budget'].relative_to(figures['budget'].parents[1])})"]
+    return lines + [""]
+
+
 def paired_cell(p: dict) -> str:
     """A paired difference with its interval, in points (no interval for copies of one episode)."""
     if p["ci_low"] is None:
@@ -283,6 +359,7 @@ def report_markdown(summary: dict, figures: dict[str, Path]) -> str:
         f"![failures]({figures['failures'].relative_to(figures['failures'].parents[1])})",
         "",
     ]
+    lines += budget_markdown(summary, figures)
     styled = [[s["scenario"], backend, *_style_cells(style)] for s in summary["scenarios"]
               for backend, style in s.get("style", {}).items()]
     if styled:

@@ -20,7 +20,18 @@ import numpy as np
 from harness.airframe.model import coordinated_bank_deg, coordinated_roll_deg
 from harness.analysis.metrics import SUCCESS_KS
 
-VALIDATION_BACKENDS = ("pointmass", "jsbsim")  # always flown; "reduced" too where the aircraft has a model
+VALIDATION_BACKENDS = ("pointmass", "jsbsim")  # always flown; the budget's others where the airframe has their data
+# The loss budget's chain, from the paper's model to the 6-DoF aircraft: each step's paired difference
+# on the same episodes is what that step of realism costs (docs/validation.md, "The loss budget").
+BUDGET_CHAIN = ("pointmass", "continuous", "ideal", "reduced", "jsbsim")
+BUDGET_STEPS = {
+    ("pointmass", "continuous"): "the paper's discrete update (the command held and integrated at 60 Hz)",
+    ("continuous", "ideal"): "the airframe's roll authority (a coordinated turn whose bank moves time-optimally "
+                             "within the measured roll rate and acceleration)",
+    ("ideal", "reduced"): "the autopilot (the aircraft-plus-autopilot a_y and speed response, calibrated on JSBSim)",
+    ("reduced", "jsbsim"): "the rest of the 6-DoF aircraft (what the reduced-order model leaves out)",
+    ("ideal", "jsbsim"): "the autopilot and the rest of the 6-DoF aircraft",
+}
 PARITY_POINTS = 5.0  # |success difference| allowed, percentage points
 BANK_TOLERANCE_DEG = 2.0
 LOAD_TOLERANCE = 0.03
@@ -374,11 +385,35 @@ def fly_backend(
 
 
 def backends_for(scenario) -> tuple[str, ...]:
-    """The point mass and JSBSim, and the reduced-order backend where the aircraft has a model."""
+    """The backends of the loss budget's chain (``BUDGET_CHAIN``) the scenario's airframe has the data
+    for, in its order: the point mass, the point mass in continuous time, the ideal aircraft (where
+    airframe.json has the roll authority), the reduced-order model (where the aircraft has one) and JSBSim."""
+    from harness.airframe.facts import read_facts
     from harness.dynamics.reduced import model_path
 
-    has_model = model_path(scenario.jsbsim.aircraft).is_file()
-    return VALIDATION_BACKENDS + (("reduced",) if has_model else ())
+    aircraft = scenario.jsbsim.aircraft
+    present = {"pointmass", "continuous", "jsbsim"}
+    if read_facts(aircraft).get("roll_authority"):
+        present.add("ideal")
+    if model_path(aircraft).is_file():
+        present.add("reduced")
+    return tuple(b for b in BUDGET_CHAIN if b in present)
+
+
+def loss_budget(flown: dict[str, list[dict]]) -> dict:
+    """The loss budget of one scenario: per consecutive pair of the chain's backends flown (``flown``:
+    backend -> its episodes, the same seeds on each), the paired success difference at each k with its
+    Newcombe interval (``steps``: ``from``, ``to``, ``meaning``, ``success@k`` = :func:`paired_success`
+    with ``a`` the step's start), and the whole, point mass to JSBSim (``total``). The steps add up to
+    the total exactly (each episode's outcome telescopes); each has its own interval."""
+    chain = [b for b in BUDGET_CHAIN if b in flown]
+    steps = []
+    for a, b in zip(chain, chain[1:]):
+        steps.append({"from": a, "to": b, "meaning": BUDGET_STEPS.get((a, b), f"{a} to {b}"),
+                      **{f"success@{k}": paired_success(flown[a], flown[b], k, names=(a, b)) for k in SUCCESS_KS}})
+    total = {f"success@{k}": paired_success(flown[chain[0]], flown[chain[-1]], k, names=(chain[0], chain[-1]))
+             for k in SUCCESS_KS}
+    return {"chain": chain, "steps": steps, "total": total}
 
 
 def envelope_verdicts(envelope: list[dict], ay_max: float) -> list[dict]:
@@ -408,9 +443,7 @@ def envelope_exceedance_verdict(scenario: str, exceeded: list[str]) -> dict:
             "holds": not exceeded}
 
 
-TURN_SWEEP_SPEEDS = (20.0, 25.0, 32.0)  # m/s: the JSBSim turn sweep's points (radius and bank checks)
 TURN_SWEEP_AY = (2.5, 10.0)  # m/s^2: Table 1's a_y_max and the paper-data preset's
-ENVELOPE_SPEEDS = (20.0, 24.0, 28.0, 32.0)  # m/s: the envelope checked against the scenario's a_y_max
 STEP_SAMPLE_HZ = 10.0  # the turn sweep's step responses, as the report plots them
 
 
@@ -463,8 +496,10 @@ def validate(
     progress : callable, optional
         Called with the number of episodes just finished (:func:`validation_episodes` in all).
     turn_sweep : bool
-        Fly the JSBSim turn sweep (``TURN_SWEEP_SPEEDS`` x ``TURN_SWEEP_AY``) on the first scenario's
-        airframe, its step responses and the turn envelope at ``ENVELOPE_SPEEDS``, with their verdicts.
+        Fly the JSBSim turn sweep (the scenario's V_min, middle and V_max, ``harness.airframe.envelope.
+        sweep_speeds``, x ``TURN_SWEEP_AY``) on the first scenario's airframe, its step responses and the
+        turn envelope at ``harness.airframe.envelope.envelope_speeds`` (the airframe's measured speeds in
+        the scenario's range), with their verdicts.
     sweeps : sequence of (key, values)
         Robustness sweeps of the first scenario on JSBSim (``harness.analysis.sweep.sweep``).
     paper_data : Path, optional
@@ -486,16 +521,18 @@ def validate(
     first = matchups[0][0]
     rows = None
     if turn_sweep:
+        from harness.airframe.envelope import sweep_speeds
         from harness.analysis.turn_sweep import jsbsim_turn_sweep
 
-        rows = jsbsim_turn_sweep(first.jsbsim, list(TURN_SWEEP_SPEEDS), list(TURN_SWEEP_AY), home=first.home)
+        rows = jsbsim_turn_sweep(first.jsbsim, sweep_speeds(first), list(TURN_SWEEP_AY), home=first.home)
     with WorkerPool(workers) if workers > 1 and ray is None else contextlib.nullcontext():
         summary = _validate(matchups, episodes, seed, out, progress, rows, policy, workers, ray, resume)
         if turn_sweep:
+            from harness.airframe.envelope import envelope_speeds
             from harness.airframe.model import turn_envelope
             from harness.world.scenario import resolve_params
 
-            envelope = turn_envelope(first.jsbsim.aircraft, list(ENVELOPE_SPEEDS))
+            envelope = turn_envelope(first.jsbsim.aircraft, envelope_speeds(first))
             summary["verdicts"] += envelope_verdicts(envelope, resolve_params(first).ay_max)
             from harness.atomic import null_if_not_finite
 
@@ -555,6 +592,7 @@ def _validate(matchups, episodes, seed, out, progress, sweep, policy, workers, r
                     if "reduced" in flown
                     else {}
                 ),
+                "budget": loss_budget({b: flown[b]["episodes"] for b in flown}),
                 "tracking": tracking(frame),
                 "style": {b: flight_style(scenario, out / scenario.name / b) for b in flown},
                 "open_loop": open_loop,
@@ -566,6 +604,7 @@ def _validate(matchups, episodes, seed, out, progress, sweep, policy, workers, r
         "episodes": episodes,
         "seed": seed,
         "scenarios": entries,
+        "budget": {entry["scenario"]: entry["budget"] for entry in entries},
         "turn_sweep": sweep or [],
         "verdicts": verdicts(entries, sweep),
     }

@@ -1,7 +1,9 @@
 """Fixed-wing dynamics backends. Each advances the three UAVs of N environments over one decision
 step; the world (``harness.world.rules``) owns everything else (target, lasers, collisions, capture,
-rewards): ``pointmass`` (the paper's model), ``jsbsim`` (6-DoF aircraft and their autopilot) and
-``reduced`` (a point mass with the aircraft-plus-autopilot response calibrated on JSBSim).
+rewards): ``pointmass`` (the paper's model), ``jsbsim`` (6-DoF aircraft and their autopilot),
+``reduced`` (a point mass with the aircraft-plus-autopilot response calibrated on JSBSim), and for the
+loss budget ``continuous`` (the point mass in continuous time) and ``ideal`` (the ideal aircraft of an
+airframe: a coordinated turn whose bank moves at the airframe's roll authority; ``harness.dynamics.ideal``).
 
 A backend implements :class:`FixedWingBackend`; :func:`make_backend` builds one by name, and
 :data:`BACKENDS` lists the names every command accepts.
@@ -42,6 +44,14 @@ def make_backend(backend, params: "WorldParams", n_envs: int, scenario: "Scenari
 
         return load_fleet(params, n_envs, scenario.jsbsim.aircraft,
                           randomisation=scenario.reduced.randomisation)
+    if backend == "continuous":
+        from harness.dynamics.ideal import ContinuousPointMassFleet
+
+        return ContinuousPointMassFleet(params, n_envs)
+    if backend == "ideal":
+        from harness.dynamics.ideal import load_ideal_fleet
+
+        return load_ideal_fleet(params, n_envs, scenario.jsbsim.aircraft)
     if isinstance(backend, str):
         raise ValueError(f"unknown backend {backend!r}; available: {', '.join(BACKENDS)}")
     if not isinstance(backend, FixedWingBackend):

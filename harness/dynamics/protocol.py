@@ -10,7 +10,7 @@ import numpy as np
 if TYPE_CHECKING:
     pass
 
-BACKENDS = ("pointmass", "jsbsim", "reduced")
+BACKENDS = ("pointmass", "jsbsim", "reduced", "continuous", "ideal")
 
 # Per-aircraft quantities a 6-DoF backend reports after each step (float arrays (N, 3), SI units and
 # degrees); the run record stores them as columns of the same names. A backend without attitude
@@ -19,7 +19,7 @@ BACKENDS = ("pointmass", "jsbsim", "reduced")
 # aircraft are memory-bound: an FDM that the others have pushed out of the cache flies its first
 # frames slower, and beyond ~48 environments (144 FDMs) the cache misses outgrow what a larger batch
 # saves in the world's per-step overhead (`harness bench jsbsim --envs N`).
-DEFAULT_BATCH = {"pointmass": 256, "reduced": 256, "jsbsim": 48}
+DEFAULT_BATCH = {"pointmass": 256, "reduced": 256, "jsbsim": 48, "continuous": 256, "ideal": 256}
 
 
 def default_batch(backend: str) -> int:

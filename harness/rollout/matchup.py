@@ -61,6 +61,22 @@ def parse_scripted_settings(assignments: Sequence[str], option: str = "--teacher
     return settings
 
 
+def load_target_donor(folder: str, scenario: Scenario) -> PolicyBundle:
+    """The policy folder ``folder`` loaded for its learned target: the observation layout is each agent's
+    own, so the folder loads with its own pursuers' layout (its card's) and only its target's layout is
+    checked against the scenario's (a transfer policy's pursuers observe paper+actuator, and its
+    target the same as a paper-layout policy's)."""
+    from harness.policies.actors import expected_layouts
+
+    own = scenario.model_copy(update={"params": scenario.params.model_copy(update={"observation": None})})
+    own = with_policy_observation(own, folder)
+    donor = load_policy(folder, own)
+    theirs, ours = expected_layouts(resolve_params(own))["target"], expected_layouts(resolve_params(scenario))["target"]
+    if theirs != ours:
+        raise PolicyError(f"{folder}: observation.target: its target observes {theirs}, the scenario gives {ours}")
+    return donor
+
+
 def build_matchup(scenario: Scenario, policy: str, settings: dict, target: Optional[str] = None,
                   target_from: Optional[str] = None,
                   options: tuple[str, str, str] = ("", "--target", "--target-policy")) -> Matchup:
@@ -89,7 +105,7 @@ def build_matchup(scenario: Scenario, policy: str, settings: dict, target: Optio
             if target_from == "scripted":
                 raise PolicyError(f"{folder_option}: 'scripted' has no learned target; use {target_option} evader")
             try:
-                donor = load_policy(target_from, scenario)
+                donor = load_target_donor(target_from, scenario)
             except PolicyError as error:
                 raise PolicyError(f"{folder_option}: {error}") from None
             if donor.target is None:

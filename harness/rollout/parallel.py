@@ -24,7 +24,8 @@ import os
 import threading
 from typing import Callable, Iterator, Optional
 
-MIN_SHARD = {"pointmass": 2000, "reduced": 1000, "jsbsim": 4}  # smaller shards are not worth a process
+# smaller shards are not worth a process
+MIN_SHARD = {"pointmass": 2000, "reduced": 1000, "continuous": 1000, "ideal": 1000, "jsbsim": 4}
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 RETRIES = 1
 

@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- Written by `harness autopilot design aircraft aerosonde-uav speeds 20,24,28,32` from python-control designs on JSBSim's linearisation; do not edit.
+<!-- Written by `harness aircraft prepare aerosonde-uav out /tmp/aerosonde-uav speeds 20,24,28,32` from python-control designs on JSBSim's linearisation; do not edit.
      Gains scheduled on true airspeed (breakpoints in ft/s = 20, 24, 28, 32 m/s). -->
 <system name="autopilot-gains">
   <!-- The schedule moves with airspeed only: evaluated once per 0.5 s decision at 60 Hz. -->
@@ -9,10 +9,10 @@
         <table>
           <independentVar lookup="row">velocities/vt-fps</independentVar>
           <tableData>
-               65.6168   4.1982748
-               78.7402   2.9154686
-               91.8635   2.1419769
-              104.9869   1.6399511
+               65.6168   6.4913211
+               78.7402   5.693767
+               91.8635   5.1213474
+              104.9869   4.6661661
           </tableData>
         </table>
       </function>
@@ -22,10 +22,10 @@
         <table>
           <independentVar lookup="row">velocities/vt-fps</independentVar>
           <tableData>
-               65.6168   0.055171765
-               78.7402   0
-               91.8635   0
-              104.9869   0
+               65.6168   0.64624835
+               78.7402   0.52298397
+               91.8635   0.442225
+              104.9869   0.38366312
           </tableData>
         </table>
       </function>
@@ -35,10 +35,10 @@
         <table>
           <independentVar lookup="row">velocities/vt-fps</independentVar>
           <tableData>
-               65.6168   5.7054207
-               78.7402   4.4683866
-               91.8635   3.4901408
-              104.9869   2.6965754
+               65.6168   3.8006718
+               78.7402   2.9080487
+               91.8635   2.1943432
+              104.9869   1.6270543
           </tableData>
         </table>
       </function>
@@ -48,10 +48,10 @@
         <table>
           <independentVar lookup="row">velocities/vt-fps</independentVar>
           <tableData>
-               65.6168   7.3081351
-               78.7402   6.1765015
-               91.8635   5.2200965
-              104.9869   4.4117868
+               65.6168   5.2200965
+               78.7402   4.4117868
+               91.8635   3.7286404
+              104.9869   3.1512763
           </tableData>
         </table>
       </function>
@@ -61,36 +61,23 @@
         <table>
           <independentVar lookup="row">velocities/vt-fps</independentVar>
           <tableData>
-               65.6168  -1.6619331
-               78.7402  -1.3276139
-               91.8635  -1.0789234
-              104.9869  -0.8820752
+               65.6168  -1.2513768
+               78.7402  -0.98167997
+               91.8635  -0.78222372
+              104.9869  -0.62822183
           </tableData>
         </table>
       </function>
     </fcs_function>
-    <fcs_function name="ap/gain/yaw-k-phi">
+    <fcs_function name="ap/gain/yaw-k-da">
       <function>
         <table>
           <independentVar lookup="row">velocities/vt-fps</independentVar>
           <tableData>
-               65.6168  -0.6464841
-               78.7402  -0.23609625
-               91.8635  -0.044116029
-              104.9869   0.028750707
-          </tableData>
-        </table>
-      </function>
-    </fcs_function>
-    <fcs_function name="ap/gain/yaw-k-p">
-      <function>
-        <table>
-          <independentVar lookup="row">velocities/vt-fps</independentVar>
-          <tableData>
-               65.6168   0.18645751
-               78.7402   0.13834923
-               91.8635   0.10302924
-              104.9869   0.079069308
+               65.6168   0.75
+               78.7402   0.6
+               91.8635   0.55
+              104.9869   0.5
           </tableData>
         </table>
       </function>
@@ -100,10 +87,49 @@
         <table>
           <independentVar lookup="row">velocities/vt-fps</independentVar>
           <tableData>
-               65.6168   0.10046986
-               78.7402   0.10041063
-               91.8635   0.10044725
-              104.9869   0.10051728
+               65.6168   0.10123983
+               78.7402   0.10175451
+               91.8635   0.10213097
+              104.9869   0.10239918
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/gain/ay-ref-c1">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               65.6168   4.2993277
+               78.7402   4.5315452
+               91.8635   4.6386963
+              104.9869   4.6822296
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/gain/ay-hold-roll-rate">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               65.6168   1
+               78.7402   1
+               91.8635   1
+              104.9869   1
+          </tableData>
+        </table>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/gain/turn-lead-s">
+      <function>
+        <table>
+          <independentVar lookup="row">velocities/vt-fps</independentVar>
+          <tableData>
+               65.6168   0.1
+               78.7402   0.1
+               91.8635   0.1
+              104.9869   0.1
           </tableData>
         </table>
       </function>
@@ -335,20 +361,6 @@
         </table>
       </function>
     </fcs_function>
-    <fcs_function name="ap/ff/throttle">
-      <function>
-        <sum>
-          <property> ap/ff/throttle-level </property>
-          <product>
-            <property> ap/ff/throttle-per-load </property>
-            <difference>
-              <quotient> <value> 1 </value> <cos> <property> attitude/phi-rad </property> </cos> </quotient>
-              <value> 1 </value>
-            </difference>
-          </product>
-        </sum>
-      </function>
-    </fcs_function>
     <fcs_function name="ap/ff/elevator-level">
       <function>
         <table>
@@ -385,20 +397,6 @@
               114.8294  -0.43269882
           </tableData>
         </table>
-      </function>
-    </fcs_function>
-    <fcs_function name="ap/ff/elevator">
-      <function>
-        <sum>
-          <property> ap/ff/elevator-level </property>
-          <product>
-            <property> ap/ff/elevator-per-load </property>
-            <difference>
-              <quotient> <value> 1 </value> <cos> <property> attitude/phi-rad </property> </cos> </quotient>
-              <value> 1 </value>
-            </difference>
-          </product>
-        </sum>
       </function>
     </fcs_function>
     <fcs_function name="ap/ff/alpha-rad-level">
@@ -439,20 +437,6 @@
         </table>
       </function>
     </fcs_function>
-    <fcs_function name="ap/ff/alpha-rad">
-      <function>
-        <sum>
-          <property> ap/ff/alpha-rad-level </property>
-          <product>
-            <property> ap/ff/alpha-rad-per-load </property>
-            <difference>
-              <quotient> <value> 1 </value> <cos> <property> attitude/phi-rad </property> </cos> </quotient>
-              <value> 1 </value>
-            </difference>
-          </product>
-        </sum>
-      </function>
-    </fcs_function>
     <fcs_function name="ap/ff/theta-rad-level">
       <function>
         <table>
@@ -491,20 +475,6 @@
         </table>
       </function>
     </fcs_function>
-    <fcs_function name="ap/ff/theta-rad">
-      <function>
-        <sum>
-          <property> ap/ff/theta-rad-level </property>
-          <product>
-            <property> ap/ff/theta-rad-per-load </property>
-            <difference>
-              <quotient> <value> 1 </value> <cos> <property> attitude/phi-rad </property> </cos> </quotient>
-              <value> 1 </value>
-            </difference>
-          </product>
-        </sum>
-      </function>
-    </fcs_function>
     <fcs_function name="ap/ff/throttle-per-ax">
       <function>
         <table>
@@ -522,6 +492,68 @@
               114.8294   0.52802756
           </tableData>
         </table>
+      </function>
+    </fcs_function>
+  </channel>
+  <!-- Turn compensation, every frame:
+       value(V, n) = level(V) + per_load(V) (1 / cos(phi_lead) - 1),
+       phi_lead = phi + ap/gain/turn-lead-s p, so that the lift builds with the bank, not after it
+       (at 5 Hz the path's a_y lagged the bank by up to 0.2 s more). -->
+  <channel name="turn compensation">
+    <fcs_function name="ap/ff/throttle">
+      <function>
+        <sum>
+          <property> ap/ff/throttle-level </property>
+          <product>
+            <property> ap/ff/throttle-per-load </property>
+            <difference>
+              <quotient> <value> 1 </value> <cos> <sum> <property> attitude/phi-rad </property> <product> <property> ap/gain/turn-lead-s </property> <property> velocities/p-rad_sec </property> </product> </sum> </cos> </quotient>
+              <value> 1 </value>
+            </difference>
+          </product>
+        </sum>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/ff/elevator">
+      <function>
+        <sum>
+          <property> ap/ff/elevator-level </property>
+          <product>
+            <property> ap/ff/elevator-per-load </property>
+            <difference>
+              <quotient> <value> 1 </value> <cos> <sum> <property> attitude/phi-rad </property> <product> <property> ap/gain/turn-lead-s </property> <property> velocities/p-rad_sec </property> </product> </sum> </cos> </quotient>
+              <value> 1 </value>
+            </difference>
+          </product>
+        </sum>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/ff/alpha-rad">
+      <function>
+        <sum>
+          <property> ap/ff/alpha-rad-level </property>
+          <product>
+            <property> ap/ff/alpha-rad-per-load </property>
+            <difference>
+              <quotient> <value> 1 </value> <cos> <sum> <property> attitude/phi-rad </property> <product> <property> ap/gain/turn-lead-s </property> <property> velocities/p-rad_sec </property> </product> </sum> </cos> </quotient>
+              <value> 1 </value>
+            </difference>
+          </product>
+        </sum>
+      </function>
+    </fcs_function>
+    <fcs_function name="ap/ff/theta-rad">
+      <function>
+        <sum>
+          <property> ap/ff/theta-rad-level </property>
+          <product>
+            <property> ap/ff/theta-rad-per-load </property>
+            <difference>
+              <quotient> <value> 1 </value> <cos> <sum> <property> attitude/phi-rad </property> <product> <property> ap/gain/turn-lead-s </property> <property> velocities/p-rad_sec </property> </product> </sum> </cos> </quotient>
+              <value> 1 </value>
+            </difference>
+          </product>
+        </sum>
       </function>
     </fcs_function>
   </channel>
