@@ -611,7 +611,16 @@ def comparison_markdown(summary: dict) -> str:
     lines = [f"# Side by side: {', '.join(policies)}", "",
              f"{summary['episodes']} episodes per scenario, policy and backend, the same initial states for every "
              f"policy and backend. Each policy's own report: "
-             + ", ".join(f"[{p}]({p}/report.html)" for p in policies) + ".", "", "## Success", ""]
+             + ", ".join(f"[{p}]({p}/report.html)" for p in policies) + ".", ""]
+    opponent = summary.get("opponent") or {}
+    if opponent.get("target_policy"):
+        lines += [f"Every policy's pursuers fly against one opponent: the learned target of "
+                  f"`{opponent['name']}` ({opponent['target_policy']}), so that a difference between them is the "
+                  "pursuers' (`--target-policy` chooses it).", ""]
+    elif opponent:
+        lines += [f"Targets: {opponent['kind']} (each policy against its own co-trained target where 'own': a "
+                  "difference then mixes the pursuers with their targets).", ""]
+    lines += ["## Success", ""]
     rows = []
     for scenario, by_policy in summary["success"].items():
         for policy, by_backend in by_policy.items():
@@ -629,11 +638,20 @@ def comparison_markdown(summary: dict) -> str:
     rows = []
     for scenario, comparisons in summary["comparison"].items():
         for row in comparisons:
-            for backend in (b for b in ("jsbsim", "reduced", "pointmass") if b in row):
+            for backend in (b for b in ("jsbsim", "reduced", "ideal", "continuous", "pointmass") if b in row):
                 paired = row[backend]
                 rows.append([scenario, f"{row['b']} - {row['a']}", backend,
                              *(_paired_with_p(paired[f"success@{k}"]) for k in SUCCESS_KS)])
     lines += _md_table(["scenario", "difference", "backend", *(f"@{k}" for k in SUCCESS_KS)], rows)
+    if summary.get("budget"):
+        lines += ["", "## Loss budget, per policy (success@10, paired points [95 %] on the same episodes)", ""]
+        rows, header = [], None
+        for scenario, by_policy in summary["budget"].items():
+            for policy, budget in by_policy.items():
+                header = header or [f"-> {BUDGET_LABELS.get(st['to'], st['to'])}" for st in budget["steps"]]
+                rows.append([scenario, policy, *(paired_cell(st["success@10"]) for st in budget["steps"]),
+                             paired_cell(budget["total"]["success@10"])])
+        lines += _md_table(["scenario", "policy", *(header or []), "total"], rows)
     lines += ["", "## How they fly", ""]
     lines += _md_table(["scenario", "policy", "backend", *STYLE_HEADER],
                        [[scenario, policy, backend, *_style_cells(style)]

@@ -625,7 +625,7 @@ def compare_policies(summaries: dict[str, dict], labels: Sequence[str], out: Pat
     backend: success@k with its interval), ``parity`` (per scenario and policy: the paired JSBSim-minus-
     point-mass difference at each k and its verdict), ``comparison`` (per scenario, each later policy
     against the first on the same episodes, per backend flown by both: ``paired_success`` with the first
-    as ``a``), ``sweeps`` (each robustness sweep: its ``scenario``, ``backend``, ``key``, ``values``,
+    as ``a``), ``budget`` (per scenario and policy, its loss budget: :func:`loss_budget`), ``sweeps`` (each robustness sweep: its ``scenario``, ``backend``, ``key``, ``values``,
     ``episodes`` and per policy the success@k at each value) and ``validations`` (the summaries).
     """
     reference = labels[0]
@@ -633,6 +633,7 @@ def compare_policies(summaries: dict[str, dict], labels: Sequence[str], out: Pat
     parity: dict = {}
     style: dict = {}
     comparison: dict = {}
+    budget: dict = {}
     for entry in summaries[reference]["scenarios"]:
         scenario = entry["scenario"]
         success[scenario], parity[scenario], style[scenario], comparison[scenario] = {}, {}, {}, []
@@ -642,6 +643,8 @@ def compare_policies(summaries: dict[str, dict], labels: Sequence[str], out: Pat
                                                   for k in SUCCESS_KS} for backend in mine["backends"]}
             parity[scenario][label] = {f"success@{k}": mine["paired"][f"success@{k}"] for k in SUCCESS_KS}
             style[scenario][label] = mine.get("style", {})
+            if "budget" in mine:
+                budget.setdefault(scenario, {})[label] = mine["budget"]
         first = next(e for e in summaries[reference]["scenarios"] if e["scenario"] == scenario)
         for label in labels[1:]:
             other = next(e for e in summaries[label]["scenarios"] if e["scenario"] == scenario)
@@ -661,5 +664,5 @@ def compare_policies(summaries: dict[str, dict], labels: Sequence[str], out: Pat
                                     for label in labels}})
     any_summary = summaries[reference]
     return {"policies": list(labels), "episodes": any_summary["episodes"], "seed": any_summary["seed"],
-            "success": success, "parity": parity, "style": style, "comparison": comparison, "sweeps": sweeps,
-            "validations": summaries}
+            "success": success, "parity": parity, "style": style, "comparison": comparison, "budget": budget,
+            "sweeps": sweeps, "validations": summaries}

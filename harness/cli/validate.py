@@ -42,6 +42,11 @@ def validate(
                                        help="Base seed (default: each scenario's)."),
     out: str = typer.Option(..., "--out", help="Folder for the report, the summary and every run's files."),
     target: Optional[str] = typer.Option(None, "--target", help="Override the target behaviour (as evaluate)."),
+    target_policy: Optional[str] = typer.Option(
+        None, "--target-policy", metavar="FOLDER",
+        help="The policy folder whose learned target every policy flies against (as evaluate). With several "
+             "--policy the default is the first one's learned target, so that they are compared against one "
+             "opponent; 'own' lets each fly its own co-trained target."),
     sweep: bool = typer.Option(True, "--turn-sweep/--no-turn-sweep",
                                help="Fly the JSBSim turn sweep (6 points) for the radius checks."),
     sweeps: list[str] = typer.Option([], "--sweep", metavar="KEY=V1,V2,...",
@@ -73,8 +78,9 @@ def validate(
     _check_rrd(rrd)
     if rrd is not None and len(policy) > 1:
         fail("--rrd: records one policy's validation; give one --policy, or none of --rrd")
+    opponent = _common_opponent(policy, target, target_policy)
     # Everything each policy needs is checked before anything flies or --out is touched.
-    plans = [_validation_plan(p, scenarios, aircraft, target, allow_envelope, sweeps) for p in policy]
+    plans = [_validation_plan(p, scenarios, aircraft, target, allow_envelope, sweeps, opponent) for p in policy]
     total = sum(validation_episodes(matchups, episodes, varies) for matchups, _, varies in plans)
     check_episodes(total, option="--episodes (times the policies, scenarios, backends and sweep values)")
     if paper_data is not None:
@@ -99,12 +105,14 @@ def validate(
                 fail(str(error))
         if len(policy) == 1:
             identity = {"schema": RUN_SCHEMA, "command": "validate", "scenarios": scenario_names, "policy": names[0],
-                        "policy_source": policy[0], "episodes": episodes, "seed": seed, "target": target}
+                        "policy_source": policy[0], "episodes": episodes, "seed": seed, "target": target,
+                        **({"target_policy": opponent} if opponent is not None else {})}
             folder = _run_folder(out, identity, resume)
             summary, written = _validate_policy(policy[0], plans[0], folder, identity, total, **options)
         else:
             identity = {"schema": RUN_SCHEMA, "command": "validate", "scenarios": scenario_names, "policies": labels,
-                        "policy_sources": policy, "episodes": episodes, "seed": seed, "target": target}
+                        "policy_sources": policy, "episodes": episodes, "seed": seed, "target": target,
+                        "target_policy": opponent}
             folder = _run_folder(out, identity, resume)
             folder = _output_folder(str(folder))
             from harness.atomic import write_json
@@ -117,7 +125,7 @@ def validate(
                     sub.pop(key)
                 sub_folder = _run_folder(str(folder / label), sub, resume)
                 summaries[label], _ = _validate_policy(source, plan, sub_folder, sub, total, **options)
-            summary, written = _write_comparison(summaries, labels, folder)
+            summary, written = _write_comparison(summaries, labels, folder, _opponent_entry(target, opponent, plans))
     finally:
         disconnect_ray()
     if rrd is not None:
@@ -158,12 +166,56 @@ def _policy_labels(names: list[str]) -> list[str]:
     return labels
 
 
-def _validation_plan(policy: str, scenarios: list[str], aircraft, target, allow_envelope: bool, sweeps: list[str]):
-    """One policy's matchups (scenario, pursuers and target) with their envelope exceedances and
-    sweeps, every input checked (one line, exit 2) before anything flies."""
+def _has_learned_target(policy: str) -> bool:
+    from harness.policies.actors import PolicyError, read_card
+
+    if policy == "scripted" or not (Path(policy) / "card.yaml").is_file():
+        return False
+    try:
+        actors = read_card(Path(policy)).get("actors")
+    except PolicyError:
+        return False  # the policy's own load says what is wrong
+    return isinstance(actors, dict) and "target" in actors
+
+
+def _common_opponent(policies: list[str], target: Optional[str], target_policy: Optional[str]) -> Optional[str]:
+    """The policy folder whose learned target every policy flies against, or None (each its own, or
+    the scenario's or --target's behaviour): --target-policy, else with several policies the first
+    one's learned target (a comparison of pursuers against one opponent)."""
+    if target_policy == "own":
+        return None
+    if target_policy is not None:
+        if target not in (None, "learned"):
+            fail(f"--target-policy: flies the learned target of {target_policy}; it cannot be combined with "
+                 f"--target {target}")
+        return target_policy
+    if len(policies) > 1 and target is None and _has_learned_target(policies[0]):
+        return policies[0]
+    return None
+
+
+def _opponent_entry(target: Optional[str], opponent: Optional[str], plans) -> dict:
+    """What the policies of a comparison flew against (the summary's ``opponent``)."""
+    if opponent is not None:
+        return {"kind": "learned", "target_policy": opponent, "name": _card_name(opponent)}
+    behaviours = sorted({m[0].target.behaviour for plan in plans for m in plan[0]})
+    return {"kind": "own" if behaviours == ["learned"] else ",".join(behaviours), "target_policy": None,
+            "name": None}
+
+
+def _card_name(folder: str) -> str:
+    from harness.policies.actors import read_card
+
+    return str(read_card(Path(folder)).get("name", Path(folder).name))
+
+
+def _validation_plan(policy: str, scenarios: list[str], aircraft, target, allow_envelope: bool, sweeps: list[str],
+                     target_from: Optional[str] = None):
+    """One policy's matchups (scenario, pursuers and target: ``target_from``'s learned target when given)
+    with their envelope exceedances and sweeps, every input checked (one line, exit 2) before anything flies."""
     matchups, exceeded = [], {}
     for name in scenarios:
-        loaded, bundle, _ = _matchup(_load_scenario(name, aircraft), policy, {}, target, None)
+        loaded, bundle, _ = _matchup(_load_scenario(name, aircraft), policy, {}, target, target_from)
         _check_buildable(loaded)
         exceeded[loaded.name] = _check_envelope(loaded, allow_envelope)
         matchups.append((loaded, bundle))
@@ -217,13 +269,13 @@ def _validate_policy(policy: str, plan, folder: Path, identity: dict, total: int
     return summary, written
 
 
-def _write_comparison(summaries: dict, labels: list[str], folder: Path):
+def _write_comparison(summaries: dict, labels: list[str], folder: Path, opponent: dict):
     """The side-by-side summary and report of several policies' validations in ``folder``."""
     from harness.analysis.report import write_comparison_report
     from harness.analysis.validate import compare_policies
     from harness.atomic import null_if_not_finite, write_json
 
-    summary = null_if_not_finite(compare_policies(summaries, labels, folder))
+    summary = null_if_not_finite({**compare_policies(summaries, labels, folder), "opponent": opponent})
     written = write_comparison_report(summary, folder)
     write_json(folder / "summary.json", summary)  # last: it marks the folder complete
     return summary, written
