@@ -625,8 +625,10 @@ def compare_policies(summaries: dict[str, dict], labels: Sequence[str], out: Pat
     backend: success@k with its interval), ``parity`` (per scenario and policy: the paired JSBSim-minus-
     point-mass difference at each k and its verdict), ``comparison`` (per scenario, each later policy
     against the first on the same episodes, per backend flown by both: ``paired_success`` with the first
-    as ``a``), ``budget`` (per scenario and policy, its loss budget: :func:`loss_budget`), ``sweeps`` (each robustness sweep: its ``scenario``, ``backend``, ``key``, ``values``,
-    ``episodes`` and per policy the success@k at each value) and ``validations`` (the summaries).
+    as ``a``), ``budget`` (per scenario and policy, its loss budget: :func:`loss_budget`), ``sweeps``
+    (each robustness sweep: its ``scenario``, ``backend``, ``key``, ``values``, ``episodes`` and per
+    policy the success@k at each value) and ``validations`` (the summaries). The CLI adds ``opponent``
+    (what every policy flew against: ``kind``, ``target_policy``, ``name``).
     """
     reference = labels[0]
     success: dict = {}
