@@ -18,12 +18,52 @@ def test_roll_loop_margins_and_response(speed):
 
 
 def test_roll_gain_is_scheduled_down_with_dynamic_pressure():
-    gains = []
+    """The rate gain falls as the aileron's authority a2 grows (~V^2): the loop's crossover is set by
+    kd a2, and the law's zero kp / kd sits at the same multiple of the roll-stopping lag."""
+    from harness.airframe.design import roll_mode
+
+    designs = []
     for speed in (20.0, 32.0):
         fdm = load_aircraft()
         trim(fdm, speed)
-        gains.append(design_roll(linearise(fdm), speed).gains["kp"])
-    assert gains[1] < gains[0] * 0.6  # aileron authority grows ~ V^2: (20/32)^2 = 0.39
+        lin = linearise(fdm)
+        designs.append((design_roll(lin, speed), roll_mode(lin)[1]))
+    (slow, a2_slow), (fast, a2_fast) = designs
+    assert fast.gains["kd"] < 0.7 * slow.gains["kd"]
+    assert 0.5 < (fast.gains["kd"] * a2_fast) / (slow.gains["kd"] * a2_slow) < 2.0
+    assert fast.gains["zero_multiple"] == slow.gains["zero_multiple"]
+
+
+def test_fast_frequency_response_equals_python_controls():
+    import control
+    import numpy as np
+
+    from harness.airframe.design import siso_frequency_response
+
+    system = control.ss(control.tf([1.0, 3.0], [1.0, 2.0, 10.0])) * actuator()
+    w = np.logspace(-2, 3, 500)
+    assert np.allclose(siso_frequency_response(system, w), np.squeeze(control.frequency_response(system, w).complex),
+                       rtol=1e-12, atol=1e-14)
+
+
+def test_the_two_degree_tracking_system_is_minimal_and_has_unit_dc_gain():
+    """u = r / g + C (M r - y) through an integrating C: one integrator, DC gain 1, and the response
+    of the formula G (1/g + C M) / (1 + G C) at every frequency."""
+    import control
+    import numpy as np
+
+    from harness.airframe.design import two_degree_tracking
+
+    plant = control.ss(control.tf([9.0], [0.05, 1.0])) * control.ss(control.tf([1.0], [0.2, 1.0]))
+    integral = control.ss([[0.0]], [[1.0]], [[0.3]], [[0.0]])
+    reference = control.ss(control.tf([1.0], [0.25, 1.0]))
+    tracking = two_degree_tracking(plant, integral, reference, 1.0 / 9.80665)
+    assert tracking.nstates == plant.nstates + 1 + reference.nstates
+    assert float(np.squeeze(control.dcgain(tracking))) == pytest.approx(1.0, abs=1e-12)
+    for w in (0.3, 2.0, 15.0):
+        s = 1j * w
+        g, c, m = (complex(np.squeeze(x(s))) for x in (plant, integral, reference))
+        assert complex(np.squeeze(tracking(s))) == pytest.approx(g * (1 / 9.80665 + c * m) / (1 + g * c), rel=1e-9)
 
 
 def test_actuator_model_lags_and_delays():
@@ -42,11 +82,21 @@ def test_sideslip_loop_margins_with_roll_loop_closed(speed):
     fdm = load_aircraft()
     trim(fdm, speed)
     lin = linearise(fdm)
-    design = design_sideslip(lin, speed, design_roll(lin, speed))
+    from harness.airframe.design import aileron_margins, sideslip_response
+
+    roll = design_roll(lin, speed)
+    design = design_sideslip(lin, speed, roll)
     assert design.gain_margin_db >= MIN_GAIN_MARGIN_DB
     assert design.phase_margin_deg >= MIN_PHASE_MARGIN_DEG
     assert design.gains["k_int"] > 0.0 and design.gains["k_beta"] > 0.0
     assert design.overshoot_pct < 10.0 and design.rise_time_s < 5.0
+    # The interconnect: kept where it leaves the roll law its margins too, and it takes the slip out of
+    # a full-aileron roll on the linear model.
+    gm_db, pm = aileron_margins(lin, speed, roll, design.gains)
+    assert gm_db >= MIN_GAIN_MARGIN_DB and pm >= MIN_PHASE_MARGIN_DEG
+    assert design.gains["k_da"] > 0.0
+    assert sideslip_response(lin, speed, roll.gains, design.gains) < 0.5 * sideslip_response(
+        lin, speed, roll.gains, {**design.gains, "k_da": 0.0})
 
 
 def _shipped_design() -> dict:
@@ -69,9 +119,23 @@ def test_design_json_holds_the_design_as_flown():
             assert 0.0 < check[side]["rise_time_s"] < 10.0 and check[side]["overshoot_pct"] >= 0.0, check
     assert [row["speed"] for row in flown["lateral"]] == [20.0, 24.0, 28.0, 32.0]
     for row in flown["lateral"]:
-        # The autopilot can reverse no faster than the airframe rolls with full aileron.
-        assert row["reversal"]["equivalent_lag_s"] >= row["reversal_bound"]["equivalent_lag_s"] - 0.02, row
-        assert row["step"]["max_sideslip_deg"] > 0.0
+        # At the airframe's limit (issue 39): the 0 -> 10 m/s^2 step and the +10 -> -10 reversal within
+        # 1.15x of the time-optimal coordinated roll's T_eq, the sideslip within 5 deg.
+        for name in ("step", "reversal"):
+            assert row[f"{name}_ratio"] == pytest.approx(
+                row[name]["equivalent_lag_s"] / row[f"{name}_bound"]["equivalent_lag_s"])
+            assert row[f"{name}_ratio"] <= 1.15, row
+            assert 0.0 < row[name]["max_sideslip_deg"] <= 5.0, row
+    assert [r["speed"] for r in flown["roll_authority"]] == [20.0, 24.0, 28.0, 32.0]
+    for check in flown["checks"]:  # a-priori predictions, the flight's own excursion only as a diagnosis
+        if check["loop"] in ("speed", "altitude"):
+            assert check["predicted_alpha_excursion_deg"] > 0.0 and set(check["corrected"]) == set(check["predicted"])
+
+
+def test_the_roll_authority_in_airframe_json_is_the_designs_flown_one():
+    from harness.airframe.facts import read_facts
+
+    assert read_facts("aerosonde-uav")["roll_authority"] == _shipped_design()["flown"]["roll_authority"]
 
 
 def test_the_autopilot_as_flown_is_the_autopilot_as_designed():

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from harness.analysis.validate import newcombe_paired_interval, paired_success, parity_verdict, verdicts
+from harness.analysis.validate import newcombe_paired_interval, paired_success, parity_verdict, read_episodes, verdicts
 from harness.cli import app
 
 
@@ -116,7 +116,22 @@ def test_validate_writes_both_backends_and_its_figures_equal_evaluate(tmp_path):
     html = (out / "report.html").read_text()
     assert "data:image/png;base64," in html and "<table>" in html
     assert {p.name for p in (out / "figures").iterdir()} == {"success.png", "failures.png", "tracking.png",
-                                                            "open_loop_level1.png", "arena_level1.png"}
+                                                            "open_loop_level1.png", "arena_level1.png", "budget.png"}
+    # The loss budget: every backend of the chain flew the same episodes, each step is its pair's paired
+    # difference, and the steps add up to JSBSim minus the point mass.
+    from harness.analysis.validate import BUDGET_CHAIN, backends_for
+    from harness.world.scenario import load_scenario
+
+    budget = summary["budget"]["level1"]
+    assert budget == entry["budget"] and budget["chain"] == list(BUDGET_CHAIN)
+    assert list(entry["backends"]) == list(backends_for(load_scenario("level1")))
+    flown = {b: read_episodes(out / "level1" / b) for b in budget["chain"]}
+    for step in budget["steps"]:
+        assert step["success@10"] == paired_success(flown[step["from"]], flown[step["to"]], 10,
+                                                    names=(step["from"], step["to"]))
+    assert sum(s["success@10"]["difference"] for s in budget["steps"]) == pytest.approx(
+        entry["paired"]["success@10"]["difference"], abs=1e-12)
+    assert "## Loss budget" in (out / "report.md").read_text()
     # Obstacle clearance from the record and the redrawn geometry: no episode that did not end on an
     # obstacle came within r_safe (10 m) of one, and the style's figures are those clearances'.
     import pandas as pd
@@ -249,6 +264,8 @@ def test_validate_with_two_policies_writes_the_side_by_side_report(tmp_path):
         assert summary["parity"]["level1"][label]["success@10"] == own["scenarios"][0]["paired"]["success@10"]
     (row,) = summary["comparison"]["level1"]
     assert (row["a"], row["b"]) == ("scripted", "maddpg-cl")
+    assert summary["opponent"]["kind"] in ("own", "stationary")  # the first has no learned target: none imposed
+    assert set(summary["budget"]["level1"]) == {"scripted", "maddpg-cl"}
     for backend in ("pointmass", "jsbsim"):
         episodes = [[json.loads(line) for line in (out / label / "level1" / backend / "episodes.jsonl").read_text()
                      .splitlines()] for label in ("scripted", "maddpg-cl")]

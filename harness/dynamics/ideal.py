@@ -66,20 +66,24 @@ class ContinuousPointMassFleet:
         for k in range(SUBSTEPS):
             speed = start + rate * (k + 1) * h
             ay = self.lateral(ay_cmd, speed, h)
-            vel = _turn(vel, speed, ay, h)
-            pos = pos + vel * h
+            turned = _turn(vel, speed, ay, h)
+            pos = pos + 0.5 * (vel + turned) * h  # the trapezoid: second order along the arc
+            vel = turned
         return pos, vel
 
 
 def time_optimal_bank(bank: np.ndarray, rate: np.ndarray, target: np.ndarray, rate_max: np.ndarray,
                       accel_max: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
     """One step of ``h`` seconds of a bank driven time-optimally to ``target`` (rad) within
-    |rate| <= ``rate_max`` (rad/s) and |rate'| <= ``accel_max`` (rad/s^2): the rate is steered toward
-    sign(e) min(rate_max, sqrt(2 accel_max |e|), |e| / h) (the braking curve, and no overshoot within
-    the step) by at most accel_max h. Returns the new bank and rate."""
+    |rate| <= ``rate_max`` (rad/s) and |rate'| <= ``accel_max`` (rad/s^2): the rate is steered by at most
+    accel_max h toward the largest from which the bank can still stop at the target, the braking curve
+    of this discrete update (rate first, then bank): w with w h + w^2 / (2 a) - w h / 2 <= |e|, i.e.
+    w = a (sqrt(h^2 / 4 + 2 |e| / a) - h / 2) (sqrt(2 a |e|) as h -> 0), capped at rate_max and at |e| / h
+    (an overshoot, where the rate is not a whole number of steps' acceleration, stays below a h^2).
+    Returns the new bank and rate."""
     error = target - bank
-    wanted = np.sign(error) * np.minimum(np.minimum(rate_max, np.sqrt(2.0 * accel_max * np.abs(error))),
-                                         np.abs(error) / h)
+    braking = accel_max * (np.sqrt(0.25 * h * h + 2.0 * np.abs(error) / accel_max) - 0.5 * h)
+    wanted = np.sign(error) * np.minimum(np.minimum(rate_max, braking), np.abs(error) / h)
     rate = rate + np.clip(wanted - rate, -accel_max * h, accel_max * h)
     return bank + rate * h, rate
 
