@@ -396,8 +396,12 @@ class MavlinkStream:
             self._answer_requests()
 
     def idle(self, seconds: float = IDLE_S) -> None:
-        """Disarmed heartbeats for ``seconds`` of simulated time (between episodes, at the end)."""
-        self._running = False
+        """Disarmed heartbeats for ``seconds`` of simulated time (between episodes, at the end); the
+        first at once when an episode has just ended, as arming is announced at its start (a ground
+        station sees the change then, not up to a second later, or never when the stream ends first)."""
+        if self._running:
+            self._running = False
+            self._heartbeats()
         steps = max(1, int(round(seconds * self.rate_hz)))
         for _ in range(steps):
             self._maybe_heartbeat()
