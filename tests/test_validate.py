@@ -132,6 +132,10 @@ def test_validate_writes_both_backends_and_its_figures_equal_evaluate(tmp_path):
     assert sum(s["success@10"]["difference"] for s in budget["steps"]) == pytest.approx(
         entry["paired"]["success@10"]["difference"], abs=1e-12)
     assert "## Loss budget" in (out / "report.md").read_text()
+    # a_y tracking per backend: the point mass flies its commands exactly, JSBSim's is the tracking's own
+    assert set(entry["ay_tracking"]) == set(budget["chain"])
+    assert entry["ay_tracking"]["pointmass"]["rms_error"] < 1e-6 and entry["ay_tracking"]["pointmass"]["best_lag_steps"] == 0
+    assert entry["ay_tracking"]["jsbsim"] == tracking["ay"]
     # Obstacle clearance from the record and the redrawn geometry: no episode that did not end on an
     # obstacle came within r_safe (10 m) of one, and the style's figures are those clearances'.
     import pandas as pd

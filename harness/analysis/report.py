@@ -398,6 +398,16 @@ def report_markdown(summary: dict, figures: dict[str, Path]) -> str:
         ],
         rows,
     )
+    tracked = [s for s in summary["scenarios"] if "ay_tracking" in s]
+    if tracked:
+        backends = list(tracked[0]["ay_tracking"])
+        lines += ["", "The step-mean a_y against its command on every backend, the same episodes (RMS m/s^2 / "
+                  "best lag in steps: the point mass follows at once, the ideal aircraft at its roll authority):",
+                  ""]
+        lines += _md_table(["scenario", *(BUDGET_LABELS.get(b, b) for b in backends)],
+                           [[s["scenario"], *(f"{s['ay_tracking'][b]['rms_error']:.2f} / "
+                                              f"{s['ay_tracking'][b]['best_lag_steps']}" if b in s["ay_tracking"]
+                                              else "-" for b in backends)] for s in tracked])
     lines += [
         "",
         f"![tracking]({figures['tracking'].relative_to(figures['tracking'].parents[1])})",

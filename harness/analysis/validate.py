@@ -139,13 +139,7 @@ def tracking(frame) -> dict:
     flown, previous = commanded_rows(frame)
     out: dict = {"steps": int(len(flown))}
     for axis in ("ay", "ax"):
-        cmd, ach = flown[f"{axis}_cmd"].to_numpy(), flown[f"{axis}_achieved"].to_numpy()
-        ok = np.isfinite(ach)
-        out[axis] = {
-            "rms_error": float(np.sqrt(np.mean((ach[ok] - cmd[ok]) ** 2))),
-            "bias": float(np.mean(ach[ok] - cmd[ok])),
-            "best_lag_steps": _best_lag(flown, axis),
-        }
+        out[axis] = command_tracking(flown, axis)
     # The aircraft bank is positive right; the arena's a_y positive left: a left turn banks negative.
     ay = flown["ay_achieved"].to_numpy()
     bank = flown["bank_deg"].to_numpy()
@@ -172,6 +166,15 @@ def tracking(frame) -> dict:
     reversal = np.sign(previous) * np.sign(flown["ay_cmd"].to_numpy()) < 0
     out["ay_reversal_fraction"] = float(reversal.mean())
     return out
+
+
+def command_tracking(flown, axis: str = "ay") -> dict:
+    """How the step-mean achieved ``axis`` (``ay`` or ``ax``) follows its command over commanded rows
+    (:func:`commanded_rows`): ``rms_error``, ``bias`` (achieved minus commanded) and ``best_lag_steps``."""
+    cmd, ach = flown[f"{axis}_cmd"].to_numpy(), flown[f"{axis}_achieved"].to_numpy()
+    ok = np.isfinite(ach)
+    return {"rms_error": float(np.sqrt(np.mean((ach[ok] - cmd[ok]) ** 2))), "bias": float(np.mean(ach[ok] - cmd[ok])),
+            "best_lag_steps": _best_lag(flown, axis)}
 
 
 def commanded_rows(frame):
@@ -553,6 +556,9 @@ def validate(
     return summary
 
 
+TRACKING_COLUMNS = ["episode", "step", "vehicle", "ax_cmd", "ay_cmd", "ax_achieved", "ay_achieved"]
+
+
 def _validate(matchups, episodes, seed, out, progress, sweep, policy, workers, ray, resume) -> dict:
     import pandas as pd
 
@@ -594,6 +600,9 @@ def _validate(matchups, episodes, seed, out, progress, sweep, policy, workers, r
                 ),
                 "budget": loss_budget({b: flown[b]["episodes"] for b in flown}),
                 "tracking": tracking(frame),
+                # the a_y tracking on every backend, the same episodes: how far each is from the commands
+                "ay_tracking": {b: command_tracking(commanded_rows(frame if b == "jsbsim" else pd.read_parquet(
+                    out / scenario.name / b / "steps.parquet", columns=TRACKING_COLUMNS))[0]) for b in flown},
                 "style": {b: flight_style(scenario, out / scenario.name / b) for b in flown},
                 "open_loop": open_loop,
             }
