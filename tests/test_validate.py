@@ -1,6 +1,7 @@
 """Sim-to-sim validation: both backends on the same episodes, paired, with the report."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -289,3 +290,28 @@ def test_validate_with_two_policies_writes_the_side_by_side_report(tmp_path):
     refused = CliRunner().invoke(app, ["validate", "level1", "--policy", "scripted", "--policy", "nowhere",
                                        "--episodes", "3", "--out", str(tmp_path / "bad")])
     assert refused.exit_code == 2 and not (tmp_path / "bad").exists()  # the second policy checked before flying
+
+
+def test_two_learned_policies_are_compared_against_one_opponent(tmp_path):
+    """With several policies, every one flies the first one's learned target (each backend's run.json
+    names it) and the summary says so; --target-policy own lets each fly its own."""
+    out = tmp_path / "common"
+    result = CliRunner().invoke(app, ["validate", "level2", "--policy", "policies/maddpg-cl", "--policy",
+                                      "policies/maddpg-cl-transfer", "--episodes", "2", "--seed", "7", "--out",
+                                      str(out), "--no-turn-sweep"])
+    assert result.exit_code == 0, result.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["opponent"]["kind"] == "learned" and summary["opponent"]["name"] == "maddpg-cl"
+    donor = str((Path("policies") / "maddpg-cl").resolve())
+    for label in ("maddpg-cl", "maddpg-cl-transfer"):
+        for backend in ("pointmass", "jsbsim"):
+            run = json.loads((out / label / "level2" / backend / "run.json").read_text())
+            assert run["target_policy"] == donor, (label, backend)
+    own = tmp_path / "own"
+    result = CliRunner().invoke(app, ["validate", "level2", "--policy", "policies/maddpg-cl", "--policy",
+                                      "policies/maddpg-cl-transfer", "--episodes", "2", "--seed", "7", "--out",
+                                      str(own), "--no-turn-sweep", "--target-policy", "own"])
+    assert result.exit_code == 0, result.output
+    assert json.loads((own / "summary.json").read_text())["opponent"]["kind"] == "own"
+    run = json.loads((own / "maddpg-cl-transfer" / "level2" / "pointmass" / "run.json").read_text())
+    assert run["target_policy"] is None

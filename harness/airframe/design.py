@@ -1,13 +1,17 @@
 """Autopilot loop design with python-control, from JSBSim's own linearisation.
 
 Method (and why): successive loop closure (Beard & McLain, ch. 6), the structure ArduPilot and PX4
-fly: the innermost loop is designed first, with a bandwidth chosen well inside the servo's, and each
-outer loop 5-10 times slower. Gains come from pole placement on the loop's dominant low-order
-model (for roll: p' = -a1 p + a2 da, phi' = p), scheduled on airspeed because the surface authority
-a2 grows with dynamic pressure; each design is then checked on the full linearised lateral or
-longitudinal model with the servo lag and one sample of delay, by ``margins`` below (read off
-python-control's frequency response) with the loop broken at the actuator input. A design that
-misses GM >= 6 dB or PM >= 45 deg is retried at a lower bandwidth.
+fly, with each law shaped for the large, fast commands a policy gives: the roll law (PD, its zero near
+the roll mode and its rate gain raised by bisection to the margins, keeping a reserve of phase for
+the aileron-rudder interconnect) saturates the aileron toward a new bank and brakes as late as the
+servo allows; the rudder law tracks the coordinated yaw rate (LQR on the lateral model with the roll
+loop closed and a sideslip integrator) with an interconnect chosen on the linear model; the a_y
+integral corrects the bank feed-forward against a reference model; the speed and altitude share one
+LQR servo. Gains are scheduled on airspeed; each loop is checked on the full linearised lateral or
+longitudinal model with the servo lag and one sample of delay, by ``margins`` below (a SISO frequency
+response on a dense grid) with the loop broken at its actuator input (the roll and rudder laws each
+with the other closed); a design that misses GM >= 6 dB or PM >= 45 deg is redone with a lower gain
+or a higher command cost.
 """
 
 from __future__ import annotations
@@ -138,8 +142,12 @@ def design_roll(lin: Linearisation, speed: float, zero_multiples=ROLL_ZERO_MULTI
             mid = 0.5 * (low + high)
             low, high = (mid, high) if _meets(_roll_loop(plant, z * mid, mid), COARSE_W, reserve_deg) else (low, mid)
         kd = low
-        while kd > 0 and not _meets(_roll_loop(plant, z * kd, kd), None, reserve_deg):  # the full grid's verdict
+        for _ in range(100):  # the full grid's verdict (the coarse one's bisection is within a few per cent)
+            if kd <= 0 or _meets(_roll_loop(plant, z * kd, kd), None, reserve_deg):
+                break
             kd *= 0.98
+        else:
+            kd = 0.0
         if kd > 0 and (best is None or z * kd > best[0]):
             best = (z * kd, kd, multiple)
     if best is None:
@@ -291,6 +299,15 @@ def design_sideslip(lin: Linearisation, speed: float, roll: LoopDesign, beta_deg
     gains = best[1]
     loop = control.series(plant, control.ss([], [], [], rudder_feedback(lin, speed, roll.gains, gains)[None, :]))
     gm_db, pm, _ = margins(loop)
+    # the full grid's verdict on both loops (the search read the coarse grid): step the interconnect down
+    # until both hold
+    while gains["k_da"] > 0.0 and not (
+            gm_db >= MIN_GAIN_MARGIN_DB and pm >= MIN_PHASE_MARGIN_DEG
+            and min(a - b for a, b in zip(aileron_margins(lin, speed, roll, gains),
+                                          (MIN_GAIN_MARGIN_DB, MIN_PHASE_MARGIN_DEG))) >= 0.0):
+        gains = {**gains, "k_da": round(gains["k_da"] - 0.05, 2)}
+        loop = control.series(plant, control.ss([], [], [], rudder_feedback(lin, speed, roll.gains, gains)[None, :]))
+        gm_db, pm, _ = margins(loop)
     # Step of a sideslip command entering the integrator (int(beta - beta_c)), servo lag neglected.
     k = rudder_feedback(lin, speed, roll.gains, gains)[None, :]
     reference = np.zeros((5, 1))
@@ -411,7 +428,10 @@ def lateral_closed_loop(lin: Linearisation, speed: float, roll: LoopDesign,
 
 
 AY_HOLD_ROLL_RATE = 1.0  # rad/s: the a_y integral holds while |p| exceeds it (autopilot.xml's trigger)
-TURN_COMPENSATION_LEAD_S = 0.1  # s: the turn compensation's bank is phi + lead p (the lift builds ahead)
+# s: the turn compensation's bank is phi + lead p, so that the lift builds with the bank. Flown on
+# aerosonde-uav (0 -> 10 m/s^2 step against its time-optimal bound, 20-32 m/s): 0.1 s 1.08-1.16x and
+# 8-11 % overshoot, 0.2 s 1.06-1.14x and 3-5 %, 0.3 s a lightly damped pitch oscillation at 28 m/s (44 %).
+TURN_COMPENSATION_LEAD_S = 0.2
 
 
 def equivalent_lag(system: control.StateSpace, horizon: float = 10.0) -> float:
@@ -419,7 +439,9 @@ def equivalent_lag(system: control.StateSpace, horizon: float = 10.0) -> float:
     t = np.linspace(0.0, horizon, 20001)
     y = np.squeeze(control.step_response(system, t).outputs)
     final = float(np.squeeze(control.dcgain(system)))
-    return float(np.trapezoid(1.0 - y / final, t))
+    from scipy.integrate import trapezoid
+
+    return float(trapezoid(1.0 - y / final, t))
 
 
 def design_lateral_accel(lin: Linearisation, speed: float, roll: LoopDesign, sideslip: LoopDesign,
@@ -927,7 +949,8 @@ def gains_xml(design: dict, command: str) -> str:
     for key, values in design["schedule"].items():
         parts.append(_table(f"ap/gain/{key}", fps, values))
     parts.append('  </channel>\n'
-                 '  <!-- Trim feed-forward with turn compensation: 5 Hz at 60 Hz (bank settles in ~0.5 s). -->\n'
+                 '  <!-- The trim tables at 5 Hz at 60 Hz (the speed reference moves slowly); the turn compensation\n'
+                 '       on them every frame, in the next channel. -->\n'
                  '  <channel name="feed-forward" execrate="12">\n'
                  f'    <!-- The tables look up the airspeed reference (autopilot.xml) in ft/s. -->\n'
                  f'    <fcs_function name="{SPEED_REFERENCE_FPS}">\n      <function> <quotient> <property> '

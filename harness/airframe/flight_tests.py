@@ -152,13 +152,15 @@ def step_bound(settings, speed: float, ay: float = 10.0, window_s: float = 4.0, 
     return time_optimal_roll(settings, speed, 0.0, ay, window_s, home, root)[0]
 
 
-def _bank_after_full_aileron(settings, speed: float, before: float, after: float, switch_s: float, window_s: float,
-                             home, root) -> tuple[np.ndarray, np.ndarray]:
+def _bank_after_full_aileron(settings, speed: float, before: float, after: float, switch_frame: int,
+                             window_s: float, home, root) -> tuple[np.ndarray, np.ndarray, Optional[int]]:
     """Fly the aircraft at ``before`` (the autopilot's turn, or 1 s level), then full aileron toward
-    ``after`` for ``switch_s`` seconds and full aileron against it until the bank stops: every law but
-    the roll's engaged (the rudder coordinating, the elevator holding the height), the a_y command
-    ``after``. Returns the time from the first full-aileron frame and the lift's bank (deg, the
-    velocity bank of ``FlyingAircraft.read``), one sample a frame over ``window_s``."""
+    ``after`` for ``switch_frame`` frames and full aileron against it until the bank stops: every law
+    but the roll's engaged (the rudder coordinating, the elevator holding the height), the a_y command
+    ``after``. Returns the time from the first full-aileron frame, the lift's bank (deg, the velocity
+    bank of ``FlyingAircraft.read``), one sample a frame over ``window_s``, and the frame at which the
+    bank stopped (None if it did not within the window); after it the roll law flies again, and what
+    it does is none of the bound's."""
     from harness.dynamics.jsbsim_fleet import FlyingAircraft
     from harness.world.geodetic import ArenaFrame
     from harness.world.scenario import HomePosition
@@ -173,67 +175,76 @@ def _bank_after_full_aileron(settings, speed: float, before: float, after: float
         fdm.run()
     craft.command(0.0, -after, window_s)
     sign = 1.0 if after > before else -1.0
-    banks, stopped = [], False
+    banks, stop = [], None
     for k in range(int(round(window_s * rate))):
-        braking = k >= switch_s * rate
-        fdm["ap/aileron-test-bias"] = 0.0 if stopped else (-100.0 if braking else 100.0) * sign
+        braking = k >= switch_frame
+        fdm["ap/aileron-test-bias"] = 0.0 if stop is not None else (-100.0 if braking else 100.0) * sign
         fdm.run()
         banks.append(craft.read()["bank_deg"])
-        if braking and not stopped and len(banks) > 1 and (banks[-1] - banks[-2]) * sign <= 0.0:
-            stopped = True  # the bank has stopped: the roll law takes over (the bound holds the target)
-    return np.arange(1, len(banks) + 1) / rate, np.array(banks)
+        if braking and stop is None and len(banks) > 1 and (banks[-1] - banks[-2]) * sign <= 0.0:
+            stop = k  # the bank has stopped: the roll law takes over
+    return np.arange(1, len(banks) + 1) / rate, np.array(banks), stop
 
 
 def time_optimal_roll(settings, speed: float, before: float, after: float, window_s: float = 4.0, home=None,
-                      root=None, tolerance_deg: float = 0.05) -> tuple[dict, dict]:
+                      root=None) -> tuple[dict, dict]:
     """The fastest coordinated roll from the a_y ``before`` to ``after`` (m/s^2) the airframe's aileron
     allows, and the a_y figures of merit it would give.
 
     Bang-bang with one switch, the time-optimal control of a rate- and acceleration-limited roll:
-    full aileron toward the new bank, then full aileron against it from the switch time that stops
-    the bank at atan(after / g) (found by bisection to ``tolerance_deg``); the servo, the roll mode
-    and the airframe's yaw are flown by JSBSim, the rudder and elevator by the autopilot's own laws
-    (coordinated: with the rudder held at its trim, the adverse sideslip's dihedral effect slowed the
-    aerosonde-uav's roll by 20-30 %, and a coordinating autopilot beat that "bound"). The response
-    is the a_y of a level coordinated turn at the lift's bank, g tan(bank), held at ``after`` once the
-    bank stops: the path's own a_y also waits for the lift, which this bound does not.
+    full aileron toward the new bank, then full aileron against it from the earliest switch frame
+    (found by bisection over whole frames) at which the bank still reaches atan(after / g) before it
+    stops; the servo, the roll mode and the airframe's yaw are flown by JSBSim, the rudder and elevator
+    by the autopilot's own laws (coordinated: with the rudder held at its trim, the adverse sideslip's
+    dihedral effect slowed the aerosonde-uav's roll by 20-30 %, and a coordinating autopilot beat
+    that "bound"). The response is the a_y of a level coordinated turn at the lift's bank, g tan(bank),
+    up to the frame the bank reaches the target and held at ``after`` from then on: the path's own
+    a_y also waits for the lift, which this bound does not. A bank that cannot reach the target in
+    ``window_s`` (beyond the airframe's authority) is bounded by full aileron throughout.
     Returns the ``step_metrics`` of that response over ``window_s`` and
-    ``{"switch_s", "stop_bank_deg"}``.
+    ``{"switch_s", "stop_bank_deg"}`` (the bank where the roll stopped, at or just past the target).
     """
     target = coordinated_bank_deg(after)
     sign = 1.0 if after > before else -1.0
+    frames = int(round(window_s * settings.rate_hz))
 
-    def peak(switch: float) -> tuple[float, np.ndarray, np.ndarray]:
-        t, banks = _bank_after_full_aileron(settings, speed, before, after, switch, window_s, None if home is None
-                                            else home, root)
-        return float((banks * sign).max() * sign), t, banks
+    def fly(switch: int):
+        t, banks, stop = _bank_after_full_aileron(settings, speed, before, after, switch, window_s, home, root)
+        flown = banks[: (stop if stop is not None else len(banks) - 1) + 1]
+        return bool((flown * sign >= target * sign).any()), t, banks, stop
 
-    low, high = 0.0, window_s / 2.0
-    for _ in range(40):
-        mid = 0.5 * (low + high)
-        reached, t, banks = peak(mid)
-        if abs(reached - target) <= tolerance_deg:
-            break
-        low, high = (mid, high) if (reached - target) * sign < 0.0 else (low, mid)
-    stop = int(np.argmax(banks * sign))
+    low, high = 0, frames  # reaches(high): full aileron all the way, if anything reaches
+    reached, t, banks, stop = fly(high)
+    if reached:
+        while high - low > 1:
+            mid = (low + high) // 2
+            if fly(mid)[0]:
+                high = mid
+            else:
+                low = mid
+        reached, t, banks, stop = fly(high)
     held = banks.copy()
-    held[stop:] = target
+    hits = np.flatnonzero(banks * sign >= target * sign)
+    if reached and len(hits):
+        held[hits[0]:] = target
     figures = step_metrics(t, coordinated_ay(held), before, after)
-    return figures, {"switch_s": float(mid), "stop_bank_deg": float(banks[stop])}
+    return figures, {"switch_s": float(high / settings.rate_hz),
+                     "stop_bank_deg": float(banks[stop]) if stop is not None else float(banks[-1])}
 
 
 def roll_authority(settings, speed: float, window_s: float = 1.5, bank_limit_deg: float = 75.0, home=None,
                    root=None) -> dict:
     """The airframe's coordinated roll authority at ``speed``, from a full-aileron roll out of level
     flight (the rudder and elevator laws engaged, as :func:`time_optimal_roll` flies it): the peak rate
-    of the lift's bank before it reaches ``bank_limit_deg`` (``roll_rate_deg_s``), the time it takes to
-    reach 63 % of it (``time_constant_s``, the servo's and the roll mode's lag together) and the roll
-    acceleration that reaches the peak rate in that time (``roll_accel_deg_s2`` = rate / time
+    of the lift's bank before it first passes ``bank_limit_deg`` (``roll_rate_deg_s``), the time it
+    takes to reach 63 % of it (``time_constant_s``, the servo's and the roll mode's lag together) and
+    the roll acceleration that reaches the peak rate in that time (``roll_accel_deg_s2`` = rate / time
     constant): what an ideal aircraft of this airframe rolls with (``harness.dynamics.ideal``)."""
-    t, banks = _bank_after_full_aileron(settings, speed, 0.0, 10.0, window_s, window_s, home, root)
-    rate = np.gradient(banks, t)
-    inside = np.flatnonzero(banks <= bank_limit_deg)
-    rate = rate[: inside[-1] + 1] if len(inside) else rate
+    frames = int(round(window_s * settings.rate_hz))
+    t, banks, _ = _bank_after_full_aileron(settings, speed, 0.0, 10.0, frames, window_s, home, root)
+    beyond = np.flatnonzero(banks > bank_limit_deg)
+    end = int(beyond[0]) if len(beyond) else len(banks)  # before the roll goes on past the limit (and wraps)
+    rate = np.gradient(banks[:end], t[:end])
     peak = float(rate.max())
     tau = float(t[np.argmax(rate >= 0.63 * peak)])
     return {"speed": float(speed), "roll_rate_deg_s": peak, "time_constant_s": tau, "roll_accel_deg_s2": peak / tau}

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Sequence
+from typing import Optional, Sequence
 
 import numpy as np
 
@@ -65,15 +65,17 @@ def varied_all(base, key: str, values: Sequence) -> list:
 
 
 def sweep(base, policy: str, key: str, values: Sequence, episodes: int, seed: int, backend: str,
-          progress=None, workers: int = 1) -> dict:
+          progress=None, workers: int = 1, target_from: Optional[str] = None) -> dict:
     """Fly ``episodes`` episodes (the same seeds) of ``policy`` ('scripted' or a folder) at each value
-    of ``key``, the values' shards together on ``workers`` processes; the sweep.json content."""
+    of ``key``, the values' shards together on ``workers`` processes (against ``target_from``'s learned
+    target when given); the sweep.json content."""
     from harness.analysis.metrics import summarise
     from harness.rollout.runs import RunRequest, RunSpec, fly_runs
 
     scenarios = [varied(base, key, value) for value in values]  # every value checked before any flies
     start = time.perf_counter()
-    outcomes = fly_runs([RunRequest(RunSpec(scenario, policy, backend, seed), episodes) for scenario in scenarios],
+    outcomes = fly_runs([RunRequest(RunSpec(scenario, policy, backend, seed, target_from=target_from), episodes)
+                         for scenario in scenarios],
                         workers=workers, progress=progress)
     wall = time.perf_counter() - start
     rows = []

@@ -20,7 +20,6 @@ import numpy as np
 from harness.airframe.model import coordinated_bank_deg, coordinated_roll_deg
 from harness.analysis.metrics import SUCCESS_KS
 
-VALIDATION_BACKENDS = ("pointmass", "jsbsim")  # always flown; the budget's others where the airframe has their data
 # The loss budget's chain, from the paper's model to the 6-DoF aircraft: each step's paired difference
 # on the same episodes is what that step of realism costs (docs/validation.md, "The loss budget").
 BUDGET_CHAIN = ("pointmass", "continuous", "ideal", "reduced", "jsbsim")
@@ -347,8 +346,10 @@ def fly_backend(
     workers: int = 1,
     ray: Optional[str] = None,
     resume: bool = False,
+    target_from: Optional[str] = None,
 ) -> dict:
-    """One scenario on one backend, recorded: writes episodes.jsonl, steps.parquet, summary.json
+    """One scenario on one backend, recorded (``target_from``: the policy folder whose learned target
+    flies, None for the bundle's own): writes episodes.jsonl, steps.parquet, summary.json
     (as ``harness evaluate --record`` does) and returns (summary, episodes). ``policy`` is the
     bundle's specification ('scripted' or its folder): workers (``workers`` > 1, or Ray) load it
     themselves. The folder is a resumable run (``harness.rollout.runs``): ``resume`` continues it.
@@ -364,7 +365,7 @@ def fly_backend(
     from harness.atomic import write_json
     from harness.rollout.runs import RunError, RunSpec, check_resume, finish_folder, fly_run
 
-    spec = RunSpec(scenario, policy, backend, seed, record=True)
+    spec = RunSpec(scenario, policy, backend, seed, target_from=target_from, record=True)
     identity = spec.identity("validate", episodes, bundle.name)
     folder.mkdir(parents=True, exist_ok=True)
     if resume and (folder / "run.json").exists():
@@ -484,6 +485,7 @@ def validate(
     workers: int = 1,
     ray: Optional[str] = None,
     resume: bool = False,
+    target_from: Optional[str] = None,
 ) -> dict:
     """Everything ``harness validate`` does, for Python callers: the summary (DIR/summary.json's content).
 
@@ -508,8 +510,9 @@ def validate(
     paper_data : Path, optional
         The paper's published data: read (and refused, :class:`PaperDataError`) before anything
         flies; the paper-check table joins the summary.
-    policy, workers, ray, resume
-        As :func:`fly_backend`.
+    policy, workers, ray, resume, target_from
+        As :func:`fly_backend` (``target_from``: every scenario's and sweep's learned target from that
+        policy folder, the common opponent of a comparison).
 
     Returns
     -------
@@ -529,7 +532,7 @@ def validate(
 
         rows = jsbsim_turn_sweep(first.jsbsim, sweep_speeds(first), list(TURN_SWEEP_AY), home=first.home)
     with WorkerPool(workers) if workers > 1 and ray is None else contextlib.nullcontext():
-        summary = _validate(matchups, episodes, seed, out, progress, rows, policy, workers, ray, resume)
+        summary = _validate(matchups, episodes, seed, out, progress, rows, policy, workers, ray, resume, target_from)
         if turn_sweep:
             from harness.airframe.envelope import envelope_speeds
             from harness.airframe.model import turn_envelope
@@ -548,7 +551,7 @@ def validate(
             from harness.analysis.sweep import sweep
 
             summary["sweeps"] = [sweep(first, policy, key, values, episodes, first.seed if seed is None else seed,
-                                       "jsbsim", progress=progress, workers=workers)
+                                       "jsbsim", progress=progress, workers=workers, target_from=target_from)
                                  for key, values in sweeps]
     if data is not None:
         summary["paper_check"] = paper_check.check(Path(paper_data), paper_check.harness_measurements(
@@ -559,7 +562,7 @@ def validate(
 TRACKING_COLUMNS = ["episode", "step", "vehicle", "ax_cmd", "ay_cmd", "ax_achieved", "ay_achieved"]
 
 
-def _validate(matchups, episodes, seed, out, progress, sweep, policy, workers, ray, resume) -> dict:
+def _validate(matchups, episodes, seed, out, progress, sweep, policy, workers, ray, resume, target_from=None) -> dict:
     import pandas as pd
 
     entries = []
@@ -568,7 +571,7 @@ def _validate(matchups, episodes, seed, out, progress, sweep, policy, workers, r
         flown = {
             backend: fly_backend(
                 scenario, bundle, episodes, base_seed, backend, out / scenario.name / backend, progress, policy,
-                workers, ray, resume
+                workers, ray, resume, target_from
             )
             for backend in backends_for(scenario)
         }

@@ -46,7 +46,7 @@ def autopilot_design(
     from harness.airframe.facts import FACTS_FILE
     from harness.airframe.flight_tests import fly_design
     from harness.airframe.model import AircraftError, TrimError
-    from harness.atomic import write_json
+    from harness.atomic import null_if_not_finite, write_json
 
     grid = _floats(speeds, "--speeds", 5.0, 100.0)
     if len(grid) < 2 or sorted(grid) != grid or len(set(grid)) != len(grid):
@@ -63,7 +63,7 @@ def autopilot_design(
     if facts_file.is_file():  # the roll authority is flown with the design's laws: it changes with them
         facts = json.loads(facts_file.read_text(encoding="utf-8"))
         facts["roll_authority"] = design["flown"]["roll_authority"]
-        write_json(facts_file, facts)
+        write_json(facts_file, null_if_not_finite(facts))
         written["facts"] = facts_file
     if as_json:
         typer.echo(json.dumps(design_json(design), indent=2))

@@ -69,7 +69,7 @@ def validate(
     aircraft: Optional[str] = typer.Option(None, "--aircraft", metavar="NAME|PATH", help=AIRCRAFT_HELP),
     as_json: bool = typer.Option(False, "--json", help="Print summary.json to stdout."),
 ) -> None:
-    """Fly the same episodes on the point mass and on JSBSim; paired success, tracking, verdicts, report."""
+    """Fly the same episodes on every backend of the loss budget: paired success, the budget, verdicts, report."""
     from harness.analysis.paper_check import PaperDataError, read_paper_data
     from harness.analysis.validate import validation_episodes
     from harness.rollout.parallel import disconnect_ray
@@ -81,7 +81,7 @@ def validate(
     opponent = _common_opponent(policy, target, target_policy)
     # Everything each policy needs is checked before anything flies or --out is touched.
     plans = [_validation_plan(p, scenarios, aircraft, target, allow_envelope, sweeps, opponent) for p in policy]
-    total = sum(validation_episodes(matchups, episodes, varies) for matchups, _, varies in plans)
+    total = sum(validation_episodes(matchups, episodes, varies) for matchups, _, varies, _ in plans)
     check_episodes(total, option="--episodes (times the policies, scenarios, backends and sweep values)")
     if paper_data is not None:
         try:
@@ -94,7 +94,7 @@ def validate(
 
     scenario_names = [m[0].name for m in plans[0][0]]
     options = dict(episodes=episodes, seed=seed, target=target, turn_sweep=sweep, paper_data=paper_data,
-                   workers=workers, ray=ray, resume=resume)
+                   workers=workers, ray=ray, resume=resume, target_from=opponent)
     try:
         if ray is not None:
             from harness.rollout.parallel import ClusterError, connect_ray
@@ -197,16 +197,10 @@ def _common_opponent(policies: list[str], target: Optional[str], target_policy: 
 def _opponent_entry(target: Optional[str], opponent: Optional[str], plans) -> dict:
     """What the policies of a comparison flew against (the summary's ``opponent``)."""
     if opponent is not None:
-        return {"kind": "learned", "target_policy": opponent, "name": _card_name(opponent)}
+        return {"kind": "learned", "target_policy": opponent, "name": plans[0][3]}
     behaviours = sorted({m[0].target.behaviour for plan in plans for m in plan[0]})
     return {"kind": "own" if behaviours == ["learned"] else ",".join(behaviours), "target_policy": None,
             "name": None}
-
-
-def _card_name(folder: str) -> str:
-    from harness.policies.actors import read_card
-
-    return str(read_card(Path(folder)).get("name", Path(folder).name))
 
 
 def _validation_plan(policy: str, scenarios: list[str], aircraft, target, allow_envelope: bool, sweeps: list[str],
@@ -215,7 +209,7 @@ def _validation_plan(policy: str, scenarios: list[str], aircraft, target, allow_
     with their envelope exceedances and sweeps, every input checked (one line, exit 2) before anything flies."""
     matchups, exceeded = [], {}
     for name in scenarios:
-        loaded, bundle, _ = _matchup(_load_scenario(name, aircraft), policy, {}, target, target_from)
+        loaded, bundle, donor = _matchup(_load_scenario(name, aircraft), policy, {}, target, target_from)
         _check_buildable(loaded)
         exceeded[loaded.name] = _check_envelope(loaded, allow_envelope)
         matchups.append((loaded, bundle))
@@ -233,11 +227,11 @@ def _validation_plan(policy: str, scenarios: list[str], aircraft, target, allow_
         except (ValueError, ScenarioError) as error:
             fail(f"--sweep: {str(error).removeprefix('--vary: ').removeprefix('<dict>: ')}")
         varies.append((key, values))
-    return matchups, exceeded, varies
+    return matchups, exceeded, varies, donor  # donor: the card name of the folder whose learned target flies
 
 
 def _validate_policy(policy: str, plan, folder: Path, identity: dict, total: int, episodes: int, seed, target,
-                     turn_sweep: bool, paper_data, workers, ray, resume: bool):
+                     turn_sweep: bool, paper_data, workers, ray, resume: bool, target_from: Optional[str] = None):
     """Fly one policy's validation into ``folder`` (its report, summary.json and every run's files)."""
     from harness.analysis.paper_check import PaperDataError
     from harness.analysis.report import write_report
@@ -246,7 +240,7 @@ def _validate_policy(policy: str, plan, folder: Path, identity: dict, total: int
     from harness.atomic import null_if_not_finite, write_json
     from harness.rollout.parallel import ClusterError, default_workers
 
-    matchups, exceeded, varies = plan
+    matchups, exceeded, varies, _ = plan
     try:
         folder = _output_folder(str(folder))
         write_json(folder / "run.json", identity)
@@ -254,7 +248,8 @@ def _validate_policy(policy: str, plan, folder: Path, identity: dict, total: int
             summary = _fly(run_validation, matchups, episodes, seed, folder, progress=bar.update,
                            turn_sweep=turn_sweep, sweeps=varies,
                            paper_data=None if paper_data is None else Path(paper_data), policy=policy,
-                           workers=default_workers() if workers is None else workers, ray=ray, resume=resume)
+                           workers=default_workers() if workers is None else workers, ray=ray, resume=resume,
+                           target_from=target_from)
     except ClusterError as error:
         fail(str(error))
     except PaperDataError as error:  # changed since it was read above
