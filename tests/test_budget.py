@@ -58,19 +58,37 @@ def test_the_ideal_aircraft_rolls_within_the_airframes_authority_and_turns_coord
     fleet = make_backend("ideal", params, 1, scenario)
     pos, vel = np.array([[[100.0, 100.0]] * 3]), np.array([[[25.0, 0.0]] * 3])
     fleet.reset(np.array([0]), pos, vel)
-    banks, rates = [], []
+    authority = roll_authority("aerosonde-uav")
+    fastest = math.radians(max(row["roll_rate_deg_s"] for row in authority))
+    steepest = math.radians(max(row["roll_accel_deg_s2"] for row in authority))
+    substep_rates = []
+    lateral = fleet.lateral
+
+    def watched(ay_cmd, speed, h):  # every substep's bank rate, and its change
+        before = fleet._rate.copy()
+        out = lateral(ay_cmd, speed, h)
+        substep_rates.append((float(np.abs(fleet._rate).max()), float(np.abs(fleet._rate - before).max()) / h))
+        return out
+
+    fleet.lateral = watched
+    banks = []
     for ay in [10.0] * 4 + [-10.0] * 4:
         accel = np.zeros((1, 3, 2))
         accel[..., 1] = ay
-        before = float(fleet.bank[0, 0])
         pos, vel = fleet.step(pos, vel, accel, np.array([True]))
         banks.append(float(fleet.bank[0, 0]))
-        rates.append(abs(banks[-1] - before) / params.dt)
     target = math.atan(10.0 / G)
     assert banks[3] == pytest.approx(target, abs=1e-3) and banks[-1] == pytest.approx(-target, abs=1e-3)
-    fastest = math.radians(max(row["roll_rate_deg_s"] for row in roll_authority("aerosonde-uav")))
-    assert max(rates) <= fastest
+    assert max(r for r, _ in substep_rates) <= fastest + 1e-9
+    assert max(a for _, a in substep_rates) <= steepest + 1e-6
+    assert max(r for r, _ in substep_rates) > 0.9 * math.radians(min(row["roll_rate_deg_s"] for row in authority))
     assert fleet.bank_rate[0, 0] == pytest.approx(0.0, abs=1e-6)
+    # an environment that does not step keeps its state
+    frozen = (fleet.bank.copy(), fleet.bank_rate.copy())
+    accel = np.zeros((1, 3, 2))
+    accel[..., 1] = 10.0
+    fleet.step(pos, vel, accel, np.array([False]))
+    assert np.array_equal(fleet.bank, frozen[0]) and np.array_equal(fleet.bank_rate, frozen[1])
 
 
 def test_time_optimal_bank_reaches_any_target_within_its_limits_overshooting_by_less_than_a_step():
@@ -157,4 +175,7 @@ def test_a_learned_target_flies_for_pursuers_of_another_layout():
     from harness.policies.actors import load_policy
 
     own = load_policy("policies/maddpg-cl", load_scenario("level2"))
-    assert matchup.bundle.target is not None and type(matchup.bundle.target) is type(own.target)
+    theirs = load_policy("policies/maddpg-cl-transfer", matchup.scenario)
+    obs = np.random.default_rng(0).random((5, 23)).astype(np.float32)  # the target's observation
+    assert np.array_equal(matchup.bundle.target.act(obs), own.target.act(obs))
+    assert not np.array_equal(matchup.bundle.target.act(obs), theirs.target.act(obs))

@@ -31,8 +31,10 @@ def _figures(summary: dict, out: Path) -> dict[str, Path]:
     fig, axes = plt.subplots(1, len(SUCCESS_KS), figsize=(4 * len(SUCCESS_KS), 3.2), sharey=True)
     x = np.arange(len(scenarios))
     for ax, k in zip(axes, SUCCESS_KS):
-        shown = [b for b in ("pointmass", "reduced", "jsbsim") if all(b in s["backends"] for s in scenarios)]
-        colors = {"pointmass": "tab:blue", "reduced": "tab:purple", "jsbsim": "tab:red"}
+        shown = [b for b in ("pointmass", "continuous", "ideal", "reduced", "jsbsim")
+                 if all(b in s["backends"] for s in scenarios)]
+        colors = {"pointmass": "tab:blue", "continuous": "tab:cyan", "ideal": "tab:green", "reduced": "tab:purple",
+                  "jsbsim": "tab:red"}
         width = 0.8 / len(shown)
         for j, backend in enumerate(shown):
             rates = [s["backends"][backend][f"success@{k}"] for s in scenarios]

@@ -30,6 +30,8 @@ BUDGET_STEPS = {
     ("ideal", "reduced"): "the autopilot (the aircraft-plus-autopilot a_y and speed response, calibrated on JSBSim)",
     ("reduced", "jsbsim"): "the rest of the 6-DoF aircraft (what the reduced-order model leaves out)",
     ("ideal", "jsbsim"): "the autopilot and the rest of the 6-DoF aircraft",
+    ("continuous", "reduced"): "the airframe's roll authority and the autopilot (no roll authority measured)",
+    ("continuous", "jsbsim"): "the airframe's roll authority, the autopilot and the rest of the 6-DoF aircraft",
 }
 PARITY_POINTS = 5.0  # |success difference| allowed, percentage points
 BANK_TOLERANCE_DEG = 2.0
@@ -392,12 +394,13 @@ def backends_for(scenario) -> tuple[str, ...]:
     """The backends of the loss budget's chain (``BUDGET_CHAIN``) the scenario's airframe has the data
     for, in its order: the point mass, the point mass in continuous time, the ideal aircraft (where
     airframe.json has the roll authority), the reduced-order model (where the aircraft has one) and JSBSim."""
-    from harness.airframe.facts import read_facts
+    from harness.airframe.facts import read_facts, roll_authority
     from harness.dynamics.reduced import model_path
 
     aircraft = scenario.jsbsim.aircraft
     present = {"pointmass", "continuous", "jsbsim"}
     if read_facts(aircraft).get("roll_authority"):
+        roll_authority(aircraft)  # a malformed table is refused here, before anything flies
         present.add("ideal")
     if model_path(aircraft).is_file():
         present.add("reduced")
@@ -408,8 +411,10 @@ def loss_budget(flown: dict[str, list[dict]]) -> dict:
     """The loss budget of one scenario: per consecutive pair of the chain's backends flown (``flown``:
     backend -> its episodes, the same seeds on each), the paired success difference at each k with its
     Newcombe interval (``steps``: ``from``, ``to``, ``meaning``, ``success@k`` = :func:`paired_success`
-    with ``a`` the step's start), and the whole, point mass to JSBSim (``total``). The steps add up to
-    the total exactly (each episode's outcome telescopes); each has its own interval."""
+    with ``a`` the step's start), and the whole, point mass to JSBSim (``total``). Where no episode is a
+    copy of another (every backend's episodes distinct, so each pair's counts are over the same
+    episodes) the steps add up to the total exactly, each episode's outcome telescoping; each has its
+    own interval."""
     chain = [b for b in BUDGET_CHAIN if b in flown]
     steps = []
     for a, b in zip(chain, chain[1:]):

@@ -221,6 +221,9 @@ def turn_sweep(
                        f"{r['overshoot_pct']:6.0f} {r['equivalent_lag_s']:6.2f} {r['max_sideslip_deg']:8.1f}  "
                        f"{','.join(r['saturated']) or '-'}")
         return
+    if backend in ("continuous", "ideal"):
+        fail(f"--backend {backend}: the turn sweep flies pointmass, reduced or jsbsim (the {backend} backend's "
+             "turns are coordinated by construction: V^2 / a_y once its bank has settled)")
     params = resolve_params(loaded)
     fleet = None
     if backend == "reduced":

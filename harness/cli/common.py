@@ -131,14 +131,14 @@ def _fly(run, *args, **kwargs):
         fail(str(error), code=1)
 
 
-def _check_buildable(loaded) -> None:
+def _check_buildable(loaded, backend: Optional[str] = None) -> None:
     """What flying would find wrong with the scenario (geometry that cannot be drawn, an airframe
-    that will not load), found before any output folder is touched."""
+    that will not load, the ideal aircraft's roll authority), found before any output folder is touched."""
     from harness.errors import InputError
     from harness.world.rules import check_buildable
 
     try:
-        check_buildable(loaded)
+        check_buildable(loaded, backend=backend)
     except InputError as error:
         fail(str(error))
 

@@ -88,7 +88,7 @@ def evaluate(
         fail("--resume: continues the run in --out DIR; give --out DIR")
     settings = parse_teacher_settings(scripted, option="--scripted")
     loaded, bundle, donor_name = _matchup(_load_scenario(scenario, aircraft), policy, settings, target, target_from)
-    _check_buildable(loaded)
+    _check_buildable(loaded, backend)
     exceeded = _check_envelope(loaded, allow_envelope) if backend == "jsbsim" else []
     base_seed = loaded.seed if seed is None else seed
     _check_rrd(rrd)

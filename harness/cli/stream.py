@@ -108,7 +108,7 @@ def stream(
         check_backend(backend)
         check_episodes(episodes)
         loaded, bundle, _ = _matchup(_load_scenario(source, aircraft), policy, {}, target, None)
-        _check_buildable(loaded)
+        _check_buildable(loaded, backend)
         if backend == "jsbsim":
             _check_envelope(loaded, allow_envelope)
         flown = []

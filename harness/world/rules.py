@@ -688,11 +688,15 @@ def path_acceleration(vel_before: np.ndarray, vel_after: np.ndarray, dt: float) 
     return np.stack((delta[..., 0] * tx + delta[..., 1] * ty, -delta[..., 0] * ty + delta[..., 1] * tx), axis=-1)
 
 
-def check_buildable(scenario: Scenario, episodes: int = 8) -> None:
+def check_buildable(scenario: Scenario, episodes: int = 8, backend: Optional[str] = None) -> None:
     """Build what an evaluation of ``scenario`` would build, and raise what it would raise: the
-    initial geometry of a few episodes (``GeometryError``) and the JSBSim airframe it names
-    (``harness.airframe.model.AircraftError``)."""
+    initial geometry of a few episodes (``GeometryError``), the JSBSim airframe it names and its
+    roll authority where airframe.json has one, or where ``backend`` is the ideal aircraft, which
+    needs it (``harness.airframe.model.AircraftError``)."""
     VecWorld(scenario, episodes).reset()
+    from harness.airframe.facts import read_facts, roll_authority
     from harness.airframe.model import load_aircraft
 
     load_aircraft(scenario.jsbsim.aircraft, dt=1.0 / scenario.jsbsim.rate_hz)
+    if backend == "ideal" or "roll_authority" in read_facts(scenario.jsbsim.aircraft):
+        roll_authority(scenario.jsbsim.aircraft)
