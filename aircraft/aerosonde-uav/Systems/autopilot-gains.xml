@@ -126,10 +126,10 @@
         <table>
           <independentVar lookup="row">velocities/vt-fps</independentVar>
           <tableData>
-               65.6168   0.1
-               78.7402   0.1
-               91.8635   0.1
-              104.9869   0.1
+               65.6168   0.2
+               78.7402   0.2
+               91.8635   0.2
+              104.9869   0.2
           </tableData>
         </table>
       </function>
@@ -317,7 +317,8 @@
       </function>
     </fcs_function>
   </channel>
-  <!-- Trim feed-forward with turn compensation: 5 Hz at 60 Hz (bank settles in ~0.5 s). -->
+  <!-- The trim tables at 5 Hz at 60 Hz (the speed reference moves slowly); the turn compensation
+       on them every frame, in the next channel. -->
   <channel name="feed-forward" execrate="12">
     <!-- The tables look up the airspeed reference (autopilot.xml) in ft/s. -->
     <fcs_function name="ap/speed-ref-fps">
