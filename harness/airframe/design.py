@@ -314,7 +314,8 @@ def design_sideslip(lin: Linearisation, speed: float, roll: LoopDesign, beta_deg
     reference[4, 0] = -1.0
     tracking = control.ss(a_aug - b_aug @ k, reference, np.eye(5)[[i_beta]], [[0.0]])
     rise, overshoot = step_figures(tracking, 10.0)
-    gains["peak_sideslip_per_bank"] = sideslip_response(lin, speed, roll.gains, gains)
+    # the linear model's peak |beta| (rad) in a full-aileron roll up to 1 rad of bank, with this law
+    gains["full_aileron_peak_sideslip_rad"] = sideslip_response(lin, speed, roll.gains, gains)
     return LoopDesign("sideslip", speed, gains, gm_db, pm, float(control.bandwidth(tracking)), rise, overshoot,
                       loop, tracking)
 
