@@ -294,7 +294,7 @@ def test_validate_with_two_policies_writes_the_side_by_side_report(tmp_path):
 
 def test_two_learned_policies_are_compared_against_one_opponent(tmp_path):
     """With several policies, every one flies the first one's learned target (each backend's run.json
-    names it) and the summary says so; --target-policy own lets each fly its own."""
+    names it) and the summary says so; --target-policy own lets each fly its own, --target a behaviour."""
     out = tmp_path / "common"
     result = CliRunner().invoke(app, ["validate", "level2", "--policy", "policies/maddpg-cl", "--policy",
                                       "policies/maddpg-cl-transfer", "--episodes", "2", "--seed", "7", "--out",
@@ -307,11 +307,10 @@ def test_two_learned_policies_are_compared_against_one_opponent(tmp_path):
         for backend in ("pointmass", "jsbsim"):
             run = json.loads((out / label / "level2" / backend / "run.json").read_text())
             assert run["target_policy"] == donor, (label, backend)
-    own = tmp_path / "own"
-    result = CliRunner().invoke(app, ["validate", "level2", "--policy", "policies/maddpg-cl", "--policy",
-                                      "policies/maddpg-cl-transfer", "--episodes", "2", "--seed", "7", "--out",
-                                      str(own), "--no-turn-sweep", "--target-policy", "own"])
-    assert result.exit_code == 0, result.output
-    assert json.loads((own / "summary.json").read_text())["opponent"]["kind"] == "own"
-    run = json.loads((own / "maddpg-cl-transfer" / "level2" / "pointmass" / "run.json").read_text())
-    assert run["target_policy"] is None
+    from harness.cli.validate import _common_opponent
+
+    pair = ["policies/maddpg-cl", "policies/maddpg-cl-transfer"]
+    assert _common_opponent(pair, None, None) == "policies/maddpg-cl"
+    assert _common_opponent(pair, None, "own") is None  # each its own co-trained target
+    assert _common_opponent(pair, "evader", None) is None  # a scripted target for all
+    assert _common_opponent(["policies/maddpg-cl"], None, None) is None  # one policy: its own
