@@ -188,16 +188,23 @@ def rudder_feedback(lin: Linearisation, speed: float, roll_gains: dict, yaw_gain
     return k
 
 
-def lateral_laws(lin: Linearisation, speed: float, roll_gains: dict, yaw_gains: dict):
-    """The lateral model (beta, phi, p, r, int(beta)) with both actuators appended and the roll and
-    rudder laws closed: (A, B from phi_c, the actuator feed matrix, the plant's state count). phi_c
-    enters the aileron command as kp phi_c, and the rudder through the interconnect as k_da kp phi_c."""
+def lateral_with_actuators(lin: Linearisation) -> tuple[np.ndarray, np.ndarray, int]:
+    """The lateral model (beta, phi, p, r) with the integral of beta appended and an actuator (servo lag
+    and delay) on each of aileron and rudder, open: (A, the actuators' feed matrix, the state count
+    before the actuators)."""
     model = lateral_model(lin)
     a_aug = np.zeros((5, 5))
     a_aug[:4, :4] = model.A
     a_aug[4, 0] = 1.0
     b_aug = np.vstack((model.B, np.zeros((1, 2))))
-    a, feed, n = _with_actuators(a_aug, b_aug)
+    return _with_actuators(a_aug, b_aug)
+
+
+def lateral_laws(lin: Linearisation, speed: float, roll_gains: dict, yaw_gains: dict):
+    """The lateral model (beta, phi, p, r, int(beta)) with both actuators appended and the roll and
+    rudder laws closed: (A, B from phi_c, the actuator feed matrix, the plant's state count). phi_c
+    enters the aileron command as kp phi_c, and the rudder through the interconnect as k_da kp phi_c."""
+    a, feed, n = lateral_with_actuators(lin)
     aileron = np.zeros(a.shape[0])
     aileron[LATERAL_STATES.index("Phi")] = -roll_gains["kp"]
     aileron[LATERAL_STATES.index("P")] = -roll_gains["kd"]
@@ -213,12 +220,7 @@ def sideslip_response(lin: Linearisation, speed: float, roll_gains: dict, yaw_ga
     """Peak |beta| (rad) of a full-aileron roll on the linear lateral model, the rudder law closed and
     fed the same aileron through the interconnect, until the bank reaches ``bank_rad``: the sideslip
     of a large bank change, which a roll law saturates the aileron for."""
-    model = lateral_model(lin)
-    a_aug = np.zeros((5, 5))
-    a_aug[:4, :4] = model.A
-    a_aug[4, 0] = 1.0
-    b_aug = np.vstack((model.B, np.zeros((1, 2))))
-    a, feed, n = _with_actuators(a_aug, b_aug)
+    a, feed, n = lateral_with_actuators(lin)
     k = rudder_feedback(lin, speed, roll_gains, {**yaw_gains, "k_da": 0.0})
     rudder = np.zeros(a.shape[0])
     rudder[:5] = -k
@@ -323,12 +325,7 @@ def design_sideslip(lin: Linearisation, speed: float, roll: LoopDesign, beta_deg
 def aileron_margins(lin: Linearisation, speed: float, roll: LoopDesign, yaw_gains: dict,
                     w: np.ndarray | None = None) -> tuple[float, float]:
     """GM (dB) and PM (deg) of the roll law broken at the aileron command with the rudder law closed."""
-    model = lateral_model(lin)
-    a_aug = np.zeros((5, 5))
-    a_aug[:4, :4] = model.A
-    a_aug[4, 0] = 1.0
-    b_aug = np.vstack((model.B, np.zeros((1, 2))))
-    a, feed, n = _with_actuators(a_aug, b_aug)
+    a, feed, n = lateral_with_actuators(lin)
     rudder = np.zeros(a.shape[0])
     rudder[:5] = -rudder_feedback(lin, speed, roll.gains, yaw_gains)
     a = a + feed[:, [1]] @ rudder[None, :]

@@ -277,7 +277,7 @@ def _longitudinal_prediction(settings, speed: float, name: str, gains: dict, fee
                              excursion_deg: Optional[float]):
     """The speed or altitude command response (``name``) of the design's ``gains`` on the airframe's model
     at ``speed``, the angle-of-attack column the secant over +-``excursion_deg`` (None: the design's
-    own secant, ``ALPHA_SECANT_DEG``), and the alpha (deg per unit command) that model predicts."""
+    own secant, ``ALPHA_SECANT_DEG``)."""
     from harness.airframe.model import linearise, load_aircraft, trim
 
     fdm = load_aircraft(settings.aircraft, root=root)
@@ -287,9 +287,8 @@ def _longitudinal_prediction(settings, speed: float, name: str, gains: dict, fee
     lin, _ = alpha_secant(fdm, lin) if excursion_deg is None else alpha_secant(fdm, lin,
                                                                                delta_deg=max(excursion_deg, 1e-3))
     lag = gains.get("engine_lag_s", 0.0)
-    system = longitudinal_tracking(lin, gains, feedforward_slopes(feedforward, speed) if feedforward is not None
-                                   else None, lag if lag >= ENGINE_LAG_MIN_S else 0.0)[name]
-    return system, lin
+    return longitudinal_tracking(lin, gains, feedforward_slopes(feedforward, speed) if feedforward is not None
+                                 else None, lag if lag >= ENGINE_LAG_MIN_S else 0.0)[name]
 
 
 def _alpha_excursion_deg(system, seconds: float, size: float) -> float:
@@ -333,10 +332,10 @@ def flown_checks(settings, loops, speeds, home=None, root=None, feedforward: dic
                    "alpha_excursion_deg": excursion}
             if name in ("speed", "altitude"):
                 gains = by_key[("speed", float(speed))].gains
-                model, _ = _longitudinal_prediction(settings, speed, name, gains, feedforward, root, None)
+                model = _longitudinal_prediction(settings, speed, name, gains, feedforward, root, None)
                 expected = _alpha_excursion_deg(model, seconds, size)
-                system, _ = _longitudinal_prediction(settings, speed, name, gains, feedforward, root, expected)
-                corrected, _ = _longitudinal_prediction(settings, speed, name, gains, feedforward, root, excursion)
+                system = _longitudinal_prediction(settings, speed, name, gains, feedforward, root, expected)
+                corrected = _longitudinal_prediction(settings, speed, name, gains, feedforward, root, excursion)
                 row["predicted_alpha_excursion_deg"] = expected
                 row["corrected"] = predicted_step(corrected, seconds, settings.rate_hz)
             else:

@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- Written by `harness aircraft prepare aerosonde-uav out /tmp/aerosonde-uav speeds 20,24,28,32` from python-control designs on JSBSim's linearisation; do not edit.
+<!-- Written by `harness autopilot design aircraft aerosonde-uav speeds 20,24,28,32` from python-control designs on JSBSim's linearisation; do not edit.
      Gains scheduled on true airspeed (breakpoints in ft/s = 20, 24, 28, 32 m/s). -->
 <system name="autopilot-gains">
   <!-- The schedule moves with airspeed only: evaluated once per 0.5 s decision at 60 Hz. -->
