@@ -109,16 +109,6 @@ class IdealAircraftFleet(ContinuousPointMassFleet):
         self.bank[index] = 0.0
         self.bank_rate[index] = 0.0
 
-    STATE = ("bank", "bank_rate")
-
-    def state_arrays(self) -> dict[str, np.ndarray]:
-        """Everything the next step depends on beyond positions and velocities (a training checkpoint)."""
-        return {name: getattr(self, name).copy() for name in self.STATE}
-
-    def load_state_arrays(self, arrays: dict[str, np.ndarray]) -> None:
-        for name in self.STATE:
-            setattr(self, name, np.array(arrays[name], dtype=float))
-
     def lateral(self, ay_cmd: np.ndarray, speed: np.ndarray, h: float) -> np.ndarray:
         """Move the bank a substep toward atan(a_y,c / g); the path's a_y is g tan(bank)."""
         from harness.airframe.model import G
