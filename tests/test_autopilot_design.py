@@ -119,11 +119,11 @@ def test_design_json_holds_the_design_as_flown():
             assert 0.0 < check[side]["rise_time_s"] < 10.0 and check[side]["overshoot_pct"] >= 0.0, check
     assert [row["speed"] for row in flown["lateral"]] == [20.0, 24.0, 28.0, 32.0]
     for row in flown["lateral"]:
-        # At the airframe's limit (issue 39): the 0 -> 10 m/s^2 step and the +10 -> -10 reversal within
-        # 1.15x of the time-optimal coordinated roll's T_eq, the sideslip within 5 deg.
+        # The shipped design at the airframe's limit (issue 39): the 0 -> 10 m/s^2 step and the
+        # +10 -> -10 reversal within 1.15x of the time-optimal coordinated roll's T_eq, the sideslip
+        # within 5 deg (a check on the shipped data; flying the gains again reproduces it bitwise:
+        # test_the_flown_figures_in_design_json_are_reproduced_by_flying_the_shipped_gains, slow).
         for name in ("step", "reversal"):
-            assert row[f"{name}_ratio"] == pytest.approx(
-                row[name]["equivalent_lag_s"] / row[f"{name}_bound"]["equivalent_lag_s"])
             assert row[f"{name}_ratio"] <= 1.15, row
             assert 0.0 < row[name]["max_sideslip_deg"] <= 5.0, row
     assert [r["speed"] for r in flown["roll_authority"]] == [20.0, 24.0, 28.0, 32.0]

@@ -107,7 +107,7 @@ def test_time_optimal_bank_reaches_any_target_within_its_limits_overshooting_by_
         assert reached * h <= ideal + 4 * h  # the continuous time-optimal manoeuvre's duration, to a few steps
 
 
-def test_the_budget_steps_are_the_chains_paired_differences_and_add_up_to_the_total():
+def test_the_budget_steps_are_the_chains_paired_differences_and_the_total_pairs_its_ends():
     from harness.analysis.validate import BUDGET_CHAIN, loss_budget, paired_success
 
     rng = np.random.default_rng(3)
@@ -124,9 +124,9 @@ def test_the_budget_steps_are_the_chains_paired_differences_and_add_up_to_the_to
         assert step["success@10"] == paired_success(flown[step["from"]], flown[step["to"]], 10,
                                                     names=(step["from"], step["to"]))
         assert step["meaning"]
-    for k in (1, 5, 10):
-        total = sum(s[f"success@{k}"]["difference"] for s in budget["steps"])
-        assert total == pytest.approx(budget["total"][f"success@{k}"]["difference"], abs=1e-12)
+    for k in (1, 5, 10):  # the total pairs the chain's ends
+        assert budget["total"][f"success@{k}"] == paired_success(flown["pointmass"], flown["jsbsim"], k,
+                                                                 names=("pointmass", "jsbsim"))
     partial = loss_budget({b: flown[b] for b in ("pointmass", "continuous", "jsbsim")})
     assert [(s["from"], s["to"]) for s in partial["steps"]] == [("pointmass", "continuous"), ("continuous", "jsbsim")]
 

@@ -130,8 +130,11 @@ def test_validate_writes_both_backends_and_its_figures_equal_evaluate(tmp_path):
     for step in budget["steps"]:
         assert step["success@10"] == paired_success(flown[step["from"]], flown[step["to"]], 10,
                                                     names=(step["from"], step["to"]))
-    assert sum(s["success@10"]["difference"] for s in budget["steps"]) == pytest.approx(
-        entry["paired"]["success@10"]["difference"], abs=1e-12)
+    seeds = [e["seed"] for e in flown["pointmass"]]
+    assert all([e["seed"] for e in episodes_of] == seeds for episodes_of in flown.values())  # the same episodes
+    total = budget["total"]["success@10"]
+    assert (total["a"], total["b"]) == ("pointmass", "jsbsim")
+    assert total["difference"] == entry["paired"]["success@10"]["difference"]
     assert "## Loss budget" in (out / "report.md").read_text()
     # a_y tracking per backend: the point mass flies its commands exactly, JSBSim's is the tracking's own
     assert set(entry["ay_tracking"]) == set(budget["chain"])

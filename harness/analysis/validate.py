@@ -585,6 +585,7 @@ def _validate(matchups, episodes, seed, out, progress, sweep, policy, workers, r
             for k in SUCCESS_KS
         }
         frame = pd.read_parquet(out / scenario.name / "jsbsim" / "steps.parquet")
+        aircraft_tracking = tracking(frame)
         from harness.analysis.replay import replay
 
         open_loop = replay(out / scenario.name / "pointmass" / "steps.parquet", "jsbsim", scenario)
@@ -607,10 +608,11 @@ def _validate(matchups, episodes, seed, out, progress, sweep, policy, workers, r
                     else {}
                 ),
                 "budget": loss_budget({b: flown[b]["episodes"] for b in flown}),
-                "tracking": tracking(frame),
+                "tracking": aircraft_tracking,
                 # the a_y tracking on every backend, the same episodes: how far each is from the commands
-                "ay_tracking": {b: command_tracking(commanded_rows(frame if b == "jsbsim" else pd.read_parquet(
-                    out / scenario.name / b / "steps.parquet", columns=TRACKING_COLUMNS))[0]) for b in flown},
+                "ay_tracking": {b: aircraft_tracking["ay"] if b == "jsbsim" else command_tracking(commanded_rows(
+                    pd.read_parquet(out / scenario.name / b / "steps.parquet", columns=TRACKING_COLUMNS))[0])
+                    for b in flown},
                 "style": {b: flight_style(scenario, out / scenario.name / b) for b in flown},
                 "open_loop": open_loop,
             }

@@ -111,14 +111,14 @@ class IdealAircraftFleet(ContinuousPointMassFleet):
 
     def lateral(self, ay_cmd: np.ndarray, speed: np.ndarray, h: float) -> np.ndarray:
         """Move the bank a substep toward atan(a_y,c / g); the path's a_y is g tan(bank)."""
-        from harness.airframe.model import G
+        from harness.airframe.model import coordinated_ay, coordinated_bank_deg
 
-        target = np.arctan(ay_cmd / G)
+        target = np.radians(coordinated_bank_deg(ay_cmd))
         rate_max = np.interp(speed, self.speeds, self.rate_max)
         accel_max = np.interp(speed, self.speeds, self.accel_max)
         bank, rate = time_optimal_bank(self._bank, self._rate, target, rate_max, accel_max, h)
         self._bank, self._rate = bank, rate
-        return G * np.tan(bank)
+        return coordinated_ay(np.degrees(bank))
 
     def step(self, pos: np.ndarray, vel: np.ndarray, accel: np.ndarray,
              active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
